@@ -1,0 +1,214 @@
+//! `ipc`: the iceoryx2 set-up both sides of every service share. The world creates each
+//! service, agents and observers open it; both go through these functions so the limits
+//! (nodes, publishers, buffers, event ids) always agree. The defaults that bite are set
+//! explicitly: a service admits 20 nodes by default, and every listener wait walks all
+//! event ids up to `event_id_max_value`.
+
+use crate::command::{CommandHeader, RobotCommand};
+use crate::frame::{FrameHeader, RobotFrame};
+use crate::info::{RunInfo, WorldStatus};
+use crate::names::RunPrefix;
+use iceoryx2::port::event_id::EventId;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+use std::fmt::Debug;
+
+/// The iceoryx2 service flavour every process uses: shared memory between processes.
+pub type Ipc = ipc::Service;
+
+/// Event id an agent notifies after publishing commands.
+pub const EVENT_COMMANDS: EventId = EventId::new(0);
+/// Event id the world notifies after publishing frames.
+pub const EVENT_FRAMES: EventId = EventId::new(0);
+/// Event id iceoryx2 sends when a dead notifier's resources are cleaned up.
+pub const EVENT_NOTIFIER_DEAD: EventId = EventId::new(1);
+
+/// Observers (recorder, progress bars, tests) a service admits beyond the run's own processes.
+pub const OBSERVERS: usize = 8;
+
+/// An iceoryx2 operation failed; names the operation and the service.
+#[derive(Debug, thiserror::Error)]
+#[error("{what} '{service}': {detail}")]
+pub struct IpcError {
+    /// What was attempted.
+    pub what: &'static str,
+    /// The service or node name.
+    pub service: String,
+    /// The iceoryx2 error.
+    pub detail: String,
+}
+
+impl IpcError {
+    /// Builds the error from any iceoryx2 error.
+    pub fn new(what: &'static str, service: &str, e: impl Debug) -> IpcError {
+        IpcError {
+            what,
+            service: service.to_string(),
+            detail: format!("{e:?}"),
+        }
+    }
+}
+
+/// Whether this side creates a service (the world) or opens one that exists.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// Create it; fails if it exists.
+    Create,
+    /// Open it; fails if it does not exist (yet).
+    Open,
+}
+
+/// Creates this process's node, with iceoryx2's own signal handling off (processes install
+/// their own), and clears what dead nodes of earlier runs left behind.
+pub fn node(name: &str) -> Result<Node<Ipc>, IpcError> {
+    let node_name: NodeName = name
+        .try_into()
+        .map_err(|e| IpcError::new("invalid node name", name, e))?;
+    let node = NodeBuilder::new()
+        .name(&node_name)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<Ipc>()
+        .map_err(|e| IpcError::new("cannot create node", name, e))?;
+    let _ = node.try_cleanup_dead_nodes();
+    Ok(node)
+}
+
+fn service_name(name: &str) -> Result<ServiceName, IpcError> {
+    name.try_into()
+        .map_err(|e| IpcError::new("invalid service name", name, e))
+}
+
+macro_rules! finish {
+    ($builder:expr, $side:expr, $name:expr) => {
+        match $side {
+            Side::Create => $builder
+                .create()
+                .map_err(|e| IpcError::new("cannot create service", &$name, e)),
+            Side::Open => $builder
+                .open()
+                .map_err(|e| IpcError::new("cannot open service", &$name, e)),
+        }
+    };
+}
+
+/// Run information: one publisher (the world), history of one for late joiners.
+pub fn info_service(
+    node: &Node<Ipc>,
+    run: &RunPrefix,
+    agents: usize,
+    side: Side,
+) -> Result<publish_subscribe::PortFactory<Ipc, RunInfo, ()>, IpcError> {
+    let name = run.info();
+    let b = node
+        .service_builder(&service_name(&name)?)
+        .publish_subscribe::<RunInfo>()
+        .max_publishers(1)
+        .max_subscribers(agents + OBSERVERS)
+        .max_nodes(agents + OBSERVERS + 1)
+        .history_size(1)
+        .subscriber_max_buffer_size(1);
+    finish!(b, side, name)
+}
+
+/// Run progress: one publisher (the world), history of one.
+pub fn status_service(
+    node: &Node<Ipc>,
+    run: &RunPrefix,
+    side: Side,
+) -> Result<publish_subscribe::PortFactory<Ipc, WorldStatus, ()>, IpcError> {
+    let name = run.status();
+    let b = node
+        .service_builder(&service_name(&name)?)
+        .publish_subscribe::<WorldStatus>()
+        .max_publishers(1)
+        .max_subscribers(OBSERVERS)
+        .max_nodes(OBSERVERS + 1)
+        .history_size(1)
+        .subscriber_max_buffer_size(1);
+    finish!(b, side, name)
+}
+
+/// The event every agent notifies once its commands are out; the world listens.
+pub fn world_wake_service(
+    node: &Node<Ipc>,
+    run: &RunPrefix,
+    agents: usize,
+    side: Side,
+) -> Result<event::PortFactory<Ipc>, IpcError> {
+    let name = run.world_wake();
+    let b = node
+        .service_builder(&service_name(&name)?)
+        .event()
+        .max_notifiers(agents + OBSERVERS)
+        .max_listeners(2)
+        .max_nodes(agents + OBSERVERS + 1)
+        .event_id_max_value(EVENT_NOTIFIER_DEAD.as_value())
+        .notifier_dead_event(EVENT_NOTIFIER_DEAD)
+        .disable_notifier_created_event()
+        .disable_notifier_dropped_event();
+    finish!(b, side, name)
+}
+
+/// Frames of agent block `k`: the world publishes one slice of `RobotFrame` per tick.
+pub fn frame_service(
+    node: &Node<Ipc>,
+    run: &RunPrefix,
+    k: u32,
+    side: Side,
+) -> Result<publish_subscribe::PortFactory<Ipc, [RobotFrame], FrameHeader>, IpcError> {
+    let name = run.agent_frame(k);
+    let b = node
+        .service_builder(&service_name(&name)?)
+        .publish_subscribe::<[RobotFrame]>()
+        .user_header::<FrameHeader>()
+        .max_publishers(1)
+        .max_subscribers(2 + OBSERVERS)
+        .max_nodes(2 + OBSERVERS)
+        .subscriber_max_buffer_size(4)
+        .history_size(1)
+        .enable_safe_overflow(true);
+    finish!(b, side, name)
+}
+
+/// Commands of agent block `k`: exactly one publisher may exist, so exactly one live
+/// process owns the block's robots.
+pub fn command_service(
+    node: &Node<Ipc>,
+    run: &RunPrefix,
+    k: u32,
+    side: Side,
+) -> Result<publish_subscribe::PortFactory<Ipc, [RobotCommand], CommandHeader>, IpcError> {
+    let name = run.agent_command(k);
+    let b = node
+        .service_builder(&service_name(&name)?)
+        .publish_subscribe::<[RobotCommand]>()
+        .user_header::<CommandHeader>()
+        .max_publishers(1)
+        .max_subscribers(1 + OBSERVERS)
+        .max_nodes(2 + OBSERVERS)
+        .subscriber_max_buffer_size(4)
+        .history_size(0)
+        .enable_safe_overflow(true);
+    finish!(b, side, name)
+}
+
+/// The event the world notifies once block `k`'s frames are out; the agent listens.
+pub fn agent_wake_service(
+    node: &Node<Ipc>,
+    run: &RunPrefix,
+    k: u32,
+    side: Side,
+) -> Result<event::PortFactory<Ipc>, IpcError> {
+    let name = run.agent_wake(k);
+    let b = node
+        .service_builder(&service_name(&name)?)
+        .event()
+        .max_notifiers(1 + OBSERVERS)
+        .max_listeners(2)
+        .max_nodes(2 + OBSERVERS)
+        .event_id_max_value(EVENT_NOTIFIER_DEAD.as_value())
+        .notifier_dead_event(EVENT_NOTIFIER_DEAD)
+        .disable_notifier_created_event()
+        .disable_notifier_dropped_event();
+    finish!(b, side, name)
+}

@@ -1,0 +1,60 @@
+//! The swarmlab protocol: the contract between the world-server, the robot-agents and the
+//! recorder.
+//!
+//! Everything that crosses a process boundary is defined here: the fixed-size `#[repr(C)]`
+//! message types written in place into iceoryx2 samples ([`frame`], [`command`], [`info`]),
+//! the service names built from a run prefix ([`names`]), how robots are split over agent
+//! processes ([`layout`]), the scenario every process agrees on ([`scenario`]), the seeded
+//! random streams ([`seed`]) and the iceoryx2 set-up both sides share ([`ipc`]).
+#![warn(missing_docs)]
+
+pub mod color;
+pub mod command;
+pub mod frame;
+pub mod ids;
+pub mod info;
+pub mod ipc;
+pub mod layout;
+pub mod names;
+pub mod scenario;
+pub mod seed;
+
+pub use color::Color;
+pub use command::{Behaviour, CommandHeader, ModelReport, RobotCommand};
+pub use frame::{FrameHeader, PuckSighting, RobotFrame, RobotSighting};
+pub use ids::{PuckId, RobotId, Tick};
+pub use info::{RunInfo, RunState, WorldStatus};
+pub use scenario::{Config, Model, Scenario, ScenarioError, Schedule};
+
+/// Physical constants of the paper's robots and arena, shared by world and agents.
+pub mod consts {
+    /// Robot body radius in metres (0.30 m diameter).
+    pub const ROBOT_RADIUS: f64 = 0.15;
+    /// Largest forward or backward travel per step, in metres.
+    pub const MAX_SPEED: f64 = 0.25;
+    /// Camera field of view, full angle, in radians (60°).
+    pub const CAMERA_FOV: f64 = std::f64::consts::PI / 3.0;
+    /// Camera range in metres, from the robot's centre.
+    pub const CAMERA_RANGE: f64 = 5.0;
+    /// Number of IR proximity sensors, spread evenly over the front 180°.
+    pub const IR_SENSORS: usize = 8;
+    /// IR range in metres, measured from the robot's rim.
+    pub const IR_RANGE: f64 = 1.0;
+    /// A grasp succeeds only for a puck closer than this, centre to centre, in metres.
+    pub const GRASP_DISTANCE: f64 = 0.5;
+    /// Pucks are placed at least this far inside the wall, in metres.
+    pub const PUCK_WALL_MARGIN: f64 = 1.0;
+    /// Travel between two camera shots that feed the task queue, in metres.
+    pub const SHOT_DISTANCE: f64 = 2.0;
+    /// Most pucks one camera frame reports (the closest ones).
+    pub const CAMERA_MAX_PUCKS: usize = 12;
+    /// Most robots one camera frame reports (the closest ones).
+    pub const CAMERA_MAX_ROBOTS: usize = 8;
+
+    /// Bearing of IR sensor `k` relative to the heading, in radians; sensor 0 is the
+    /// rightmost (−78.75°), sensor 7 the leftmost (+78.75°).
+    pub fn ir_bearing(k: usize) -> f64 {
+        let sector = std::f64::consts::PI / IR_SENSORS as f64;
+        -std::f64::consts::FRAC_PI_2 + sector * (k as f64 + 0.5)
+    }
+}

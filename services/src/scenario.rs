@@ -1,0 +1,484 @@
+//! `scenario`: the experiment every process agrees on. A raw [`Scenario`] (TOML file and
+//! flags, every field optional) is merged and validated once into a [`Config`]; a bad value
+//! fails there, naming its field, before any process starts.
+
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The paper's arena radius in metres (area about 315 m²).
+pub const PAPER_ARENA_RADIUS: f64 = 10.01;
+/// The paper's puck-colour schedule: 30 % red, then 80 %, then 50 %, 1000 steps each.
+pub const PAPER_SCHEDULE: &str = "0:0.3,1000:0.8,2000:0.5";
+
+/// The task-allocation model a robot uses to pick its colour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Model {
+    /// Jones and Mataric (2003): compare observed puck and robot colour shares.
+    Ratio,
+    /// Eq. (2): share of each colour among the last N observations; eq. (1) S/θ.
+    History1,
+    /// Eq. (3): the average of the last N History1 estimates.
+    History2,
+    /// History1 on the current camera shot alone.
+    NoQueue,
+}
+
+impl Model {
+    /// All models, in the order tables list them.
+    pub const ALL: [Model; 4] = [
+        Model::Ratio,
+        Model::History1,
+        Model::History2,
+        Model::NoQueue,
+    ];
+
+    /// The model's name as flags and files spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Ratio => "ratio",
+            Model::History1 => "history1",
+            Model::History2 => "history2",
+            Model::NoQueue => "noqueue",
+        }
+    }
+
+    /// Parses a model name.
+    pub fn parse(s: &str) -> Option<Model> {
+        Model::ALL.into_iter().find(|m| m.name() == s.trim())
+    }
+
+    /// The model's byte in [`crate::RunInfo`].
+    pub fn to_wire(self) -> u8 {
+        self as u8
+    }
+
+    /// Decodes a model byte.
+    pub fn from_wire(b: u8) -> Option<Model> {
+        Model::ALL.get(b as usize).copied()
+    }
+}
+
+impl std::fmt::Display for Model {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// One phase of the puck-colour schedule.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Phase {
+    /// First tick of the phase.
+    pub start: u64,
+    /// Share of red pucks in [0, 1] during the phase.
+    pub red_share: f64,
+}
+
+/// The puck-colour schedule: phases in increasing start order, the first at tick 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Schedule(pub Vec<Phase>);
+
+impl Schedule {
+    /// Parses `start:share,start:share,...`, e.g. `0:0.3,1000:0.8,2000:0.5`.
+    pub fn parse(s: &str) -> Result<Schedule, String> {
+        let mut phases = Vec::new();
+        for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+            let (start, share) = part
+                .split_once(':')
+                .ok_or_else(|| format!("'{part}' is not start:red_share"))?;
+            let start = start
+                .trim()
+                .parse::<u64>()
+                .map_err(|_| format!("'{start}' in '{part}' is not a tick number"))?;
+            let red_share = share
+                .trim()
+                .parse::<f64>()
+                .map_err(|_| format!("'{share}' in '{part}' is not a share"))?;
+            phases.push(Phase { start, red_share });
+        }
+        Ok(Schedule(phases))
+    }
+
+    /// The phases.
+    pub fn phases(&self) -> &[Phase] {
+        &self.0
+    }
+
+    /// Index of the phase that holds `tick`.
+    pub fn phase_of(&self, tick: u64) -> usize {
+        self.0.iter().rposition(|p| p.start <= tick).unwrap_or(0)
+    }
+
+    /// The schedule in its flag form.
+    pub fn to_flag(&self) -> String {
+        self.0
+            .iter()
+            .map(|p| format!("{}:{}", p.start, p.red_share))
+            .collect::<Vec<_>>()
+            .join(",")
+    }
+}
+
+/// A scenario as written in a TOML file or given by flags: every field optional.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Number of robots (default 20).
+    pub robots: Option<i64>,
+    /// Number of pucks (default 50).
+    pub pucks: Option<i64>,
+    /// Number of ticks (default 3000).
+    pub steps: Option<i64>,
+    /// Number of agent processes (default one per robot).
+    pub agents: Option<i64>,
+    /// Task-allocation model (default history2).
+    pub model: Option<String>,
+    /// Task queue length N (default 20).
+    pub queue_len: Option<i64>,
+    /// Seed of every random draw (default 1).
+    pub seed: Option<u64>,
+    /// Puck-colour schedule, `start:red_share,...` (default the paper's 30/80/50).
+    pub schedule: Option<String>,
+    /// How long the world waits for an agent's commands each tick, in ms (default 1000).
+    pub deadline_ms: Option<i64>,
+    /// Arena radius in metres (default 10.01).
+    pub arena_radius: Option<f64>,
+}
+
+/// Why a scenario was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// A field has a value out of range or of the wrong form.
+    #[error("scenario field `{field}`: {message}")]
+    Field {
+        /// The field's name, as in the TOML file and (with dashes) the flag.
+        field: &'static str,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// The scenario file could not be read.
+    #[error("cannot read scenario file {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The scenario file is not valid TOML for a scenario (unknown key, wrong type, ...).
+    #[error("scenario file {path}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message, which names the key and line.
+        message: String,
+    },
+}
+
+fn field(field: &'static str, message: impl Into<String>) -> ScenarioError {
+    ScenarioError::Field {
+        field,
+        message: message.into(),
+    }
+}
+
+impl Scenario {
+    /// Reads a TOML scenario file; unknown keys are an error.
+    pub fn from_file(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Scenario::from_toml(&text).map_err(|message| ScenarioError::Parse {
+            path: path.to_path_buf(),
+            message,
+        })
+    }
+
+    /// Parses a TOML scenario.
+    pub fn from_toml(text: &str) -> Result<Scenario, String> {
+        toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())
+    }
+
+    /// This scenario with every field that `over` sets taken from `over`.
+    pub fn overridden_by(self, over: &Scenario) -> Scenario {
+        Scenario {
+            robots: over.robots.or(self.robots),
+            pucks: over.pucks.or(self.pucks),
+            steps: over.steps.or(self.steps),
+            agents: over.agents.or(self.agents),
+            model: over.model.clone().or(self.model),
+            queue_len: over.queue_len.or(self.queue_len),
+            seed: over.seed.or(self.seed),
+            schedule: over.schedule.clone().or(self.schedule),
+            deadline_ms: over.deadline_ms.or(self.deadline_ms),
+            arena_radius: over.arena_radius.or(self.arena_radius),
+        }
+    }
+
+    /// Checks every field and fills in defaults.
+    pub fn validate(&self) -> Result<Config, ScenarioError> {
+        fn count(
+            name: &'static str,
+            v: Option<i64>,
+            default: i64,
+            min: i64,
+            max: i64,
+        ) -> Result<i64, ScenarioError> {
+            let v = v.unwrap_or(default);
+            if v < min || v > max {
+                return Err(field(name, format!("{v} is out of range {min}..={max}")));
+            }
+            Ok(v)
+        }
+        let robots = count("robots", self.robots, 20, 1, 65_535)? as u32;
+        let pucks = count("pucks", self.pucks, 50, 0, 1_000_000)? as u32;
+        let steps = count("steps", self.steps, 3000, 1, 100_000_000)? as u64;
+        let agents = match self.agents {
+            None => robots,
+            Some(a) if a < 1 || a > robots as i64 => {
+                return Err(field(
+                    "agents",
+                    format!("{a} is out of range 1..={robots} (at most one process per robot)"),
+                ))
+            }
+            Some(a) => a as u32,
+        };
+        let model = match &self.model {
+            None => Model::History2,
+            Some(m) => Model::parse(m).ok_or_else(|| {
+                field(
+                    "model",
+                    format!("'{m}' is not one of ratio, history1, history2, noqueue"),
+                )
+            })?,
+        };
+        let queue_len = count("queue_len", self.queue_len, 20, 1, 4096)? as u32;
+        let seed = self.seed.unwrap_or(1);
+        let deadline_ms = count("deadline_ms", self.deadline_ms, 1000, 1, 600_000)? as u32;
+        let arena_radius = self.arena_radius.unwrap_or(PAPER_ARENA_RADIUS);
+        if !arena_radius.is_finite() || arena_radius <= crate::consts::PUCK_WALL_MARGIN + 0.5 {
+            return Err(field(
+                "arena_radius",
+                format!("{arena_radius} m is too small: pucks keep 1 m from the wall"),
+            ));
+        }
+        // Random non-overlapping placement needs room: robots may cover at most a quarter of
+        // the arena.
+        let robot_area = std::f64::consts::PI * crate::consts::ROBOT_RADIUS.powi(2);
+        let free_radius = arena_radius - crate::consts::ROBOT_RADIUS;
+        let fit = (0.25 * std::f64::consts::PI * free_radius * free_radius / robot_area) as u64;
+        if robots as u64 > fit {
+            return Err(field(
+                "robots",
+                format!(
+                    "{robots} robots do not fit in an arena of radius {arena_radius} m \
+                     (at most {fit}; raise arena_radius)"
+                ),
+            ));
+        }
+        let schedule_text = self.schedule.as_deref().unwrap_or(PAPER_SCHEDULE);
+        let schedule = Schedule::parse(schedule_text).map_err(|m| field("schedule", m))?;
+        validate_schedule(&schedule, steps)?;
+        Ok(Config {
+            robots,
+            pucks,
+            steps,
+            agents,
+            model,
+            queue_len,
+            seed,
+            schedule,
+            deadline_ms,
+            arena_radius,
+        })
+    }
+}
+
+fn validate_schedule(schedule: &Schedule, steps: u64) -> Result<(), ScenarioError> {
+    let phases = schedule.phases();
+    if phases.is_empty() {
+        return Err(field("schedule", "no phase given"));
+    }
+    if phases[0].start != 0 {
+        return Err(field(
+            "schedule",
+            format!("the first phase starts at {}, not at 0", phases[0].start),
+        ));
+    }
+    for (i, p) in phases.iter().enumerate() {
+        if !(0.0..=1.0).contains(&p.red_share) {
+            return Err(field(
+                "schedule",
+                format!(
+                    "red share {} at tick {} is outside 0..=1",
+                    p.red_share, p.start
+                ),
+            ));
+        }
+        if i > 0 && p.start <= phases[i - 1].start {
+            return Err(field(
+                "schedule",
+                format!(
+                    "phases out of order: {} does not come after {}",
+                    p.start,
+                    phases[i - 1].start
+                ),
+            ));
+        }
+        if p.start >= steps {
+            return Err(field(
+                "schedule",
+                format!(
+                    "the phase at tick {} starts after the run ends ({steps} steps)",
+                    p.start
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A validated scenario: the configuration the world, the agents and the engine take.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Config {
+    /// Number of robots.
+    pub robots: u32,
+    /// Number of pucks.
+    pub pucks: u32,
+    /// Number of ticks.
+    pub steps: u64,
+    /// Number of agent processes (blocks of robots).
+    pub agents: u32,
+    /// Task-allocation model.
+    pub model: Model,
+    /// Task queue length N.
+    pub queue_len: u32,
+    /// The seed.
+    pub seed: u64,
+    /// Puck-colour schedule.
+    pub schedule: Schedule,
+    /// Per-tick deadline for an agent's commands, in ms.
+    pub deadline_ms: u32,
+    /// Arena radius in metres.
+    pub arena_radius: f64,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Scenario::default()
+            .validate()
+            .expect("the default scenario is valid")
+    }
+}
+
+impl Config {
+    /// The scenario that validates back into this config (for handing to another process).
+    pub fn to_scenario(&self) -> Scenario {
+        Scenario {
+            robots: Some(self.robots as i64),
+            pucks: Some(self.pucks as i64),
+            steps: Some(self.steps as i64),
+            agents: Some(self.agents as i64),
+            model: Some(self.model.name().to_string()),
+            queue_len: Some(self.queue_len as i64),
+            seed: Some(self.seed),
+            schedule: Some(self.schedule.to_flag()),
+            deadline_ms: Some(self.deadline_ms as i64),
+            arena_radius: Some(self.arena_radius),
+        }
+    }
+
+    /// The scenario as a TOML document.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(&self.to_scenario()).expect("a scenario always serialises")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_is_the_paper_scenario() {
+        let c = Config::default();
+        assert_eq!((c.robots, c.pucks, c.steps, c.agents), (20, 50, 3000, 20));
+        assert_eq!(c.model, Model::History2);
+        assert_eq!(c.queue_len, 20);
+        assert_eq!(c.schedule.phases().len(), 3);
+        assert_eq!(c.schedule.phase_of(999), 0);
+        assert_eq!(c.schedule.phase_of(1000), 1);
+        assert_eq!(c.schedule.phase_of(2999), 2);
+    }
+
+    #[test]
+    fn flags_override_the_file() {
+        let file = Scenario::from_toml("robots = 10\nseed = 5\n").unwrap();
+        let flags = Scenario {
+            seed: Some(7),
+            ..Scenario::default()
+        };
+        let c = file.overridden_by(&flags).validate().unwrap();
+        assert_eq!((c.robots, c.seed, c.agents), (10, 7, 10));
+    }
+
+    #[test]
+    fn round_trips_through_toml() {
+        let c = Config::default();
+        let back = Scenario::from_toml(&c.to_toml())
+            .unwrap()
+            .validate()
+            .unwrap();
+        assert_eq!(c, back);
+    }
+
+    fn field_of(s: Scenario) -> &'static str {
+        match s.validate() {
+            Err(ScenarioError::Field { field, .. }) => field,
+            other => panic!("expected a field error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn bad_values_name_their_field() {
+        let s = |f: fn(&mut Scenario)| {
+            let mut s = Scenario::default();
+            f(&mut s);
+            s
+        };
+        assert_eq!(field_of(s(|s| s.robots = Some(-1))), "robots");
+        assert_eq!(field_of(s(|s| s.robots = Some(60_000))), "robots");
+        assert_eq!(field_of(s(|s| s.pucks = Some(-5))), "pucks");
+        assert_eq!(field_of(s(|s| s.agents = Some(21))), "agents");
+        assert_eq!(field_of(s(|s| s.agents = Some(0))), "agents");
+        assert_eq!(field_of(s(|s| s.model = Some("bees".into()))), "model");
+        assert_eq!(field_of(s(|s| s.queue_len = Some(0))), "queue_len");
+        assert_eq!(field_of(s(|s| s.steps = Some(0))), "steps");
+        assert_eq!(field_of(s(|s| s.arena_radius = Some(1.0))), "arena_radius");
+        assert_eq!(
+            field_of(s(|s| s.arena_radius = Some(f64::NAN))),
+            "arena_radius"
+        );
+        for bad in [
+            "",
+            "5:0.3",
+            "0:0.3,0:0.5",
+            "0:0.3,2000:0.8,1000:0.5",
+            "0:1.5",
+            "0:x",
+            "0:0.3,9000:0.1",
+        ] {
+            let sc = Scenario {
+                schedule: Some(bad.into()),
+                ..Scenario::default()
+            };
+            assert_eq!(field_of(sc), "schedule", "{bad}");
+        }
+    }
+
+    #[test]
+    fn unknown_keys_are_refused() {
+        let err = Scenario::from_toml("robotz = 3\n").unwrap_err();
+        assert!(err.contains("robotz"), "{err}");
+    }
+}
