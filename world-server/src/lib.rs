@@ -1,1 +1,17 @@
+//! The swarmlab world: a circular arena where robots forage red and green pucks, as in the
+//! paper's foraging experiment. [`World`] is the pure simulation; [`server`] serves it to
+//! robot-agent processes over iceoryx2, tick by tick.
 
+pub mod events;
+pub mod geometry;
+pub mod sensors;
+pub mod server;
+pub mod summary;
+pub mod world;
+
+#[cfg(test)]
+mod world_tests;
+
+pub use events::{EventSink, NoEvents, Rejection, WorldEvent};
+pub use summary::RunSummary;
+pub use world::{Puck, Robot, World, WorldError};

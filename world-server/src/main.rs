@@ -1,1 +1,87 @@
-fn main() {}
+//! `world-server`: serves one run's arena to robot-agent processes over iceoryx2.
+
+use anyhow::Context;
+use clap::Parser;
+use services::names::RunPrefix;
+use services::scenario::ScenarioFlags;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use world_server::server::{serve, ServerOptions};
+
+/// Serves a swarmlab arena: publishes sensor frames, collects robot commands, steps the
+/// world, tick by tick.
+#[derive(Debug, Parser)]
+#[command(name = "world-server", version)]
+struct Args {
+    /// Run prefix carried by every service name; agents join with the same prefix.
+    #[arg(long, default_value = "swarmlab")]
+    run: String,
+    #[command(flatten)]
+    scenario: ScenarioFlags,
+    /// Seconds to wait for every agent to connect before tick 0.
+    #[arg(long, default_value_t = 60.0)]
+    connect_timeout: f64,
+    /// Write the run summary as JSON to this file.
+    #[arg(long, value_name = "PATH")]
+    summary_out: Option<PathBuf>,
+    /// Print the run summary as JSON on standard output.
+    #[arg(long)]
+    json: bool,
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let config = match args.scenario.resolve() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("world-server: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let run = match RunPrefix::new(&args.run) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("world-server: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if !(args.connect_timeout.is_finite() && args.connect_timeout > 0.0) {
+        eprintln!("world-server: --connect-timeout must be a positive number of seconds");
+        return ExitCode::from(2);
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
+    }
+    let opts = ServerOptions {
+        run,
+        config,
+        connect_timeout: Duration::from_secs_f64(args.connect_timeout),
+        stop: stop.clone(),
+    };
+    match run_server(&opts, &args) {
+        Ok(aborted) if aborted || stop.load(Ordering::Relaxed) => ExitCode::from(130),
+        Ok(_) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("world-server: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_server(opts: &ServerOptions, args: &Args) -> anyhow::Result<bool> {
+    let summary = serve(opts).context("serving the run")?;
+    let json = serde_json::to_string(&summary)?;
+    if let Some(path) = &args.summary_out {
+        std::fs::write(path, &json)
+            .with_context(|| format!("writing the summary to {}", path.display()))?;
+    }
+    if args.json {
+        println!("{json}");
+    }
+    Ok(summary.aborted)
+}

@@ -1,0 +1,360 @@
+//! The world-server loop: publishes each tick's frames to every agent block over iceoryx2,
+//! waits (event-driven, with a deadline) for their commands, steps the [`World`]. It only
+//! moves data in and out; all simulation is in `World::step` and `World::sense`.
+
+use crate::events::NoEvents;
+use crate::summary::RunSummary;
+use crate::world::{World, WorldError};
+use iceoryx2::node::NodeState;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::publish_subscribe;
+use services::command::COMMAND_HELLO;
+use services::frame::FRAME_FINAL;
+use services::info::PROTOCOL_VERSION;
+use services::ipc::{self, Ipc, IpcError, Side};
+use services::names::RunPrefix;
+use services::{
+    CommandHeader, Config, FrameHeader, RobotCommand, RobotFrame, RobotId, RunInfo, RunState,
+    WorldStatus,
+};
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Longest single wait on the wake-up listener: a lost wake-up costs at most this.
+const WAIT_SLICE: Duration = Duration::from_millis(20);
+/// Status (progress) is published every this many ticks.
+const STATUS_EVERY: u64 = 16;
+
+/// How to serve a run.
+#[derive(Debug, Clone)]
+pub struct ServerOptions {
+    /// The run prefix every service name carries.
+    pub run: RunPrefix,
+    /// The validated scenario.
+    pub config: Config,
+    /// How long to wait for every agent block to connect before tick 0.
+    pub connect_timeout: Duration,
+    /// Set from outside (a signal handler) to stop after the current tick.
+    pub stop: Arc<AtomicBool>,
+}
+
+/// Why serving a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ServerError {
+    /// iceoryx2 set-up or transport failed.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// The world could not be built.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// Some agent blocks never connected.
+    #[error("no agent connected for robots {missing} within {timeout:?} (start robot-agent --run {run} --robots <range> for each)")]
+    AgentsMissing {
+        /// The blocks, as robot ranges.
+        missing: String,
+        /// The wait.
+        timeout: Duration,
+        /// The run prefix.
+        run: String,
+    },
+    /// Stopped by a signal before every agent connected.
+    #[error("stopped before the run started")]
+    StoppedBeforeStart,
+}
+
+struct AgentPorts {
+    block: Range<u32>,
+    frames: Publisher<Ipc, [RobotFrame], FrameHeader>,
+    commands: Subscriber<Ipc, [RobotCommand], CommandHeader>,
+    command_service: publish_subscribe::PortFactory<Ipc, [RobotCommand], CommandHeader>,
+    wake: Notifier<Ipc>,
+    connected: bool,
+    online: bool,
+    answered: bool,
+}
+
+/// Serves one run to completion (or until `stop`), returning its summary.
+pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
+    let cfg = &opts.config;
+    let run = &opts.run;
+    let mut world = World::new(cfg)?;
+    let node = ipc::node(&run.node("world"))?;
+    let agents = cfg.agents as usize;
+
+    let info_service = ipc::info_service(&node, run, agents, Side::Create)?;
+    let info = info_service
+        .publisher_builder()
+        .create()
+        .map_err(|e| IpcError::new("cannot create publisher on", &run.info(), e))?;
+    let status_service = ipc::status_service(&node, run, Side::Create)?;
+    let status = status_service
+        .publisher_builder()
+        .create()
+        .map_err(|e| IpcError::new("cannot create publisher on", &run.status(), e))?;
+    let wake_service = ipc::world_wake_service(&node, run, agents, Side::Create)?;
+    let listener = wake_service
+        .listener_builder()
+        .create()
+        .map_err(|e| IpcError::new("cannot create listener on", &run.world_wake(), e))?;
+
+    let mut ports = Vec::with_capacity(agents);
+    for k in 0..cfg.agents {
+        let block = services::layout::block(cfg.robots, cfg.agents, k);
+        let frame_service = ipc::frame_service(&node, run, k, Side::Create)?;
+        let frames = frame_service
+            .publisher_builder()
+            .initial_max_slice_len(block.len())
+            .max_loaned_samples(1)
+            .create()
+            .map_err(|e| IpcError::new("cannot create publisher on", &run.agent_frame(k), e))?;
+        let command_service = ipc::command_service(&node, run, k, Side::Create)?;
+        let commands = command_service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| IpcError::new("cannot subscribe to", &run.agent_command(k), e))?;
+        let wake = ipc::agent_wake_service(&node, run, k, Side::Create)?
+            .notifier_builder()
+            .default_event_id(ipc::EVENT_FRAMES)
+            .create()
+            .map_err(|e| IpcError::new("cannot create notifier on", &run.agent_wake(k), e))?;
+        ports.push(AgentPorts {
+            block,
+            frames,
+            commands,
+            command_service,
+            wake,
+            connected: false,
+            online: true,
+            answered: false,
+        });
+    }
+
+    info.send_copy(RunInfo {
+        protocol: PROTOCOL_VERSION,
+        robots: cfg.robots,
+        agents: cfg.agents,
+        queue_len: cfg.queue_len,
+        seed: cfg.seed,
+        steps: cfg.steps,
+        model: cfg.model.to_wire(),
+        pad: [0; 7],
+    })
+    .map_err(|e| IpcError::new("cannot publish on", &run.info(), e))?;
+    let publish_status = |world: &World, state: RunState, online: u32| {
+        let foraged = world.robots().iter().fold([0u32; 2], |acc, r| {
+            [acc[0] + r.foraged[0], acc[1] + r.foraged[1]]
+        });
+        let _ = status.send_copy(WorldStatus {
+            tick: world.tick(),
+            steps: world.config().steps,
+            foraged,
+            agents_online: online,
+            state: state as u8,
+            pad: [0; 3],
+        });
+    };
+    publish_status(&world, RunState::Waiting, 0);
+
+    await_hellos(&mut ports, &listener, opts)?;
+
+    let mut commands = vec![RobotCommand::default(); cfg.robots as usize];
+    let deadline = Duration::from_millis(cfg.deadline_ms as u64);
+    let started = Instant::now();
+    while !world.finished() && !opts.stop.load(Ordering::Relaxed) {
+        let tick = world.tick();
+        for p in ports.iter_mut() {
+            p.answered = !p.online;
+            for id in p.block.clone() {
+                let color = world.robots()[id as usize].color.to_wire();
+                commands[id as usize] = RobotCommand::null(tick, id, color);
+            }
+            if p.online {
+                publish_frames(&mut world, p, tick, 0, run)?;
+            }
+        }
+        collect_commands(&mut ports, &listener, &mut commands, tick, deadline);
+        for (k, p) in ports.iter_mut().enumerate() {
+            if p.answered {
+                continue;
+            }
+            if agent_alive(&node, &p.command_service) {
+                for id in p.block.clone() {
+                    world.count_missed(RobotId(id));
+                }
+                eprintln!(
+                    "world-server: tick {tick}: agent {k} (robots {}-{}) missed its deadline",
+                    p.block.start,
+                    p.block.end - 1
+                );
+            } else {
+                p.online = false;
+                for id in p.block.clone() {
+                    world.set_online(RobotId(id), false);
+                }
+                let _ = node.try_cleanup_dead_nodes();
+                eprintln!(
+                    "world-server: tick {tick}: agent {k} (robots {}-{}) is gone; its robots are offline",
+                    p.block.start,
+                    p.block.end - 1
+                );
+            }
+        }
+        world.step(&commands, &mut NoEvents);
+        if world.tick() % STATUS_EVERY == 0 {
+            let online = ports.iter().filter(|p| p.online).count() as u32;
+            publish_status(&world, RunState::Running, online);
+        }
+    }
+    let elapsed = started.elapsed().as_secs_f64();
+    let tps = if elapsed > 0.0 {
+        world.tick() as f64 / elapsed
+    } else {
+        0.0
+    };
+    for p in ports.iter_mut().filter(|p| p.online) {
+        let _ = publish_frames(&mut world, p, u64::MAX, FRAME_FINAL, run);
+    }
+    let online = ports.iter().filter(|p| p.online).count() as u32;
+    let state = if world.finished() {
+        RunState::Finished
+    } else {
+        RunState::Aborted
+    };
+    publish_status(&world, state, online);
+    Ok(RunSummary::of(&world, "multi-process", cfg.agents, tps))
+}
+
+/// Waits until every block's agent has said hello.
+fn await_hellos(
+    ports: &mut [AgentPorts],
+    listener: &Listener<Ipc>,
+    opts: &ServerOptions,
+) -> Result<(), ServerError> {
+    let until = Instant::now() + opts.connect_timeout;
+    loop {
+        for p in ports.iter_mut().filter(|p| !p.connected) {
+            while let Ok(Some(sample)) = p.commands.receive() {
+                if sample.user_header().flags & COMMAND_HELLO != 0 {
+                    p.connected = true;
+                }
+            }
+        }
+        if ports.iter().all(|p| p.connected) {
+            return Ok(());
+        }
+        if opts.stop.load(Ordering::Relaxed) {
+            return Err(ServerError::StoppedBeforeStart);
+        }
+        let now = Instant::now();
+        if now >= until {
+            let missing = ports
+                .iter()
+                .filter(|p| !p.connected)
+                .map(|p| format!("{}-{}", p.block.start, p.block.end - 1))
+                .collect::<Vec<_>>()
+                .join(", ");
+            return Err(ServerError::AgentsMissing {
+                missing,
+                timeout: opts.connect_timeout,
+                run: opts.run.to_string(),
+            });
+        }
+        let _ = listener.timed_wait(|_| {}, (until - now).min(Duration::from_millis(100)));
+    }
+}
+
+/// Writes block `p`'s frames for `tick` in place into a loaned sample, sends it and wakes
+/// the agent.
+fn publish_frames(
+    world: &mut World,
+    p: &mut AgentPorts,
+    tick: u64,
+    flags: u32,
+    run: &RunPrefix,
+) -> Result<(), IpcError> {
+    let len = if flags & FRAME_FINAL != 0 {
+        0
+    } else {
+        p.block.len()
+    };
+    let mut sample = p
+        .frames
+        .loan_slice_uninit(len)
+        .map_err(|e| IpcError::new("cannot loan a frame sample on", "agent frames", e))?;
+    *sample.user_header_mut() = FrameHeader {
+        tick,
+        flags,
+        robots: len as u32,
+    };
+    for (j, slot) in sample.payload_mut().iter_mut().enumerate() {
+        let frame = slot.write(RobotFrame::default());
+        world.sense(p.block.start + j as u32, frame);
+    }
+    // SAFETY: every element of the slice was written just above.
+    let sample = unsafe { sample.assume_init() };
+    sample
+        .send()
+        .map_err(|e| IpcError::new("cannot send frames of", run.as_str(), e))?;
+    p.wake
+        .notify()
+        .map_err(|e| IpcError::new("cannot wake agent of", run.as_str(), e))?;
+    Ok(())
+}
+
+/// Drains commands until every online block answered `tick` or the deadline passed. Waits on
+/// the listener between drains, never longer than [`WAIT_SLICE`], so a lost wake-up costs
+/// little.
+fn collect_commands(
+    ports: &mut [AgentPorts],
+    listener: &Listener<Ipc>,
+    commands: &mut [RobotCommand],
+    tick: u64,
+    deadline: Duration,
+) {
+    let until = Instant::now() + deadline;
+    loop {
+        for p in ports.iter_mut().filter(|p| !p.answered) {
+            while let Ok(Some(sample)) = p.commands.receive() {
+                let header = sample.user_header();
+                if header.tick != tick || header.flags & COMMAND_HELLO != 0 {
+                    continue;
+                }
+                let slots = &mut commands[p.block.start as usize..p.block.end as usize];
+                let got = sample.payload();
+                let n = got.len().min(slots.len());
+                slots[..n].copy_from_slice(&got[..n]);
+                p.answered = true;
+            }
+        }
+        if ports.iter().all(|p| p.answered) {
+            return;
+        }
+        let now = Instant::now();
+        if now >= until {
+            return;
+        }
+        let _ = listener.timed_wait(|_| {}, (until - now).min(WAIT_SLICE));
+    }
+}
+
+/// Whether the process that owns a block's command publisher is alive.
+fn agent_alive(
+    node: &Node<Ipc>,
+    service: &publish_subscribe::PortFactory<Ipc, [RobotCommand], CommandHeader>,
+) -> bool {
+    let mut alive = false;
+    service.dynamic_config().list_publishers(|details| {
+        if let Ok(Some(NodeState::Alive(_))) = Node::<Ipc>::state_of(node.config(), details.node_id)
+        {
+            alive = true;
+        }
+        CallbackProgression::Continue
+    });
+    alive
+}
