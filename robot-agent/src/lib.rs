@@ -1,1 +1,16 @@
+//! The swarmlab robot controller: the behaviours of the paper's robots (obstacle avoidance,
+//! grasping, approach, wandering) and the task-allocation models that decide their colour,
+//! combined into one deterministic [`Controller`] per robot.
+//!
+//! Nothing here does I/O, reads a clock or allocates per tick: a [`Controller`] turns one
+//! [`services::RobotFrame`] into one [`services::RobotCommand`], drawing every random number
+//! from the robot's own seeded stream ([`services::seed::robot_stream`]).
 
+pub mod agent;
+pub mod avoidance;
+pub mod controller;
+pub mod grasp;
+pub mod models;
+pub mod wander;
+
+pub use controller::Controller;

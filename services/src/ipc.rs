@@ -61,6 +61,8 @@ pub enum Side {
 /// Creates this process's node, with iceoryx2's own signal handling off (processes install
 /// their own), and clears what dead nodes of earlier runs left behind.
 pub fn node(name: &str) -> Result<Node<Ipc>, IpcError> {
+    // iceoryx2 warns on stderr that no config file exists; errors still show.
+    set_log_level_from_env_or(LogLevel::Error);
     let node_name: NodeName = name
         .try_into()
         .map_err(|e| IpcError::new("invalid node name", name, e))?;
@@ -211,4 +213,26 @@ pub fn agent_wake_service(
         .disable_notifier_created_event()
         .disable_notifier_dropped_event();
     finish!(b, side, name)
+}
+
+/// Whether some publisher of `service` belongs to a node whose process is alive. A process
+/// killed without clean-up leaves its publisher registered; its node reads as dead.
+pub fn publisher_alive<P, H>(
+    node: &Node<Ipc>,
+    service: &publish_subscribe::PortFactory<Ipc, P, H>,
+) -> bool
+where
+    P: IceoryxSend + Debug + ?Sized,
+    H: Debug + ZeroCopySend,
+{
+    let mut alive = false;
+    service.dynamic_config().list_publishers(|details| {
+        if let Ok(Some(NodeState::Alive(_))) = Node::<Ipc>::state_of(node.config(), details.node_id)
+        {
+            alive = true;
+            return CallbackProgression::Stop;
+        }
+        CallbackProgression::Continue
+    });
+    alive
 }

@@ -278,8 +278,11 @@ impl Scenario {
             ));
         }
         let schedule_text = self.schedule.as_deref().unwrap_or(PAPER_SCHEDULE);
-        let schedule = Schedule::parse(schedule_text).map_err(|m| field("schedule", m))?;
-        validate_schedule(&schedule, steps)?;
+        let mut schedule = Schedule::parse(schedule_text).map_err(|m| field("schedule", m))?;
+        validate_schedule(&schedule)?;
+        // Phases that start after the last tick never happen: a short run of the paper's
+        // scenario simply stays in its first phases.
+        schedule.0.retain(|p| p.start < steps);
         Ok(Config {
             robots,
             pucks,
@@ -295,7 +298,7 @@ impl Scenario {
     }
 }
 
-fn validate_schedule(schedule: &Schedule, steps: u64) -> Result<(), ScenarioError> {
+fn validate_schedule(schedule: &Schedule) -> Result<(), ScenarioError> {
     let phases = schedule.phases();
     if phases.is_empty() {
         return Err(field("schedule", "no phase given"));
@@ -323,15 +326,6 @@ fn validate_schedule(schedule: &Schedule, steps: u64) -> Result<(), ScenarioErro
                     "phases out of order: {} does not come after {}",
                     p.start,
                     phases[i - 1].start
-                ),
-            ));
-        }
-        if p.start >= steps {
-            return Err(field(
-                "schedule",
-                format!(
-                    "the phase at tick {} starts after the run ends ({steps} steps)",
-                    p.start
                 ),
             ));
         }
@@ -466,7 +460,6 @@ mod tests {
             "0:0.3,2000:0.8,1000:0.5",
             "0:1.5",
             "0:x",
-            "0:0.3,9000:0.1",
         ] {
             let sc = Scenario {
                 schedule: Some(bad.into()),
@@ -474,6 +467,17 @@ mod tests {
             };
             assert_eq!(field_of(sc), "schedule", "{bad}");
         }
+    }
+
+    #[test]
+    fn a_short_run_keeps_only_the_phases_it_reaches() {
+        let c = Scenario {
+            steps: Some(1500),
+            ..Scenario::default()
+        }
+        .validate()
+        .unwrap();
+        assert_eq!(c.schedule.phases().len(), 2);
     }
 
     #[test]

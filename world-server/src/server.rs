@@ -5,12 +5,10 @@
 use crate::events::NoEvents;
 use crate::summary::RunSummary;
 use crate::world::{World, WorldError};
-use iceoryx2::node::NodeState;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe;
 use services::command::COMMAND_HELLO;
 use services::frame::FRAME_FINAL;
@@ -183,7 +181,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
             if p.answered {
                 continue;
             }
-            if agent_alive(&node, &p.command_service) {
+            if ipc::publisher_alive(&node, &p.command_service) {
                 for id in p.block.clone() {
                     world.count_missed(RobotId(id));
                 }
@@ -341,20 +339,4 @@ fn collect_commands(
         }
         let _ = listener.timed_wait(|_| {}, (until - now).min(WAIT_SLICE));
     }
-}
-
-/// Whether the process that owns a block's command publisher is alive.
-fn agent_alive(
-    node: &Node<Ipc>,
-    service: &publish_subscribe::PortFactory<Ipc, [RobotCommand], CommandHeader>,
-) -> bool {
-    let mut alive = false;
-    service.dynamic_config().list_publishers(|details| {
-        if let Ok(Some(NodeState::Alive(_))) = Node::<Ipc>::state_of(node.config(), details.node_id)
-        {
-            alive = true;
-        }
-        CallbackProgression::Continue
-    });
-    alive
 }

@@ -1,0 +1,310 @@
+//! The robot-agent loop: joins a run over iceoryx2, claims one block of robots (its command
+//! service admits a single publisher, so a second claimant is refused), and answers every
+//! tick's frames with its controllers' commands, written in place into a loaned sample.
+
+use crate::controller::Controller;
+use iceoryx2::port::publisher::PublisherCreateError;
+use services::color::initial_color;
+use services::command::COMMAND_HELLO;
+use services::frame::FRAME_FINAL;
+use services::info::PROTOCOL_VERSION;
+use services::ipc::{self, IpcError, Side};
+use services::layout;
+use services::names::RunPrefix;
+use services::{CommandHeader, Model, RobotCommand, RunInfo};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Longest single wait for the world's wake-up: a lost wake-up costs at most this.
+const WAIT_SLICE: Duration = Duration::from_millis(50);
+/// Polling interval while waiting for the world to appear (start-up only).
+const JOIN_POLL: Duration = Duration::from_millis(20);
+
+/// Which robots this agent drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BlockSelect {
+    /// Block `k` of the world's layout.
+    Agent(u32),
+    /// Exactly the robots `first..=last`, which must be one block of the layout.
+    Robots(u32, u32),
+}
+
+/// How to join a run.
+#[derive(Debug, Clone)]
+pub struct AgentOptions {
+    /// The run prefix the world serves under.
+    pub run: RunPrefix,
+    /// The robots to drive.
+    pub select: BlockSelect,
+    /// How long to wait for the world to appear.
+    pub connect_timeout: Duration,
+    /// Silence from the world after which its liveness is checked.
+    pub world_timeout: Duration,
+    /// Set from outside (a signal handler) to leave.
+    pub stop: Arc<AtomicBool>,
+}
+
+/// How an agent's run ended, when it ended well.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AgentExit {
+    /// The world finished the run.
+    Finished,
+    /// Stopped by a signal.
+    Stopped,
+}
+
+/// Why an agent could not drive its robots.
+#[derive(Debug, thiserror::Error)]
+pub enum AgentError {
+    /// iceoryx2 set-up or transport failed.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// No world-server serves this run prefix.
+    #[error(
+        "no world-server is serving run '{run}' (waited {waited:?}); start it first or check --run"
+    )]
+    NoWorld {
+        /// The run prefix.
+        run: String,
+        /// The wait.
+        waited: Duration,
+    },
+    /// The world speaks another protocol version.
+    #[error("the world speaks protocol {world}, this agent {ours}: rebuild both from one tree")]
+    Protocol {
+        /// The world's version.
+        world: u32,
+        /// Ours.
+        ours: u32,
+    },
+    /// The world sent an unknown model byte.
+    #[error("the world asks for model byte {0}, which this agent does not know")]
+    UnknownModel(u8),
+    /// The requested robots are not one block of the world's layout.
+    #[error("{requested} is not a block of this run's layout ({robots} robots over {agents} agents: {layout})")]
+    NoSuchBlock {
+        /// What was asked for.
+        requested: String,
+        /// Robots in the run.
+        robots: u32,
+        /// Blocks in the run.
+        agents: u32,
+        /// The blocks, as ranges.
+        layout: String,
+    },
+    /// Another live process already drives these robots.
+    #[error(
+        "robots {first}-{last} are already driven by another live agent process of run '{run}'"
+    )]
+    AlreadyOwned {
+        /// First robot.
+        first: u32,
+        /// Last robot.
+        last: u32,
+        /// The run prefix.
+        run: String,
+    },
+    /// A frame sample did not match the block.
+    #[error("the world sent {got} frames for a block of {expected} robots")]
+    BadFrame {
+        /// Frames received.
+        got: usize,
+        /// Robots in the block.
+        expected: usize,
+    },
+    /// The world-server process died.
+    #[error("the world-server of run '{run}' is gone (last frame: tick {last_tick:?})")]
+    WorldGone {
+        /// The run prefix.
+        run: String,
+        /// The last tick answered.
+        last_tick: Option<u64>,
+    },
+}
+
+/// Joins the run and drives the block's robots until the world finishes.
+pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
+    let run = &opts.run;
+    let spec = match opts.select {
+        BlockSelect::Agent(k) => format!("agent-{k}"),
+        BlockSelect::Robots(a, b) => format!("robots-{a}-{b}"),
+    };
+    let node = ipc::node(&run.node(&spec))?;
+
+    // Find the world and learn the run.
+    let started = Instant::now();
+    let info_service = loop {
+        match ipc::info_service(&node, run, 0, Side::Open) {
+            Ok(s) => break s,
+            Err(_) if started.elapsed() < opts.connect_timeout => {
+                if opts.stop.load(Ordering::Relaxed) {
+                    return Ok(AgentExit::Stopped);
+                }
+                std::thread::sleep(JOIN_POLL)
+            }
+            Err(_) => {
+                return Err(AgentError::NoWorld {
+                    run: run.to_string(),
+                    waited: opts.connect_timeout,
+                })
+            }
+        }
+    };
+    let info_sub = info_service
+        .subscriber_builder()
+        .history_request(1)
+        .create()
+        .map_err(|e| IpcError::new("cannot subscribe to", &run.info(), e))?;
+    let info: RunInfo = loop {
+        if let Ok(Some(sample)) = info_sub.receive() {
+            break *sample.payload();
+        }
+        if started.elapsed() >= opts.connect_timeout {
+            return Err(AgentError::NoWorld {
+                run: run.to_string(),
+                waited: opts.connect_timeout,
+            });
+        }
+        if opts.stop.load(Ordering::Relaxed) {
+            return Ok(AgentExit::Stopped);
+        }
+        std::thread::sleep(JOIN_POLL);
+    };
+    if info.protocol != PROTOCOL_VERSION {
+        return Err(AgentError::Protocol {
+            world: info.protocol,
+            ours: PROTOCOL_VERSION,
+        });
+    }
+    let model = Model::from_wire(info.model).ok_or(AgentError::UnknownModel(info.model))?;
+    let k = match opts.select {
+        BlockSelect::Agent(k) if k < info.agents => Some(k),
+        BlockSelect::Agent(_) => None,
+        BlockSelect::Robots(a, b) => layout::block_of_range(info.robots, info.agents, a, b),
+    }
+    .ok_or_else(|| AgentError::NoSuchBlock {
+        requested: match opts.select {
+            BlockSelect::Agent(k) => format!("agent {k}"),
+            BlockSelect::Robots(a, b) => format!("robots {a}-{b}"),
+        },
+        robots: info.robots,
+        agents: info.agents,
+        layout: layout::describe(info.robots, info.agents),
+    })?;
+    let block = layout::block(info.robots, info.agents, k);
+
+    // Claim the block: the command service admits one publisher.
+    let command_service = ipc::command_service(&node, run, k, Side::Open)?;
+    let commands = match command_service
+        .publisher_builder()
+        .initial_max_slice_len(block.len())
+        .max_loaned_samples(1)
+        .create()
+    {
+        Ok(p) => p,
+        Err(PublisherCreateError::ExceedsMaxSupportedPublishers) => {
+            return Err(AgentError::AlreadyOwned {
+                first: block.start,
+                last: block.end - 1,
+                run: run.to_string(),
+            })
+        }
+        Err(e) => return Err(IpcError::new("cannot publish on", &run.agent_command(k), e).into()),
+    };
+    let frames = ipc::frame_service(&node, run, k, Side::Open)?
+        .subscriber_builder()
+        .create()
+        .map_err(|e| IpcError::new("cannot subscribe to", &run.agent_frame(k), e))?;
+    let wake = ipc::agent_wake_service(&node, run, k, Side::Open)?
+        .listener_builder()
+        .create()
+        .map_err(|e| IpcError::new("cannot listen on", &run.agent_wake(k), e))?;
+    let world_wake = ipc::world_wake_service(&node, run, info.agents as usize, Side::Open)?
+        .notifier_builder()
+        .default_event_id(ipc::EVENT_COMMANDS)
+        .create()
+        .map_err(|e| IpcError::new("cannot notify on", &run.world_wake(), e))?;
+
+    let mut controllers: Vec<Controller> = block
+        .clone()
+        .map(|id| {
+            Controller::new(
+                id,
+                info.seed,
+                model,
+                info.queue_len,
+                initial_color(id, info.robots),
+            )
+        })
+        .collect();
+
+    // Hello: the world starts ticking once every block has said it.
+    let mut hello = commands
+        .loan_slice_uninit(0)
+        .map_err(|e| IpcError::new("cannot loan on", &run.agent_command(k), e))?;
+    *hello.user_header_mut() = CommandHeader {
+        tick: 0,
+        agent: k,
+        flags: COMMAND_HELLO,
+    };
+    // SAFETY: a slice of length zero has nothing to initialise.
+    unsafe { hello.assume_init() }
+        .send()
+        .map_err(|e| IpcError::new("cannot send on", &run.agent_command(k), e))?;
+    let _ = world_wake.notify();
+
+    let mut last_tick: Option<u64> = None;
+    let mut last_frame = Instant::now();
+    loop {
+        if opts.stop.load(Ordering::Relaxed) {
+            return Ok(AgentExit::Stopped);
+        }
+        let _ = wake.timed_wait(|_| {}, WAIT_SLICE);
+        while let Ok(Some(sample)) = frames.receive() {
+            last_frame = Instant::now();
+            let header = *sample.user_header();
+            if header.flags & FRAME_FINAL != 0 {
+                return Ok(AgentExit::Finished);
+            }
+            if last_tick.is_some_and(|t| header.tick <= t) {
+                continue; // a frame already answered (history after a reconnect)
+            }
+            let got = sample.payload();
+            if got.len() != controllers.len() {
+                return Err(AgentError::BadFrame {
+                    got: got.len(),
+                    expected: controllers.len(),
+                });
+            }
+            let mut out = commands
+                .loan_slice_uninit(got.len())
+                .map_err(|e| IpcError::new("cannot loan on", &run.agent_command(k), e))?;
+            *out.user_header_mut() = CommandHeader {
+                tick: header.tick,
+                agent: k,
+                flags: 0,
+            };
+            for ((slot, frame), ctl) in out.payload_mut().iter_mut().zip(got).zip(&mut controllers)
+            {
+                let cmd = slot.write(RobotCommand::default());
+                ctl.decide_into(frame, cmd);
+            }
+            // SAFETY: every element was written in the loop above.
+            unsafe { out.assume_init() }
+                .send()
+                .map_err(|e| IpcError::new("cannot send on", &run.agent_command(k), e))?;
+            let _ = world_wake.notify();
+            last_tick = Some(header.tick);
+        }
+        if last_frame.elapsed() >= opts.world_timeout {
+            if !ipc::publisher_alive(&node, &info_service) {
+                return Err(AgentError::WorldGone {
+                    run: run.to_string(),
+                    last_tick,
+                });
+            }
+            last_frame = Instant::now();
+        }
+    }
+}

@@ -1,0 +1,8 @@
+//! The `swarm` subcommands, one file per verb.
+
+pub mod run;
+
+/// Exit code for bad input (flags, scenario file).
+pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code after an interrupt (Ctrl-C, SIGTERM).
+pub const EXIT_INTERRUPTED: u8 = 130;

@@ -1,0 +1,189 @@
+//! The launcher: starts a run's world-server and robot-agent processes (binaries found next
+//! to this executable), watches them, and on drop stops and reaps every one still running,
+//! so no run leaks a process.
+
+use anyhow::{bail, Context};
+use services::names::RunPrefix;
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+/// Finds a sibling binary: next to the current executable, or one level up (when the
+/// current executable is a test harness in `target/<profile>/deps`).
+pub fn find_binary(name: &str) -> anyhow::Result<PathBuf> {
+    let exe = std::env::current_exe().context("locating the current executable")?;
+    let dir = exe
+        .parent()
+        .context("the current executable has no folder")?;
+    for candidate in [dir.join(name), dir.join("..").join(name)] {
+        if candidate.is_file() {
+            return Ok(candidate);
+        }
+    }
+    bail!(
+        "cannot find the {name} binary next to {}; build the workspace first (cargo build --release)",
+        exe.display()
+    )
+}
+
+/// One started process, with a role for messages.
+pub struct Proc {
+    /// `world-server` or `robot-agent k`.
+    pub role: String,
+    /// The child.
+    pub child: Child,
+    /// Its exit status, once reaped.
+    pub status: Option<ExitStatus>,
+}
+
+impl Proc {
+    /// Reaps the process if it has exited; returns its status.
+    pub fn poll(&mut self) -> Option<ExitStatus> {
+        if self.status.is_none() {
+            if let Ok(Some(s)) = self.child.try_wait() {
+                self.status = Some(s);
+            }
+        }
+        self.status
+    }
+
+    /// Sends a signal if still running.
+    pub fn signal(&mut self, sig: i32) {
+        if self.poll().is_none() {
+            // SAFETY: kill(2) on our own child's pid.
+            unsafe {
+                libc::kill(self.child.id() as i32, sig);
+            }
+        }
+    }
+}
+
+/// The processes of one run.
+pub struct Launch {
+    /// The run prefix they share.
+    pub run: RunPrefix,
+    /// The world-server.
+    pub world: Proc,
+    /// The agents, by block.
+    pub agents: Vec<Proc>,
+    scratch: PathBuf,
+}
+
+/// Starts a child that dies with its parent (PR_SET_PDEATHSIG), so a killed launcher never
+/// leaves orphans behind.
+fn spawn(role: String, program: &Path, args: &[String]) -> anyhow::Result<Proc> {
+    let mut cmd = Command::new(program);
+    cmd.args(args).stdin(Stdio::null());
+    // SAFETY: prctl is async-signal-safe and touches only the child.
+    unsafe {
+        cmd.pre_exec(|| {
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            Ok(())
+        });
+    }
+    let child = cmd
+        .spawn()
+        .with_context(|| format!("starting {role} ({})", program.display()))?;
+    Ok(Proc {
+        role,
+        child,
+        status: None,
+    })
+}
+
+impl Launch {
+    /// Starts the world-server with `config` and `agents` robot-agent processes.
+    pub fn start(run: RunPrefix, config: &services::Config) -> anyhow::Result<Launch> {
+        let world_bin = find_binary("world-server")?;
+        let agent_bin = find_binary("robot-agent")?;
+        let scratch = std::env::temp_dir().join(format!("swarmlab-{run}"));
+        std::fs::create_dir_all(&scratch)
+            .with_context(|| format!("creating {}", scratch.display()))?;
+        let config_path = scratch.join("scenario.toml");
+        std::fs::write(&config_path, config.to_toml())
+            .with_context(|| format!("writing {}", config_path.display()))?;
+        let world = spawn(
+            "world-server".into(),
+            &world_bin,
+            &[
+                "--run".into(),
+                run.to_string(),
+                "--config".into(),
+                config_path.display().to_string(),
+                "--summary-out".into(),
+                scratch.join("summary.json").display().to_string(),
+            ],
+        )?;
+        let mut launch = Launch {
+            run,
+            world,
+            agents: Vec::new(),
+            scratch,
+        };
+        for k in 0..config.agents {
+            let agent = spawn(
+                format!("robot-agent {k}"),
+                &agent_bin,
+                &[
+                    "--run".into(),
+                    launch.run.to_string(),
+                    "--agent".into(),
+                    k.to_string(),
+                ],
+            )?;
+            launch.agents.push(agent);
+        }
+        Ok(launch)
+    }
+
+    /// Where the world-server writes its summary.
+    pub fn summary_path(&self) -> PathBuf {
+        self.scratch.join("summary.json")
+    }
+
+    /// Signals every process still running, waits up to `grace`, then kills the rest.
+    pub fn stop_all(&mut self, sig: i32, grace: Duration) {
+        for p in std::iter::once(&mut self.world).chain(self.agents.iter_mut()) {
+            p.signal(sig);
+        }
+        let until = Instant::now() + grace;
+        while Instant::now() < until {
+            let running = std::iter::once(&mut self.world)
+                .chain(self.agents.iter_mut())
+                .filter_map(|p| if p.poll().is_none() { Some(()) } else { None })
+                .count();
+            if running == 0 {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        for p in std::iter::once(&mut self.world).chain(self.agents.iter_mut()) {
+            if p.poll().is_none() {
+                let _ = p.child.kill();
+                p.status = p.child.wait().ok();
+            }
+        }
+    }
+
+    /// Waits for every agent to exit on its own (after the world finished), up to `grace`.
+    pub fn wait_agents(&mut self, grace: Duration) -> bool {
+        let until = Instant::now() + grace;
+        loop {
+            if self.agents.iter_mut().all(|p| p.poll().is_some()) {
+                return true;
+            }
+            if Instant::now() >= until {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+impl Drop for Launch {
+    fn drop(&mut self) {
+        self.stop_all(libc::SIGTERM, Duration::from_secs(2));
+        let _ = std::fs::remove_dir_all(&self.scratch);
+    }
+}
