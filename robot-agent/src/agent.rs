@@ -62,13 +62,15 @@ pub enum AgentError {
     Ipc(#[from] IpcError),
     /// No world-server serves this run prefix.
     #[error(
-        "no world-server is serving run '{run}' (waited {waited:?}); start it first or check --run"
+        "no world-server is serving run '{run}' (waited {waited:?}; {last}); start it first or check --run"
     )]
     NoWorld {
         /// The run prefix.
         run: String,
         /// The wait.
         waited: Duration,
+        /// What the last attempt saw.
+        last: String,
     },
     /// The world speaks another protocol version.
     #[error("the world speaks protocol {world}, this agent {ours}: rebuild both from one tree")]
@@ -143,10 +145,11 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
                 }
                 std::thread::sleep(JOIN_POLL)
             }
-            Err(_) => {
+            Err(e) => {
                 return Err(AgentError::NoWorld {
                     run: run.to_string(),
                     waited: opts.connect_timeout,
+                    last: e.to_string(),
                 })
             }
         }
@@ -164,6 +167,7 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
             return Err(AgentError::NoWorld {
                 run: run.to_string(),
                 waited: opts.connect_timeout,
+                last: "the world published no run information".into(),
             });
         }
         if opts.stop.load(Ordering::Relaxed) {

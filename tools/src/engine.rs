@@ -80,7 +80,7 @@ impl Engine {
                 break;
             }
             self.tick(events);
-            if self.world.tick() % 64 == 0 {
+            if self.world.tick().is_multiple_of(64) {
                 progress(&self.world);
             }
         }

@@ -41,6 +41,10 @@ fn main() -> ExitCode {
                     ExitCode::SUCCESS
                 }
             }
+            Ok(Outcome::Interrupted) => {
+                eprintln!("swarm run: stopped before the run started");
+                ExitCode::from(command::EXIT_INTERRUPTED)
+            }
             Ok(Outcome::BadInput(msg)) => {
                 eprintln!("swarm run: {msg}");
                 ExitCode::from(command::EXIT_BAD_INPUT)

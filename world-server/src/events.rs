@@ -105,15 +105,6 @@ pub enum WorldEvent {
         /// Why.
         reason: Rejection,
     },
-    /// A grasp named a puck another robot took earlier in the same step.
-    GraspLost {
-        /// Tick of the step.
-        tick: u64,
-        /// The robot.
-        robot: RobotId,
-        /// The puck it wanted.
-        puck: PuckId,
-    },
 }
 
 /// Receives the events of a step.

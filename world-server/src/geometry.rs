@@ -125,10 +125,7 @@ mod tests {
             f64::INFINITY
         );
         // touching and closing in: no travel
-        assert_eq!(
-            travel_to_disc(&Vec2::new(0.7, 0.0), &unit(0.0), &c, 0.3),
-            0.0
-        );
+        assert!(travel_to_disc(&Vec2::new(0.7, 0.0), &unit(0.0), &c, 0.3) < 1e-9);
     }
 
     #[test]

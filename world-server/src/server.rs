@@ -9,6 +9,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::service::port_factory::publish_subscribe;
 use services::command::COMMAND_HELLO;
 use services::frame::FRAME_FINAL;
@@ -159,7 +160,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     };
     publish_status(&world, RunState::Waiting, 0);
 
-    await_hellos(&mut ports, &listener, opts)?;
+    await_hellos(&mut ports, &listener, &info, opts)?;
 
     let mut commands = vec![RobotCommand::default(); cfg.robots as usize];
     let deadline = Duration::from_millis(cfg.deadline_ms as u64);
@@ -204,7 +205,8 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
             }
         }
         world.step(&commands, &mut NoEvents);
-        if world.tick() % STATUS_EVERY == 0 {
+        if world.tick().is_multiple_of(STATUS_EVERY) {
+            let _ = info.update_connections();
             let online = ports.iter().filter(|p| p.online).count() as u32;
             publish_status(&world, RunState::Running, online);
         }
@@ -232,10 +234,14 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
 fn await_hellos(
     ports: &mut [AgentPorts],
     listener: &Listener<Ipc>,
+    info: &Publisher<Ipc, RunInfo, ()>,
     opts: &ServerOptions,
 ) -> Result<(), ServerError> {
     let until = Instant::now() + opts.connect_timeout;
     loop {
+        // A subscriber that joined after the info was sent gets it from the history only
+        // once the publisher updates its connections.
+        let _ = info.update_connections();
         for p in ports.iter_mut().filter(|p| !p.connected) {
             while let Ok(Some(sample)) = p.commands.receive() {
                 if sample.user_header().flags & COMMAND_HELLO != 0 {
@@ -263,7 +269,7 @@ fn await_hellos(
                 run: opts.run.to_string(),
             });
         }
-        let _ = listener.timed_wait(|_| {}, (until - now).min(Duration::from_millis(100)));
+        let _ = listener.timed_wait(|_| {}, (until - now).min(WAIT_SLICE));
     }
 }
 

@@ -82,8 +82,6 @@ pub struct Stats {
     pub phase_ticks: Vec<u64>,
     /// Commands refused, per [`Rejection::ALL`] index.
     pub rejections: [u64; Rejection::ALL.len()],
-    /// Grasps that lost a race for a puck within one step.
-    pub grasps_lost: u64,
 }
 
 /// The world state.
@@ -96,7 +94,6 @@ pub struct World {
     rng: SimRng,
     stats: Stats,
     digest: blake3::Hasher,
-    taken_this_step: Vec<u32>,
 }
 
 /// Why a world could not be built.
@@ -151,7 +148,6 @@ impl World {
                 ..Stats::default()
             },
             digest: blake3::Hasher::new(),
-            taken_this_step: Vec::with_capacity(config.robots as usize),
         };
         for i in 0..config.pucks {
             let color = if i < red { Color::Red } else { Color::Green };
@@ -263,7 +259,6 @@ impl World {
             "one command per robot, in robot-id order"
         );
         let tick = self.tick;
-        self.taken_this_step.clear();
         for (i, cmd) in commands.iter().enumerate() {
             if !self.robots[i].online {
                 continue;
@@ -324,7 +319,7 @@ impl World {
             return Err(Rejection::TurnOutOfRange);
         }
         let color = Color::from_wire(cmd.color).ok_or(Rejection::UnknownColor)?;
-        if cmd.grasp != PuckId::NONE && !self.taken_this_step.contains(&cmd.grasp) {
+        if cmd.grasp != PuckId::NONE {
             let robot = &self.robots[id.index()];
             let puck = self
                 .pucks
@@ -368,18 +363,14 @@ impl World {
             });
         }
         if cmd.grasp != PuckId::NONE {
-            if self.taken_this_step.contains(&cmd.grasp) {
-                self.stats.grasps_lost += 1;
-                events.event(WorldEvent::GraspLost {
-                    tick,
-                    robot: id,
-                    puck: PuckId(cmd.grasp),
-                });
-            } else if let Some(slot) = self.pucks.iter().position(|p| p.id == cmd.grasp) {
+            // Validated above: the puck exists, is in reach and of the robot's colour. A puck
+            // taken earlier in this step has been replaced and its id is gone (two robots
+            // within reach of one puck are within IR range of each other, so this cannot
+            // happen to a valid command).
+            if let Some(slot) = self.pucks.iter().position(|p| p.id == cmd.grasp) {
                 let taken = self.pucks[slot];
                 let replacement = self.new_puck(taken.color);
                 self.pucks[slot] = replacement;
-                self.taken_this_step.push(taken.id);
                 self.robots[i].foraged[taken.color.index()] += 1;
                 events.event(WorldEvent::Grasp {
                     tick,

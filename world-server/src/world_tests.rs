@@ -238,38 +238,28 @@ fn grasps_that_break_the_rules_are_rejected() {
 }
 
 #[test]
-fn two_robots_racing_for_one_puck() {
+fn a_puck_taken_earlier_in_the_step_is_gone() {
     let cfg = config();
     let mut w = World::from_parts(
         &cfg,
         vec![
-            robot(-2.0, 0.0, 0.0, Color::Red),
-            robot(-2.0, 0.0 + 1e-9, PI, Color::Red),
-        ],
-        vec![],
-    );
-    // Not physical (they overlap), but only the race matters here: place them apart.
-    w = World::from_parts(
-        w.config(),
-        vec![
             robot(0.0, 0.0, 0.0, Color::Red),
             robot(0.0, 2.3, 0.0, Color::Red),
         ],
-        vec![puck(5, 0.0, 0.45 * 0.0 + 0.4, Color::Red)],
+        vec![puck(5, 0.0, 0.4, Color::Red)],
     );
     let mut c = grasp(&w, 0, 5);
     c[1].grasp = 5;
-    let ev = step(&mut w, &c);
+    assert_eq!(rejection_of(&mut w, &c), Some(Rejection::NoSuchPuck));
     assert_eq!(w.robots()[0].foraged, [1, 0]);
     assert_eq!(w.robots()[1].foraged, [0, 0]);
-    assert!(ev.iter().any(|e| matches!(e, WorldEvent::GraspLost { .. })));
-    assert_eq!(w.robots()[1].rejected, 0, "losing a race is not bad input");
 }
 
 #[test]
 fn malformed_commands_are_rejected_and_the_robot_stays() {
     let cfg = config();
-    let cases: [(fn(&mut RobotCommand), Rejection); 6] = [
+    type Breaker = fn(&mut RobotCommand);
+    let cases: [(Breaker, Rejection); 6] = [
         (|c| c.turn = f32::NAN, Rejection::NotFinite),
         (|c| c.speed = f32::INFINITY, Rejection::NotFinite),
         (|c| c.speed = 0.3, Rejection::SpeedOutOfRange),

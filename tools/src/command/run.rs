@@ -37,6 +37,8 @@ pub enum Outcome {
     Done(Box<RunSummary>),
     /// The flags or scenario were refused.
     BadInput(String),
+    /// Stopped by a signal before the world stepped a tick.
+    Interrupted,
 }
 
 /// Runs the experiment the flags describe. `stop` is set by a signal handler.
@@ -59,7 +61,10 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
             bar.set_position(w.tick())
         })
     } else {
-        run_processes(run, &config, &stop, &bar)?
+        match run_processes(run, &config, &stop, &bar)? {
+            Some(s) => s,
+            None => return Ok(Outcome::Interrupted),
+        }
     };
     bar.finish_and_clear();
     Ok(Outcome::Done(Box::new(summary)))
@@ -94,7 +99,7 @@ fn run_processes(
     config: &Config,
     stop: &AtomicBool,
     bar: &ProgressBar,
-) -> anyhow::Result<RunSummary> {
+) -> anyhow::Result<Option<RunSummary>> {
     let mut launch = Launch::start(run.clone(), config)?;
     let node = ipc::node(&run.node("swarm-run"))?;
     let mut status = None;
@@ -144,8 +149,11 @@ fn run_processes(
         launch.stop_all(libc::SIGTERM, Duration::from_secs(2));
     }
     let path = launch.summary_path();
+    if interrupted && !path.exists() {
+        return Ok(None);
+    }
     let text = std::fs::read_to_string(&path)
         .with_context(|| format!("reading the world's summary {}", path.display()))?;
     let summary: RunSummary = serde_json::from_str(&text).context("parsing the world's summary")?;
-    Ok(summary)
+    Ok(Some(summary))
 }
