@@ -60,7 +60,7 @@ fn main() -> ExitCode {
         run,
         select,
         connect_timeout: Duration::from_secs_f64(args.connect_timeout),
-        world_timeout: Duration::from_secs(1),
+        world_timeout: Duration::from_millis(500),
         stop,
     };
     match drive(&opts) {

@@ -8,6 +8,9 @@ use crate::command::{CommandHeader, RobotCommand};
 use crate::frame::{FrameHeader, RobotFrame};
 use crate::info::{RunInfo, WorldStatus};
 use crate::names::RunPrefix;
+use crate::trace::{
+    trace_buffer, PuckRecord, RecorderAck, RobotRecord, ScenarioText, TraceEvent, TraceHeader,
+};
 use iceoryx2::port::event_id::EventId;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
@@ -212,6 +215,91 @@ pub fn agent_wake_service(
         .notifier_dead_event(EVENT_NOTIFIER_DEAD)
         .disable_notifier_created_event()
         .disable_notifier_dropped_event();
+    finish!(b, side, name)
+}
+
+/// Subscribers a trace service admits: the recorder, and a resumed recorder beside a dying one.
+pub const TRACE_SUBSCRIBERS: usize = 2;
+
+macro_rules! trace_service {
+    ($(#[$doc:meta])* $fn:ident, $name:ident, $record:ty) => {
+        $(#[$doc])*
+        pub fn $fn(
+            node: &Node<Ipc>,
+            run: &RunPrefix,
+            robots: u32,
+            side: Side,
+        ) -> Result<publish_subscribe::PortFactory<Ipc, [$record], TraceHeader>, IpcError> {
+            let name = run.$name();
+            let b = node
+                .service_builder(&service_name(&name)?)
+                .publish_subscribe::<[$record]>()
+                .user_header::<TraceHeader>()
+                .max_publishers(1)
+                .max_subscribers(TRACE_SUBSCRIBERS)
+                .max_nodes(TRACE_SUBSCRIBERS + 2)
+                .subscriber_max_buffer_size(trace_buffer(robots))
+                .history_size(0)
+                .enable_safe_overflow(false);
+            finish!(b, side, name)
+        }
+    };
+}
+
+trace_service!(
+    /// Robot records after each step; lossless (no overflow), paced by the recorder's acks.
+    trace_robots_service,
+    trace_robots,
+    RobotRecord
+);
+trace_service!(
+    /// Puck records after each step.
+    trace_pucks_service,
+    trace_pucks,
+    PuckRecord
+);
+trace_service!(
+    /// The events of each step (a slice that may be empty).
+    trace_events_service,
+    trace_events,
+    TraceEvent
+);
+
+/// The recorder's acknowledgements: it publishes how far it has written, then notifies
+/// `world/wake`.
+pub fn recorder_ack_service(
+    node: &Node<Ipc>,
+    run: &RunPrefix,
+    side: Side,
+) -> Result<publish_subscribe::PortFactory<Ipc, RecorderAck, ()>, IpcError> {
+    let name = run.recorder_ack();
+    let b = node
+        .service_builder(&service_name(&name)?)
+        .publish_subscribe::<RecorderAck>()
+        .max_publishers(TRACE_SUBSCRIBERS)
+        .max_subscribers(1)
+        .max_nodes(TRACE_SUBSCRIBERS + 2)
+        .subscriber_max_buffer_size(16)
+        .history_size(0)
+        .enable_safe_overflow(true);
+    finish!(b, side, name)
+}
+
+/// The validated scenario as TOML, one publisher (the world), history of one.
+pub fn scenario_service(
+    node: &Node<Ipc>,
+    run: &RunPrefix,
+    side: Side,
+) -> Result<publish_subscribe::PortFactory<Ipc, ScenarioText, ()>, IpcError> {
+    let name = run.scenario();
+    let b = node
+        .service_builder(&service_name(&name)?)
+        .publish_subscribe::<ScenarioText>()
+        .max_publishers(1)
+        .max_subscribers(OBSERVERS)
+        .max_nodes(OBSERVERS + 1)
+        .history_size(1)
+        .subscriber_max_buffer_size(1);
     finish!(b, side, name)
 }
 

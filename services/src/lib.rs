@@ -5,7 +5,8 @@
 //! message types written in place into iceoryx2 samples ([`frame`], [`command`], [`info`]),
 //! the service names built from a run prefix ([`names`]), how robots are split over agent
 //! processes ([`layout`]), the scenario every process agrees on ([`scenario`]), the seeded
-//! random streams ([`seed`]) and the iceoryx2 set-up both sides share ([`ipc`]).
+//! random streams ([`seed`]), what the world publishes for the recorder ([`trace`]) and the
+//! iceoryx2 set-up both sides share ([`ipc`]).
 #![warn(missing_docs)]
 
 pub mod color;
@@ -18,6 +19,7 @@ pub mod layout;
 pub mod names;
 pub mod scenario;
 pub mod seed;
+pub mod trace;
 
 pub use color::Color;
 pub use command::{Behaviour, CommandHeader, ModelReport, RobotCommand};
@@ -25,6 +27,7 @@ pub use frame::{FrameHeader, PuckSighting, RobotFrame, RobotSighting};
 pub use ids::{PuckId, RobotId, Tick};
 pub use info::{RunInfo, RunState, WorldStatus};
 pub use scenario::{Config, Model, Scenario, ScenarioError, Schedule};
+pub use trace::{PuckRecord, RecorderAck, RobotRecord, TraceEvent, TraceEventKind, TraceHeader};
 
 /// Physical constants of the paper's robots and arena, shared by world and agents.
 pub mod consts {

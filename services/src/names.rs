@@ -78,6 +78,31 @@ impl RunPrefix {
         self.service(&format!("agent/{k}/wake"))
     }
 
+    /// Every robot's state after each step (for the recorder).
+    pub fn trace_robots(&self) -> String {
+        self.service("trace/robots")
+    }
+
+    /// Every puck after each step (for the recorder).
+    pub fn trace_pucks(&self) -> String {
+        self.service("trace/pucks")
+    }
+
+    /// The events of each step (for the recorder).
+    pub fn trace_events(&self) -> String {
+        self.service("trace/events")
+    }
+
+    /// The recorder's acknowledgements (backpressure for the world).
+    pub fn recorder_ack(&self) -> String {
+        self.service("trace/ack")
+    }
+
+    /// The validated scenario as TOML, published once with history.
+    pub fn scenario(&self) -> String {
+        self.service("scenario")
+    }
+
     /// Node name of a process of this run, e.g. `world` or `agent-3`.
     pub fn node(&self, role: &str) -> String {
         format!("swarmlab/{}/{role}", self.0)

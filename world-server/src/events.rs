@@ -1,6 +1,7 @@
 //! What happens in a step, reported through a sink: the world never decides where events
 //! go (a trace, a test's vector, nowhere).
 
+use crate::geometry::Vec2;
 use services::{Color, PuckId, RobotId};
 
 /// Why a command was refused. The robot then gets a null command for the tick.
@@ -75,6 +76,21 @@ pub enum WorldEvent {
         color: Color,
         /// The replacement puck.
         replacement: PuckId,
+        /// Where the replacement appeared.
+        replacement_pos: Vec2,
+    },
+    /// A puck changed colour at a schedule change, becoming a new puck in its place.
+    PuckRecolored {
+        /// First tick of the new phase.
+        tick: u64,
+        /// The puck's old id.
+        old: PuckId,
+        /// Its new id.
+        new: PuckId,
+        /// Its new colour.
+        color: Color,
+        /// Where it lies.
+        pos: Vec2,
     },
     /// A robot switched the colour it forages.
     ColorChange {

@@ -7,6 +7,7 @@ pub mod geometry;
 pub mod sensors;
 pub mod server;
 pub mod summary;
+pub mod trace;
 pub mod world;
 
 #[cfg(test)]

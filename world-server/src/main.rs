@@ -30,6 +30,9 @@ struct Args {
     /// Print the run summary as JSON on standard output.
     #[arg(long)]
     json: bool,
+    /// Wait for a recorder (`swarm record`) to attach before tick 0.
+    #[arg(long)]
+    expect_recorder: bool,
 }
 
 fn main() -> ExitCode {
@@ -62,6 +65,7 @@ fn main() -> ExitCode {
         config,
         connect_timeout: Duration::from_secs_f64(args.connect_timeout),
         stop: stop.clone(),
+        expect_recorder: args.expect_recorder,
     };
     match run_server(&opts, &args) {
         Ok(aborted) if aborted || stop.load(Ordering::Relaxed) => ExitCode::from(130),

@@ -2,23 +2,26 @@
 //! waits (event-driven, with a deadline) for their commands, steps the [`World`]. It only
 //! moves data in and out; all simulation is in `World::step` and `World::sense`.
 
-use crate::events::NoEvents;
+use crate::events::WorldEvent;
 use crate::summary::RunSummary;
+use crate::trace;
 use crate::world::{World, WorldError};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::{AllocationStrategy, Node};
 use iceoryx2::service::port_factory::publish_subscribe;
 use services::command::COMMAND_HELLO;
 use services::frame::FRAME_FINAL;
 use services::info::PROTOCOL_VERSION;
 use services::ipc::{self, Ipc, IpcError, Side};
 use services::names::RunPrefix;
+use services::trace::{ScenarioText, ACK_HELLO, TRACE_FINAL};
 use services::{
-    CommandHeader, Config, FrameHeader, RobotCommand, RobotFrame, RobotId, RunInfo, RunState,
-    WorldStatus,
+    CommandHeader, Config, FrameHeader, PuckRecord, RecorderAck, RobotCommand, RobotFrame, RobotId,
+    RobotRecord, RunInfo, RunState, TraceEvent, TraceEventKind, TraceHeader, WorldStatus,
 };
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -29,6 +32,8 @@ use std::time::{Duration, Instant};
 const WAIT_SLICE: Duration = Duration::from_millis(20);
 /// Status (progress) is published every this many ticks.
 const STATUS_EVERY: u64 = 16;
+/// How long the world waits at the end for the recorder to finish its file.
+const RECORDER_FINISH_TIMEOUT: Duration = Duration::from_secs(30);
 
 /// How to serve a run.
 #[derive(Debug, Clone)]
@@ -41,6 +46,8 @@ pub struct ServerOptions {
     pub connect_timeout: Duration,
     /// Set from outside (a signal handler) to stop after the current tick.
     pub stop: Arc<AtomicBool>,
+    /// Wait for a recorder to attach before tick 0 (as `swarm run` does when recording).
+    pub expect_recorder: bool,
 }
 
 /// Why serving a run failed.
@@ -62,9 +69,18 @@ pub enum ServerError {
         /// The run prefix.
         run: String,
     },
+    /// The recorder it was told to expect never attached.
+    #[error("no recorder attached within {timeout:?}")]
+    RecorderMissing {
+        /// The wait.
+        timeout: Duration,
+    },
     /// Stopped by a signal before every agent connected.
     #[error("stopped before the run started")]
     StoppedBeforeStart,
+    /// The scenario does not fit the scenario service.
+    #[error("the scenario's TOML form is longer than 4096 bytes")]
+    ScenarioTooLong,
 }
 
 struct AgentPorts {
@@ -76,6 +92,185 @@ struct AgentPorts {
     connected: bool,
     online: bool,
     answered: bool,
+}
+
+/// The trace publishers and the recorder's acknowledgements.
+struct TracePorts {
+    robots: Publisher<Ipc, [RobotRecord], TraceHeader>,
+    pucks: Publisher<Ipc, [PuckRecord], TraceHeader>,
+    events: Publisher<Ipc, [TraceEvent], TraceHeader>,
+    acks: Subscriber<Ipc, RecorderAck, ()>,
+    ack_service: publish_subscribe::PortFactory<Ipc, RecorderAck, ()>,
+    seq: u64,
+    /// The next trace tick the recorder waits for; `None` while no recorder is attached.
+    recorder_next: Option<u64>,
+    window: u64,
+    /// Events the server adds to the next sample (agents joining, leaving, missing).
+    pending: Vec<TraceEvent>,
+}
+
+impl TracePorts {
+    fn open(node: &Node<Ipc>, run: &RunPrefix, cfg: &Config) -> Result<TracePorts, IpcError> {
+        let robots = ipc::trace_robots_service(node, run, cfg.robots, Side::Create)?
+            .publisher_builder()
+            .initial_max_slice_len(cfg.robots as usize)
+            .create()
+            .map_err(|e| IpcError::new("cannot create publisher on", &run.trace_robots(), e))?;
+        let pucks = ipc::trace_pucks_service(node, run, cfg.robots, Side::Create)?
+            .publisher_builder()
+            .initial_max_slice_len(cfg.pucks.max(1) as usize)
+            .create()
+            .map_err(|e| IpcError::new("cannot create publisher on", &run.trace_pucks(), e))?;
+        let events = ipc::trace_events_service(node, run, cfg.robots, Side::Create)?
+            .publisher_builder()
+            .initial_max_slice_len(64)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| IpcError::new("cannot create publisher on", &run.trace_events(), e))?;
+        let ack_service = ipc::recorder_ack_service(node, run, Side::Create)?;
+        let acks = ack_service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| IpcError::new("cannot subscribe to", &run.recorder_ack(), e))?;
+        Ok(TracePorts {
+            robots,
+            pucks,
+            events,
+            acks,
+            ack_service,
+            seq: 0,
+            recorder_next: None,
+            window: services::trace::trace_buffer(cfg.robots) as u64 / 2,
+            pending: Vec::with_capacity(cfg.agents as usize * 2),
+        })
+    }
+
+    /// Reads the recorder's acknowledgements; a hello attaches it.
+    fn drain_acks(&mut self) {
+        while let Ok(Some(ack)) = self.acks.receive() {
+            let ack = *ack.payload();
+            if ack.flags & ACK_HELLO != 0 {
+                if self.recorder_next.is_none() {
+                    eprintln!("world-server: recorder attached at tick {}", ack.next_tick);
+                }
+                self.recorder_next = Some(ack.next_tick);
+            } else if let Some(next) = self.recorder_next.as_mut() {
+                *next = (*next).max(ack.next_tick);
+            }
+        }
+    }
+
+    /// Waits while the recorder is more than a window behind `tick`; detaches a recorder
+    /// whose process is gone.
+    fn pace(&mut self, node: &Node<Ipc>, listener: &Listener<Ipc>, tick: u64) {
+        self.drain_acks();
+        while let Some(next) = self.recorder_next {
+            if tick < next.saturating_add(self.window) {
+                return;
+            }
+            if !ipc::publisher_alive(node, &self.ack_service) {
+                eprintln!("world-server: the recorder is gone at tick {tick}; going on without it");
+                self.recorder_next = None;
+                let _ = node.try_cleanup_dead_nodes();
+                return;
+            }
+            let _ = listener.timed_wait(|_| {}, WAIT_SLICE);
+            self.drain_acks();
+        }
+    }
+
+    /// Publishes trace sample `tick`: every robot, every puck, the step's events.
+    fn publish(
+        &mut self,
+        node: &Node<Ipc>,
+        listener: &Listener<Ipc>,
+        world: &World,
+        events: &[WorldEvent],
+    ) -> Result<(), IpcError> {
+        let tick = world.tick();
+        self.pace(node, listener, tick);
+        if self.recorder_next.is_none() {
+            self.pending.clear();
+            return Ok(());
+        }
+        let header = |count: usize, seq: u64| TraceHeader {
+            seq,
+            tick,
+            flags: 0,
+            count: count as u32,
+        };
+        let robots = world.robots();
+        let mut sample = self
+            .robots
+            .loan_slice_uninit(robots.len())
+            .map_err(|e| IpcError::new("cannot loan on", "trace/robots", e))?;
+        *sample.user_header_mut() = header(robots.len(), self.seq);
+        for (i, (slot, r)) in sample.payload_mut().iter_mut().zip(robots).enumerate() {
+            trace::write_robot(i as u32, r, slot.write(RobotRecord::default()));
+        }
+        // SAFETY: every element was written above.
+        let _ = unsafe { sample.assume_init() }.send();
+
+        let pucks = world.pucks();
+        let mut sample = self
+            .pucks
+            .loan_slice_uninit(pucks.len())
+            .map_err(|e| IpcError::new("cannot loan on", "trace/pucks", e))?;
+        *sample.user_header_mut() = header(pucks.len(), self.seq);
+        for (slot, p) in sample.payload_mut().iter_mut().zip(pucks) {
+            trace::write_puck(p, slot.write(PuckRecord::default()));
+        }
+        // SAFETY: every element was written above.
+        let _ = unsafe { sample.assume_init() }.send();
+
+        let n = events.len() + self.pending.len();
+        let mut sample = self
+            .events
+            .loan_slice_uninit(n)
+            .map_err(|e| IpcError::new("cannot loan on", "trace/events", e))?;
+        *sample.user_header_mut() = header(n, self.seq);
+        let records = events
+            .iter()
+            .map(trace::event_record)
+            .chain(self.pending.drain(..));
+        for (slot, e) in sample.payload_mut().iter_mut().zip(records) {
+            slot.write(e);
+        }
+        // SAFETY: `n` records for `n` slots, all written above.
+        let _ = unsafe { sample.assume_init() }.send();
+        self.seq += 1;
+        Ok(())
+    }
+
+    /// Tells the recorder the run is over and waits (bounded) until it has finished its file.
+    fn finish(&mut self, node: &Node<Ipc>, listener: &Listener<Ipc>, tick: u64) {
+        if self.recorder_next.is_none() {
+            return;
+        }
+        if let Ok(sample) = self.robots.loan_slice_uninit(0) {
+            let mut sample = sample;
+            *sample.user_header_mut() = TraceHeader {
+                seq: self.seq,
+                tick,
+                flags: TRACE_FINAL,
+                count: 0,
+            };
+            // SAFETY: an empty slice.
+            let _ = unsafe { sample.assume_init() }.send();
+        }
+        let until = Instant::now() + RECORDER_FINISH_TIMEOUT;
+        while Instant::now() < until {
+            self.drain_acks();
+            match self.recorder_next {
+                Some(u64::MAX) | None => return,
+                Some(_) if !ipc::publisher_alive(node, &self.ack_service) => return,
+                Some(_) => {
+                    let _ = listener.timed_wait(|_| {}, WAIT_SLICE);
+                }
+            }
+        }
+        eprintln!("world-server: the recorder did not finish its file in time");
+    }
 }
 
 /// Serves one run to completion (or until `stop`), returning its summary.
@@ -101,6 +296,16 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
         .listener_builder()
         .create()
         .map_err(|e| IpcError::new("cannot create listener on", &run.world_wake(), e))?;
+
+    let scenario_service = ipc::scenario_service(&node, run, Side::Create)?;
+    let scenario = scenario_service
+        .publisher_builder()
+        .create()
+        .map_err(|e| IpcError::new("cannot create publisher on", &run.scenario(), e))?;
+    scenario
+        .send_copy(ScenarioText::new(&cfg.to_toml()).ok_or(ServerError::ScenarioTooLong)?)
+        .map_err(|e| IpcError::new("cannot publish on", &run.scenario(), e))?;
+    let mut tracer = TracePorts::open(&node, run, cfg)?;
 
     let mut ports = Vec::with_capacity(agents);
     for k in 0..cfg.agents {
@@ -160,7 +365,17 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     };
     publish_status(&world, RunState::Waiting, 0);
 
-    await_hellos(&mut ports, &listener, &info, opts)?;
+    await_hellos(&mut ports, &listener, &info, &mut tracer, opts)?;
+    for (k, p) in ports.iter().enumerate() {
+        tracer.pending.push(trace::agent_event(
+            TraceEventKind::AgentJoined,
+            k as u32,
+            p.block.start,
+            p.block.end - 1,
+        ));
+    }
+    let mut events: Vec<WorldEvent> = Vec::with_capacity(64);
+    tracer.publish(&node, &listener, &world, &events)?;
 
     let mut commands = vec![RobotCommand::default(); cfg.robots as usize];
     let deadline = Duration::from_millis(cfg.deadline_ms as u64);
@@ -186,6 +401,12 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
                 for id in p.block.clone() {
                     world.count_missed(RobotId(id));
                 }
+                tracer.pending.push(trace::agent_event(
+                    TraceEventKind::DeadlineMissed,
+                    k as u32,
+                    p.block.start,
+                    p.block.end - 1,
+                ));
                 eprintln!(
                     "world-server: tick {tick}: agent {k} (robots {}-{}) missed its deadline",
                     p.block.start,
@@ -196,6 +417,12 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
                 for id in p.block.clone() {
                     world.set_online(RobotId(id), false);
                 }
+                tracer.pending.push(trace::agent_event(
+                    TraceEventKind::AgentLeft,
+                    k as u32,
+                    p.block.start,
+                    p.block.end - 1,
+                ));
                 let _ = node.try_cleanup_dead_nodes();
                 eprintln!(
                     "world-server: tick {tick}: agent {k} (robots {}-{}) is gone; its robots are offline",
@@ -204,7 +431,9 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
                 );
             }
         }
-        world.step(&commands, &mut NoEvents);
+        events.clear();
+        world.step(&commands, &mut events);
+        tracer.publish(&node, &listener, &world, &events)?;
         if world.tick().is_multiple_of(STATUS_EVERY) {
             let _ = info.update_connections();
             let online = ports.iter().filter(|p| p.online).count() as u32;
@@ -220,6 +449,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     for p in ports.iter_mut().filter(|p| p.online) {
         let _ = publish_frames(&mut world, p, u64::MAX, FRAME_FINAL, run);
     }
+    tracer.finish(&node, &listener, world.tick());
     let online = ports.iter().filter(|p| p.online).count() as u32;
     let state = if world.finished() {
         RunState::Finished
@@ -235,6 +465,7 @@ fn await_hellos(
     ports: &mut [AgentPorts],
     listener: &Listener<Ipc>,
     info: &Publisher<Ipc, RunInfo, ()>,
+    tracer: &mut TracePorts,
     opts: &ServerOptions,
 ) -> Result<(), ServerError> {
     let until = Instant::now() + opts.connect_timeout;
@@ -249,7 +480,9 @@ fn await_hellos(
                 }
             }
         }
-        if ports.iter().all(|p| p.connected) {
+        tracer.drain_acks();
+        let recorder_ready = !opts.expect_recorder || tracer.recorder_next.is_some();
+        if ports.iter().all(|p| p.connected) && recorder_ready {
             return Ok(());
         }
         if opts.stop.load(Ordering::Relaxed) {
@@ -257,6 +490,11 @@ fn await_hellos(
         }
         let now = Instant::now();
         if now >= until {
+            if ports.iter().all(|p| p.connected) {
+                return Err(ServerError::RecorderMissing {
+                    timeout: opts.connect_timeout,
+                });
+            }
             let missing = ports
                 .iter()
                 .filter(|p| !p.connected)

@@ -8,7 +8,7 @@ use rand::Rng;
 use services::color::initial_color;
 use services::consts::{GRASP_DISTANCE, MAX_SPEED, PUCK_WALL_MARGIN, ROBOT_RADIUS};
 use services::seed::{world_stream, SimRng};
-use services::{Color, Config, ModelReport, PuckId, RobotCommand, RobotId, Schedule};
+use services::{Behaviour, Color, Config, ModelReport, PuckId, RobotCommand, RobotId, Schedule};
 use std::f64::consts::PI;
 
 /// Gap kept between robots when they are placed at the start, metres.
@@ -41,6 +41,8 @@ pub struct Robot {
     pub missed: u32,
     /// The model internals of its latest accepted command.
     pub report: ModelReport,
+    /// The behaviour of the command applied in the latest step (`Idle` for none).
+    pub behaviour: Behaviour,
 }
 
 impl Robot {
@@ -58,6 +60,7 @@ impl Robot {
             rejected: 0,
             missed: 0,
             report: ModelReport::default(),
+            behaviour: Behaviour::Idle,
         }
     }
 }
@@ -260,6 +263,7 @@ impl World {
         );
         let tick = self.tick;
         for (i, cmd) in commands.iter().enumerate() {
+            self.robots[i].behaviour = Behaviour::Idle;
             if !self.robots[i].online {
                 continue;
             }
@@ -291,7 +295,7 @@ impl World {
             .find(|p| p.start == self.tick && self.tick < self.config.steps)
             .copied()
         {
-            let recolored = self.rebalance(phase.red_share);
+            let recolored = self.rebalance(phase.red_share, events);
             events.event(WorldEvent::ScheduleChange {
                 tick: self.tick,
                 red_share: phase.red_share,
@@ -348,7 +352,8 @@ impl World {
     ) {
         let tick = self.tick;
         let i = id.index();
-        if cmd.behaviour != services::Behaviour::Idle as u8 {
+        self.robots[i].behaviour = Behaviour::from_wire(cmd.behaviour);
+        if self.robots[i].behaviour != Behaviour::Idle {
             self.robots[i].report = cmd.report;
         }
         let from = self.robots[i].color;
@@ -378,6 +383,7 @@ impl World {
                     puck: PuckId(taken.id),
                     color: taken.color,
                     replacement: PuckId(replacement.id),
+                    replacement_pos: replacement.pos,
                 });
             }
         }
@@ -418,7 +424,7 @@ impl World {
     /// Brings the puck population to the red share of a new phase at once: the fewest pucks
     /// change colour, chosen at random; each recoloured puck keeps its place and gets a new
     /// id (it is a new puck).
-    fn rebalance(&mut self, red_share: f64) -> u32 {
+    fn rebalance(&mut self, red_share: f64, events: &mut impl EventSink) -> u32 {
         let target = red_count(self.config.pucks, red_share);
         let red = self.pucks.iter().filter(|p| p.color == Color::Red).count() as u32;
         let (from, to, n) = if red > target {
@@ -433,9 +439,17 @@ impl World {
             let pick = self.rng.random_range(chosen..candidates.len());
             candidates.swap(chosen, pick);
             let puck = &mut self.pucks[candidates[chosen]];
+            let old = puck.id;
             puck.color = to;
             puck.id = self.next_puck_id;
             self.next_puck_id = self.next_puck_id.wrapping_add(1);
+            events.event(WorldEvent::PuckRecolored {
+                tick: self.tick,
+                old: PuckId(old),
+                new: PuckId(puck.id),
+                color: to,
+                pos: puck.pos,
+            });
         }
         n
     }

@@ -1,0 +1,118 @@
+//! The world's side of the trace: the fixed-size records the recorder receives, written
+//! from the world's state and events. Used by the server (into loaned samples) and by the
+//! in-process engine (into its own buffers), so both record the same thing.
+
+use crate::events::{Rejection, WorldEvent};
+use crate::world::{Puck, Robot};
+use services::{PuckRecord, RobotRecord, TraceEvent, TraceEventKind};
+
+/// Writes robot `id`'s record.
+pub fn write_robot(id: u32, r: &Robot, out: &mut RobotRecord) {
+    *out = RobotRecord {
+        x: r.pos.x,
+        y: r.pos.y,
+        heading: r.heading,
+        odometry: r.odometry,
+        robot: id,
+        color: r.color.to_wire(),
+        behaviour: r.behaviour as u8,
+        online: r.online as u8,
+        blocked: r.blocked as u8,
+        foraged: r.foraged,
+        changes_to: r.changes_to,
+        rejected: r.rejected,
+        missed: r.missed,
+        report: r.report,
+    };
+}
+
+/// Writes a puck's record.
+pub fn write_puck(p: &Puck, out: &mut PuckRecord) {
+    *out = PuckRecord {
+        id: p.id,
+        color: p.color.to_wire(),
+        pad: [0; 3],
+        x: p.pos.x as f32,
+        y: p.pos.y as f32,
+    };
+}
+
+/// Code of a rejection reason in trace events: its index in [`Rejection::ALL`].
+pub fn rejection_code(r: Rejection) -> u32 {
+    Rejection::ALL.iter().position(|x| *x == r).unwrap_or(0) as u32
+}
+
+/// The fixed-size form of a world event.
+pub fn event_record(e: &WorldEvent) -> TraceEvent {
+    let blank = TraceEvent::default();
+    match *e {
+        WorldEvent::Grasp {
+            robot,
+            puck,
+            color,
+            replacement,
+            replacement_pos,
+            ..
+        } => TraceEvent {
+            kind: TraceEventKind::Grasp as u8,
+            color: color.to_wire(),
+            robot: robot.0,
+            a: puck.0,
+            b: replacement.0,
+            x: replacement_pos.x as f32,
+            y: replacement_pos.y as f32,
+            ..blank
+        },
+        WorldEvent::ColorChange {
+            robot, from, to, ..
+        } => TraceEvent {
+            kind: TraceEventKind::ColorChange as u8,
+            color: to.to_wire(),
+            robot: robot.0,
+            a: from.to_wire() as u32,
+            ..blank
+        },
+        WorldEvent::ScheduleChange {
+            red_share,
+            recolored,
+            ..
+        } => TraceEvent {
+            kind: TraceEventKind::ScheduleChange as u8,
+            a: recolored,
+            value: red_share as f32,
+            ..blank
+        },
+        WorldEvent::PuckRecolored {
+            old,
+            new,
+            color,
+            pos,
+            ..
+        } => TraceEvent {
+            kind: TraceEventKind::PuckRecolored as u8,
+            color: color.to_wire(),
+            a: old.0,
+            b: new.0,
+            x: pos.x as f32,
+            y: pos.y as f32,
+            ..blank
+        },
+        WorldEvent::Rejected { robot, reason, .. } => TraceEvent {
+            kind: TraceEventKind::Rejected as u8,
+            robot: robot.0,
+            a: rejection_code(reason),
+            ..blank
+        },
+    }
+}
+
+/// An event about an agent block (joined, left, missed a deadline).
+pub fn agent_event(kind: TraceEventKind, block: u32, first: u32, last: u32) -> TraceEvent {
+    TraceEvent {
+        kind: kind as u8,
+        robot: first,
+        a: block,
+        b: last,
+        ..TraceEvent::default()
+    }
+}
