@@ -11,6 +11,7 @@ use services::info::PROTOCOL_VERSION;
 use services::ipc::{self, IpcError, Side};
 use services::layout;
 use services::names::RunPrefix;
+use services::state::RESUME_VALID;
 use services::{CommandHeader, Model, RobotCommand, RunInfo};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -224,24 +225,15 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
         .listener_builder()
         .create()
         .map_err(|e| IpcError::new("cannot listen on", &run.agent_wake(k), e))?;
+    let resume = ipc::resume_service(&node, run, k, Side::Open)?
+        .subscriber_builder()
+        .create()
+        .map_err(|e| IpcError::new("cannot subscribe to", &run.agent_resume(k), e))?;
     let world_wake = ipc::world_wake_service(&node, run, info.agents as usize, Side::Open)?
         .notifier_builder()
         .default_event_id(ipc::EVENT_COMMANDS)
         .create()
         .map_err(|e| IpcError::new("cannot notify on", &run.world_wake(), e))?;
-
-    let mut controllers: Vec<Controller> = block
-        .clone()
-        .map(|id| {
-            Controller::new(
-                id,
-                info.seed,
-                model,
-                info.queue_len,
-                initial_color(id, info.robots),
-            )
-        })
-        .collect();
 
     // Hello: the world starts ticking once every block has said it.
     let mut hello = commands
@@ -257,6 +249,62 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
         .send()
         .map_err(|e| IpcError::new("cannot send on", &run.agent_command(k), e))?;
     let _ = world_wake.notify();
+
+    // The world answers with the block's controller states: its copies of the last states
+    // a previous agent sent (a restart), or nothing valid (a fresh start).
+    let until = Instant::now() + opts.connect_timeout;
+    let controllers: Vec<Controller> = loop {
+        if let Ok(Some(sample)) = resume.receive() {
+            let valid = sample.user_header().flags & RESUME_VALID != 0;
+            let states = sample.payload();
+            if states.len() != block.len() {
+                return Err(AgentError::BadFrame {
+                    got: states.len(),
+                    expected: block.len(),
+                });
+            }
+            let mut resumed = 0;
+            let ctls: Vec<Controller> = block
+                .clone()
+                .zip(states)
+                .map(|(id, state)| {
+                    let again = valid
+                        .then(|| Controller::resume(id, info.seed, model, info.queue_len, state))
+                        .flatten();
+                    resumed += again.is_some() as u32;
+                    again.unwrap_or_else(|| {
+                        Controller::new(
+                            id,
+                            info.seed,
+                            model,
+                            info.queue_len,
+                            initial_color(id, info.robots),
+                        )
+                    })
+                })
+                .collect();
+            if valid {
+                eprintln!(
+                    "robot-agent: robots {}-{}: resumed {resumed} controllers at tick {}",
+                    block.start,
+                    block.end - 1,
+                    sample.user_header().tick
+                );
+            }
+            break ctls;
+        }
+        if opts.stop.load(Ordering::Relaxed) {
+            return Ok(AgentExit::Stopped);
+        }
+        if Instant::now() >= until {
+            return Err(AgentError::WorldGone {
+                run: run.to_string(),
+                last_tick: None,
+            });
+        }
+        let _ = wake.timed_wait(|_| {}, JOIN_POLL);
+    };
+    let mut controllers = controllers;
 
     let mut last_tick: Option<u64> = None;
     let mut last_frame = Instant::now();

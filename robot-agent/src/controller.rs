@@ -8,7 +8,9 @@ use crate::{avoidance, grasp, wander};
 use rand::Rng;
 use services::consts::SHOT_DISTANCE;
 use services::seed::{robot_stream, SimRng};
-use services::{Behaviour, Color, Model, ModelReport, PuckId, RobotCommand, RobotFrame};
+use services::{
+    Behaviour, Color, ControllerState, Model, ModelReport, PuckId, RobotCommand, RobotFrame,
+};
 use std::f64::consts::{PI, TAU};
 
 /// Longest task queue a controller allocates; a longer `queue_len` is cut to this (the
@@ -107,7 +109,44 @@ impl Controller {
             shot: shot as u8,
             pad: 0,
             report: self.report(),
+            state: ControllerState::default(),
         };
+        self.export_into(&mut out.state);
+    }
+
+    /// Writes the whole controller state into `out` (`valid = 0` when the queues are too long
+    /// to fit; such a controller restarts fresh).
+    pub fn export_into(&self, out: &mut ControllerState) {
+        let pos = self.rng.get_word_pos();
+        out.rng_word_pos = [pos as u64, (pos >> 64) as u64];
+        out.thresholds = self.thresholds;
+        out.next_shot_at = self.next_shot_at;
+        out.shots = self.shots;
+        out.color = self.color.to_wire();
+        out.valid = self.model.export(out) as u8;
+    }
+
+    /// The controller of `robot` resumed from a state written by [`Controller::export_into`]
+    /// (by this or an earlier process); `None` when the state is not valid.
+    pub fn resume(
+        robot: u32,
+        seed: u64,
+        model: Model,
+        queue_len: u32,
+        state: &ControllerState,
+    ) -> Option<Controller> {
+        if state.valid != 1 {
+            return None;
+        }
+        let color = Color::from_wire(state.color)?;
+        let mut c = Controller::new(robot, seed, model, queue_len, color);
+        c.rng
+            .set_word_pos(state.rng_word_pos[0] as u128 | (state.rng_word_pos[1] as u128) << 64);
+        c.thresholds = state.thresholds;
+        c.next_shot_at = state.next_shot_at;
+        c.shots = state.shots;
+        c.model.import(state);
+        Some(c)
     }
 
     /// [`Controller::decide_into`] into a fresh command.
@@ -178,6 +217,71 @@ impl Controller {
             thresholds: self.thresholds.map(|x| x as f32),
             shots: self.shots,
         }
+    }
+}
+
+#[cfg(test)]
+mod resume_tests {
+    use super::*;
+    use services::PuckSighting;
+
+    /// A varied frame sequence: pucks of both colours at changing distances, obstacles now
+    /// and then, odometry growing so shots happen.
+    fn frames(n: u64) -> Vec<RobotFrame> {
+        (0..n)
+            .map(|t| {
+                let mut f = RobotFrame {
+                    tick: t,
+                    robot: 3,
+                    odometry: t as f64 * 0.3,
+                    ir: [f32::INFINITY; 8],
+                    color: 2, // not a colour: the controller keeps its own
+                    ..Default::default()
+                };
+                let k = (t * 7 % 5) as usize;
+                for i in 0..k {
+                    f.pucks[i] = PuckSighting {
+                        id: (t * 10 + i as u64) as u32,
+                        distance: 0.6 + i as f32 + (t % 3) as f32,
+                        bearing: 0.1 * i as f32 - 0.2,
+                        color: ((t + i as u64) % 3 == 0) as u8,
+                        pad: [0; 3],
+                    };
+                }
+                f.n_pucks = k as u8;
+                if t % 11 == 0 {
+                    f.ir[2] = 0.4;
+                }
+                f
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_resumed_controller_continues_exactly() {
+        for model in Model::ALL {
+            let fs = frames(300);
+            let mut whole = Controller::new(3, 42, model, 20, Color::Green);
+            let reference: Vec<RobotCommand> = fs.iter().map(|f| whole.decide(f)).collect();
+            let mut first = Controller::new(3, 42, model, 20, Color::Green);
+            let mut cmds: Vec<RobotCommand> = fs[..137].iter().map(|f| first.decide(f)).collect();
+            let state = cmds.last().unwrap().state;
+            assert_eq!(state.valid, 1, "{model}");
+            let mut resumed = Controller::resume(3, 42, model, 20, &state).unwrap();
+            cmds.extend(fs[137..].iter().map(|f| resumed.decide(f)));
+            assert_eq!(cmds, reference, "{model}: the resumed run diverges");
+        }
+    }
+
+    #[test]
+    fn long_queues_are_not_resumable() {
+        let mut c = Controller::new(0, 1, Model::History2, 100, Color::Red);
+        let cmd = c.decide(&RobotFrame {
+            ir: [f32::INFINITY; 8],
+            ..Default::default()
+        });
+        assert_eq!(cmd.state.valid, 0);
+        assert!(Controller::resume(0, 1, Model::History2, 100, &cmd.state).is_none());
     }
 }
 
@@ -365,6 +469,11 @@ mod tests {
                 scores: [9.0; 2],
                 thresholds: [9.0; 2],
                 shots: 9,
+            },
+            state: ControllerState {
+                shots: 9,
+                valid: 9,
+                ..ControllerState::default()
             },
         };
         c.decide_into(&f, &mut out);

@@ -1,6 +1,7 @@
 //! `command`: what an agent tells the world for one robot each tick, one slice per agent
 //! process, plus the model internals the recorder keeps to explain a colour switch.
 
+use crate::state::ControllerState;
 use iceoryx2::prelude::ZeroCopySend;
 
 /// `CommandHeader::flags` bit: not commands but an agent's hello after it connected.
@@ -99,6 +100,8 @@ pub struct RobotCommand {
     pub pad: u8,
     /// The model's internals, for the record.
     pub report: ModelReport,
+    /// The controller's whole state after deciding this command, for resuming it.
+    pub state: ControllerState,
 }
 
 impl RobotCommand {
@@ -115,6 +118,7 @@ impl RobotCommand {
             shot: 0,
             pad: 0,
             report: ModelReport::default(),
+            state: ControllerState::default(),
         }
     }
 }

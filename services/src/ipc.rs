@@ -8,6 +8,7 @@ use crate::command::{CommandHeader, RobotCommand};
 use crate::frame::{FrameHeader, RobotFrame};
 use crate::info::{RunInfo, WorldStatus};
 use crate::names::RunPrefix;
+use crate::state::{ControllerState, ResumeHeader};
 use crate::trace::{
     trace_buffer, PuckRecord, RecorderAck, RobotRecord, ScenarioText, TraceEvent, TraceHeader,
 };
@@ -192,6 +193,28 @@ pub fn command_service(
         .max_subscribers(1 + OBSERVERS)
         .max_nodes(2 + OBSERVERS)
         .subscriber_max_buffer_size(4)
+        .history_size(0)
+        .enable_safe_overflow(true);
+    finish!(b, side, name)
+}
+
+/// The world's answer to block `k`'s hello: one slice of controller states. No history: an
+/// agent subscribes before its hello, so it receives exactly the answer to it.
+pub fn resume_service(
+    node: &Node<Ipc>,
+    run: &RunPrefix,
+    k: u32,
+    side: Side,
+) -> Result<publish_subscribe::PortFactory<Ipc, [ControllerState], ResumeHeader>, IpcError> {
+    let name = run.agent_resume(k);
+    let b = node
+        .service_builder(&service_name(&name)?)
+        .publish_subscribe::<[ControllerState]>()
+        .user_header::<ResumeHeader>()
+        .max_publishers(1)
+        .max_subscribers(2 + OBSERVERS)
+        .max_nodes(2 + OBSERVERS)
+        .subscriber_max_buffer_size(2)
         .history_size(0)
         .enable_safe_overflow(true);
     finish!(b, side, name)

@@ -19,6 +19,7 @@ pub mod layout;
 pub mod names;
 pub mod scenario;
 pub mod seed;
+pub mod state;
 pub mod trace;
 
 pub use color::Color;
@@ -27,6 +28,7 @@ pub use frame::{FrameHeader, PuckSighting, RobotFrame, RobotSighting};
 pub use ids::{PuckId, RobotId, Tick};
 pub use info::{RunInfo, RunState, WorldStatus};
 pub use scenario::{Config, Model, Scenario, ScenarioError, Schedule};
+pub use state::{ControllerState, ResumeHeader};
 pub use trace::{PuckRecord, RecorderAck, RobotRecord, TraceEvent, TraceEventKind, TraceHeader};
 
 /// Physical constants of the paper's robots and arena, shared by world and agents.

@@ -73,6 +73,11 @@ impl RunPrefix {
         self.service(&format!("agent/{k}/command"))
     }
 
+    /// The world's answer to block `k`'s hello: the controller states to start from.
+    pub fn agent_resume(&self, k: u32) -> String {
+        self.service(&format!("agent/{k}/resume"))
+    }
+
     /// Event the world notifies after publishing block `k`'s frames.
     pub fn agent_wake(&self, k: u32) -> String {
         self.service(&format!("agent/{k}/wake"))

@@ -18,10 +18,12 @@ use services::frame::FRAME_FINAL;
 use services::info::PROTOCOL_VERSION;
 use services::ipc::{self, Ipc, IpcError, Side};
 use services::names::RunPrefix;
+use services::state::RESUME_VALID;
 use services::trace::{ScenarioText, ACK_HELLO, TRACE_FINAL};
 use services::{
-    CommandHeader, Config, FrameHeader, PuckRecord, RecorderAck, RobotCommand, RobotFrame, RobotId,
-    RobotRecord, RunInfo, RunState, TraceEvent, TraceEventKind, TraceHeader, WorldStatus,
+    CommandHeader, Config, ControllerState, FrameHeader, PuckRecord, RecorderAck, ResumeHeader,
+    RobotCommand, RobotFrame, RobotId, RobotRecord, RunInfo, RunState, TraceEvent, TraceEventKind,
+    TraceHeader, WorldStatus,
 };
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -89,9 +91,34 @@ struct AgentPorts {
     commands: Subscriber<Ipc, [RobotCommand], CommandHeader>,
     command_service: publish_subscribe::PortFactory<Ipc, [RobotCommand], CommandHeader>,
     wake: Notifier<Ipc>,
+    resume: Publisher<Ipc, [ControllerState], ResumeHeader>,
     connected: bool,
     online: bool,
     answered: bool,
+}
+
+impl AgentPorts {
+    /// Answers a hello with the block's controller states: the world's copies when it has
+    /// them (`valid`), so a restarted agent resumes each robot where it left off.
+    fn answer_hello(&self, states: &[ControllerState], tick: u64, valid: bool) {
+        let states = &states[self.block.start as usize..self.block.end as usize];
+        if let Ok(sample) = self.resume.loan_slice_uninit(states.len()) {
+            let mut sample = sample.write_from_slice(states);
+            *sample.user_header_mut() = ResumeHeader {
+                tick,
+                flags: if valid { RESUME_VALID } else { 0 },
+                robots: states.len() as u32,
+            };
+            let _ = sample.send();
+        }
+    }
+}
+
+/// Counts of agents coming and going, for the summary.
+#[derive(Debug, Default, Clone, Copy)]
+struct AgentFaults {
+    lost: u64,
+    rejoined: u64,
 }
 
 /// The trace publishers and the recorder's acknowledgements.
@@ -327,12 +354,18 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
             .default_event_id(ipc::EVENT_FRAMES)
             .create()
             .map_err(|e| IpcError::new("cannot create notifier on", &run.agent_wake(k), e))?;
+        let resume = ipc::resume_service(&node, run, k, Side::Create)?
+            .publisher_builder()
+            .initial_max_slice_len(block.len())
+            .create()
+            .map_err(|e| IpcError::new("cannot create publisher on", &run.agent_resume(k), e))?;
         ports.push(AgentPorts {
             block,
             frames,
             commands,
             command_service,
             wake,
+            resume,
             connected: false,
             online: true,
             answered: false,
@@ -365,7 +398,9 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     };
     publish_status(&world, RunState::Waiting, 0);
 
-    await_hellos(&mut ports, &listener, &info, &mut tracer, opts)?;
+    let mut states = vec![ControllerState::default(); cfg.robots as usize];
+    let mut faults = AgentFaults::default();
+    await_hellos(&mut ports, &listener, &info, &mut tracer, &states, opts)?;
     for (k, p) in ports.iter().enumerate() {
         tracer.pending.push(trace::agent_event(
             TraceEventKind::AgentJoined,
@@ -382,8 +417,18 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     let started = Instant::now();
     while !world.finished() && !opts.stop.load(Ordering::Relaxed) {
         let tick = world.tick();
+        for (k, p) in ports.iter_mut().enumerate().filter(|(_, p)| !p.online) {
+            if take_hello(p) {
+                rejoin(&mut world, p, k, &states, &mut tracer, &mut faults);
+            }
+        }
         for p in ports.iter_mut() {
             p.answered = !p.online;
+            if !p.online {
+                for id in p.block.clone() {
+                    world.count_missed(RobotId(id));
+                }
+            }
             for id in p.block.clone() {
                 let color = world.robots()[id as usize].color.to_wire();
                 commands[id as usize] = RobotCommand::null(tick, id, color);
@@ -392,7 +437,15 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
                 publish_frames(&mut world, p, tick, 0, run)?;
             }
         }
-        collect_commands(&mut ports, &listener, &mut commands, tick, deadline);
+        let mut round = Round {
+            world: &mut world,
+            commands: &mut commands,
+            states: &mut states,
+            tracer: &mut tracer,
+            faults: &mut faults,
+            run,
+        };
+        round.collect(&mut ports, &listener, tick, deadline)?;
         for (k, p) in ports.iter_mut().enumerate() {
             if p.answered {
                 continue;
@@ -414,8 +467,10 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
                 );
             } else {
                 p.online = false;
+                faults.lost += 1;
                 for id in p.block.clone() {
                     world.set_online(RobotId(id), false);
+                    world.count_missed(RobotId(id));
                 }
                 tracer.pending.push(trace::agent_event(
                     TraceEventKind::AgentLeft,
@@ -457,7 +512,10 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
         RunState::Aborted
     };
     publish_status(&world, state, online);
-    Ok(RunSummary::of(&world, "multi-process", cfg.agents, tps))
+    let mut summary = RunSummary::of(&world, "multi-process", cfg.agents, tps);
+    summary.faults.agents_lost = faults.lost;
+    summary.faults.restarts = faults.rejoined;
+    Ok(summary)
 }
 
 /// Waits until every block's agent has said hello.
@@ -466,6 +524,7 @@ fn await_hellos(
     listener: &Listener<Ipc>,
     info: &Publisher<Ipc, RunInfo, ()>,
     tracer: &mut TracePorts,
+    states: &[ControllerState],
     opts: &ServerOptions,
 ) -> Result<(), ServerError> {
     let until = Instant::now() + opts.connect_timeout;
@@ -474,10 +533,9 @@ fn await_hellos(
         // once the publisher updates its connections.
         let _ = info.update_connections();
         for p in ports.iter_mut().filter(|p| !p.connected) {
-            while let Ok(Some(sample)) = p.commands.receive() {
-                if sample.user_header().flags & COMMAND_HELLO != 0 {
-                    p.connected = true;
-                }
+            if take_hello(p) {
+                p.answer_hello(states, 0, false);
+                p.connected = true;
             }
         }
         tracer.drain_acks();
@@ -549,38 +607,104 @@ fn publish_frames(
     Ok(())
 }
 
-/// Drains commands until every online block answered `tick` or the deadline passed. Waits on
-/// the listener between drains, never longer than [`WAIT_SLICE`], so a lost wake-up costs
-/// little.
-fn collect_commands(
-    ports: &mut [AgentPorts],
-    listener: &Listener<Ipc>,
-    commands: &mut [RobotCommand],
-    tick: u64,
-    deadline: Duration,
+/// Drains a block's command subscriber; whether it held a hello.
+fn take_hello(p: &mut AgentPorts) -> bool {
+    let mut hello = false;
+    while let Ok(Some(sample)) = p.commands.receive() {
+        hello |= sample.user_header().flags & COMMAND_HELLO != 0;
+    }
+    hello
+}
+
+/// Takes block `k` back online after its agent (restarted) said hello.
+fn rejoin(
+    world: &mut World,
+    p: &mut AgentPorts,
+    k: usize,
+    states: &[ControllerState],
+    tracer: &mut TracePorts,
+    faults: &mut AgentFaults,
 ) {
-    let until = Instant::now() + deadline;
-    loop {
-        for p in ports.iter_mut().filter(|p| !p.answered) {
-            while let Ok(Some(sample)) = p.commands.receive() {
-                let header = sample.user_header();
-                if header.tick != tick || header.flags & COMMAND_HELLO != 0 {
-                    continue;
+    p.answer_hello(states, world.tick(), true);
+    p.online = true;
+    faults.rejoined += 1;
+    for id in p.block.clone() {
+        world.set_online(RobotId(id), true);
+    }
+    tracer.pending.push(trace::agent_event(
+        TraceEventKind::AgentJoined,
+        k as u32,
+        p.block.start,
+        p.block.end - 1,
+    ));
+    eprintln!(
+        "world-server: tick {}: agent {k} (robots {}-{}) is back; its robots resume",
+        world.tick(),
+        p.block.start,
+        p.block.end - 1
+    );
+}
+
+/// One tick's collection of commands, with what it updates.
+struct Round<'a> {
+    world: &'a mut World,
+    commands: &'a mut [RobotCommand],
+    states: &'a mut [ControllerState],
+    tracer: &'a mut TracePorts,
+    faults: &'a mut AgentFaults,
+    run: &'a RunPrefix,
+}
+
+impl Round<'_> {
+    /// Drains commands until every online block answered `tick` or the deadline passed.
+    /// Waits on the listener between drains, never longer than [`WAIT_SLICE`], so a lost
+    /// wake-up costs little. A hello from a block means its agent was replaced: the new one
+    /// gets the controller states and this tick's frames again.
+    fn collect(
+        &mut self,
+        ports: &mut [AgentPorts],
+        listener: &Listener<Ipc>,
+        tick: u64,
+        deadline: Duration,
+    ) -> Result<(), IpcError> {
+        let until = Instant::now() + deadline;
+        loop {
+            for (k, p) in ports.iter_mut().enumerate().filter(|(_, p)| !p.answered) {
+                let mut hello = false;
+                while let Ok(Some(sample)) = p.commands.receive() {
+                    let header = sample.user_header();
+                    if header.flags & COMMAND_HELLO != 0 {
+                        hello = true;
+                        continue;
+                    }
+                    if header.tick != tick {
+                        continue;
+                    }
+                    let range = p.block.start as usize..p.block.end as usize;
+                    let slots = &mut self.commands[range.clone()];
+                    let got = sample.payload();
+                    let n = got.len().min(slots.len());
+                    slots[..n].copy_from_slice(&got[..n]);
+                    for (i, cmd) in (range.start..).zip(&got[..n]) {
+                        if cmd.robot as usize == i && cmd.tick == tick {
+                            self.states[i] = cmd.state;
+                        }
+                    }
+                    p.answered = true;
                 }
-                let slots = &mut commands[p.block.start as usize..p.block.end as usize];
-                let got = sample.payload();
-                let n = got.len().min(slots.len());
-                slots[..n].copy_from_slice(&got[..n]);
-                p.answered = true;
+                if hello && !p.answered {
+                    rejoin(self.world, p, k, self.states, self.tracer, self.faults);
+                    publish_frames(self.world, p, tick, 0, self.run)?;
+                }
             }
+            if ports.iter().all(|p| p.answered) {
+                return Ok(());
+            }
+            let now = Instant::now();
+            if now >= until {
+                return Ok(());
+            }
+            let _ = listener.timed_wait(|_| {}, (until - now).min(WAIT_SLICE));
         }
-        if ports.iter().all(|p| p.answered) {
-            return;
-        }
-        let now = Instant::now();
-        if now >= until {
-            return;
-        }
-        let _ = listener.timed_wait(|_| {}, (until - now).min(WAIT_SLICE));
     }
 }

@@ -66,6 +66,21 @@ pub struct Agents {
     pub processes: u32,
 }
 
+/// Faults during the run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Faults {
+    /// Agent processes killed by fault injection (counted by the launcher).
+    pub kills: u64,
+    /// Agent processes that joined again after their block went offline.
+    pub restarts: u64,
+    /// Agent blocks the world found dead.
+    pub agents_lost: u64,
+    /// Robot-ticks without a command from the robot's agent (deadline missed or offline).
+    pub ticks_missed: u64,
+    /// Commands refused, all reasons.
+    pub commands_rejected: u64,
+}
+
 /// The summary of a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
@@ -95,6 +110,8 @@ pub struct RunSummary {
     pub commands_rejected: std::collections::BTreeMap<String, u64>,
     /// Robot-ticks without a command in time.
     pub commands_missed: u64,
+    /// Faults during the run.
+    pub faults: Faults,
 }
 
 impl RunSummary {
@@ -158,6 +175,11 @@ impl RunSummary {
             state_digest: world.digest_hex(),
             agents: Agents { processes },
             ticks_per_second,
+            faults: Faults {
+                ticks_missed: world.robots().iter().map(|r| r.missed as u64).sum(),
+                commands_rejected: stats.rejections.iter().sum(),
+                ..Faults::default()
+            },
             commands_rejected,
             commands_missed: world.robots().iter().map(|r| r.missed as u64).sum(),
         }

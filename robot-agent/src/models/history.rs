@@ -11,8 +11,8 @@ use services::Color;
 /// the capacity N even while the queue is still filling, as the equation is written.
 #[derive(Debug, Clone)]
 pub struct History1 {
-    queue: ColorQueue,
-    estimate: Estimate,
+    pub(crate) queue: ColorQueue,
+    pub(crate) estimate: Estimate,
 }
 
 impl History1 {
@@ -55,9 +55,9 @@ impl TaskModel for History1 {
 /// after shot t−k, so the sum is exact: `S2_j = Σ_k count_j(t−k) / N²`.
 #[derive(Debug, Clone)]
 pub struct History2 {
-    queue: ColorQueue,
-    past: CountRing,
-    estimate: Estimate,
+    pub(crate) queue: ColorQueue,
+    pub(crate) past: CountRing,
+    pub(crate) estimate: Estimate,
 }
 
 impl History2 {
@@ -101,7 +101,7 @@ impl TaskModel for History2 {
 /// that saw no puck gives no stimulus: the colour stays and the estimate reads zero.
 #[derive(Debug, Clone, Default)]
 pub struct NoQueue {
-    estimate: Estimate,
+    pub(crate) estimate: Estimate,
 }
 
 impl NoQueue {

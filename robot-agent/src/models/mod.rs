@@ -7,6 +7,7 @@ pub mod queue;
 pub mod ratio;
 
 use services::seed::SimRng;
+use services::state::ControllerState;
 use services::{Color, Model, PuckSighting, RobotFrame, RobotSighting};
 
 pub use history::{History1, History2, NoQueue};
@@ -102,6 +103,60 @@ impl AnyModel {
             AnyModel::History1(_) => Model::History1,
             AnyModel::History2(_) => Model::History2,
             AnyModel::NoQueue(_) => Model::NoQueue,
+        }
+    }
+}
+
+impl AnyModel {
+    /// Writes the model's queues and estimate into `out`; `false` when they do not fit a
+    /// [`ControllerState`] (queue longer than its limit).
+    pub fn export(&self, out: &mut ControllerState) -> bool {
+        let e = self.estimate();
+        out.estimate = [e.shares[0], e.shares[1], e.scores[0], e.scores[1]];
+        match self {
+            AnyModel::Ratio(m) => match (m.pucks.export(), m.robots.export()) {
+                (Some(p), Some(r)) => {
+                    out.queue = p;
+                    out.robot_queue = r;
+                    true
+                }
+                _ => false,
+            },
+            AnyModel::History1(m) => m.queue.export().map(|q| out.queue = q).is_some(),
+            AnyModel::History2(m) => match m.queue.export() {
+                Some(q) => {
+                    out.queue = q;
+                    m.past.export(&mut out.past, &mut out.past_len)
+                }
+                None => false,
+            },
+            AnyModel::NoQueue(_) => true,
+        }
+    }
+
+    /// Restores the queues and estimate written by [`AnyModel::export`].
+    pub fn import(&mut self, s: &ControllerState) {
+        let estimate = Estimate {
+            shares: [s.estimate[0], s.estimate[1]],
+            scores: [s.estimate[2], s.estimate[3]],
+        };
+        match self {
+            AnyModel::Ratio(m) => {
+                m.pucks.import(&s.queue);
+                m.robots.import(&s.robot_queue);
+                m.estimate = estimate;
+            }
+            AnyModel::History1(m) => {
+                m.queue.import(&s.queue);
+                m.estimate = estimate;
+            }
+            AnyModel::History2(m) => {
+                m.queue.import(&s.queue);
+                let n = (s.past_len as usize).min(s.past.len());
+                m.past.import(&s.past[..n]);
+                m.estimate = estimate;
+            }
+            AnyModel::NoQueue(m) => m.estimate = estimate,
         }
     }
 }

@@ -1,6 +1,7 @@
 //! The task queue: a fixed-capacity ring of observed colours with running counts, and the
 //! ring of per-shot count vectors that History2 (eq. 3) averages. Both allocate once.
 
+use services::state::{QueueState, RESUME_QUEUE_MAX};
 use services::{Color, PuckSighting, RobotSighting};
 
 /// A fixed-capacity ring of colours; pushing into a full queue evicts the oldest entry.
@@ -80,6 +81,40 @@ impl ColorQueue {
         (self.len > 0).then(|| self.count(c) as f64 / self.len as f64)
     }
 
+    /// The queue in fixed-size form; `None` when its capacity exceeds what a state holds.
+    pub fn export(&self) -> Option<QueueState> {
+        if self.capacity() > RESUME_QUEUE_MAX {
+            return None;
+        }
+        let mut bits = 0u64;
+        for i in 0..self.len {
+            if self.get(i) == Some(Color::Green) {
+                bits |= 1 << i;
+            }
+        }
+        Some(QueueState {
+            bits,
+            len: self.len as u32,
+            pad: 0,
+        })
+    }
+
+    /// Refills the queue from its fixed-size form (entries beyond the capacity are dropped).
+    pub fn import(&mut self, q: &QueueState) {
+        self.head = 0;
+        self.len = 0;
+        self.counts = [0; 2];
+        let n = (q.len as usize).min(RESUME_QUEUE_MAX);
+        for i in 0..n {
+            let c = if q.bits >> i & 1 == 1 {
+                Color::Green
+            } else {
+                Color::Red
+            };
+            self.push(c);
+        }
+    }
+
     /// Pushes the colour of every sighted puck, farthest first, so the closest ends newest.
     /// `pucks` is closest first, as in a frame. Sightings with an unknown colour byte are
     /// skipped.
@@ -154,6 +189,35 @@ impl CountRing {
     /// Sum of the held vectors, per colour; missing (never pushed) vectors count as zero.
     pub fn sum(&self) -> [u64; 2] {
         self.sum
+    }
+
+    /// Writes the held vectors, oldest first, into `out`; `false` when they do not fit
+    /// (capacity above the state's limit, or a count above 255).
+    pub fn export(&self, out: &mut [[u8; 2]; RESUME_QUEUE_MAX], len: &mut u32) -> bool {
+        let cap = self.slots.len();
+        if cap > RESUME_QUEUE_MAX {
+            return false;
+        }
+        let oldest = (self.next + cap - self.len) % cap;
+        for i in 0..self.len {
+            let v = self.slots[(oldest + i) % cap];
+            if v[0] > 255 || v[1] > 255 {
+                return false;
+            }
+            out[i] = [v[0] as u8, v[1] as u8];
+        }
+        *len = self.len as u32;
+        true
+    }
+
+    /// Refills the ring from vectors oldest first.
+    pub fn import(&mut self, vectors: &[[u8; 2]]) {
+        self.next = 0;
+        self.len = 0;
+        self.sum = [0; 2];
+        for v in vectors {
+            self.push([v[0] as u32, v[1] as u32]);
+        }
     }
 }
 

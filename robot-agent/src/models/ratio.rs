@@ -27,9 +27,9 @@ use services::Color;
 /// The ratio model's two queues and its last estimate.
 #[derive(Debug, Clone)]
 pub struct Ratio {
-    pucks: ColorQueue,
-    robots: ColorQueue,
-    estimate: Estimate,
+    pub(crate) pucks: ColorQueue,
+    pub(crate) robots: ColorQueue,
+    pub(crate) estimate: Estimate,
 }
 
 impl Ratio {
