@@ -347,3 +347,30 @@ where
     });
     alive
 }
+
+/// Process ids of the live processes that publish on `service` (the owner of a block, the
+/// world, the recorder).
+pub fn publisher_pids<P, H>(
+    node: &Node<Ipc>,
+    service: &publish_subscribe::PortFactory<Ipc, P, H>,
+) -> Vec<i32>
+where
+    P: IceoryxSend + Debug + ?Sized,
+    H: Debug + ZeroCopySend,
+{
+    use iceoryx2::node::NodeView;
+    let mut pids = Vec::new();
+    service.dynamic_config().list_publishers(|details| {
+        if let Ok(Some(NodeState::Alive(view))) =
+            Node::<Ipc>::state_of(node.config(), details.node_id)
+        {
+            if let Some(d) = view.details() {
+                pids.push(d.process_id().value());
+            }
+        }
+        CallbackProgression::Continue
+    });
+    pids.sort_unstable();
+    pids.dedup();
+    pids
+}

@@ -68,7 +68,9 @@ pub fn prefix(test: &str) -> String {
 /// Processes one test started; all killed and reaped on drop.
 #[derive(Default)]
 pub struct Procs {
-    children: Vec<Child>,
+    /// Children still to be reaped (`None` once [`Procs::wait`] collected one).
+    children: Vec<Option<Child>>,
+    pids: Vec<u32>,
 }
 
 impl Procs {
@@ -77,22 +79,26 @@ impl Procs {
         cmd.stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped());
-        self.children
-            .push(cmd.spawn().expect("spawning a test process"));
+        let child = cmd.spawn().expect("spawning a test process");
+        self.pids.push(child.id());
+        self.children.push(Some(child));
         self.children.len() - 1
     }
 
     /// Pids of every process started.
     pub fn pids(&self) -> Vec<u32> {
-        self.children.iter().map(|c| c.id()).collect()
+        self.pids.clone()
     }
 
     /// Waits for process `i` to exit, up to `timeout`; returns its output. Panics (after
     /// clean-up in drop) on time-out.
     pub fn wait(&mut self, i: usize, timeout: Duration) -> Output {
         let until = Instant::now() + timeout;
+        let child = self.children[i]
+            .as_mut()
+            .expect("each process is waited for once");
         loop {
-            match self.children[i].try_wait().expect("try_wait") {
+            match child.try_wait().expect("try_wait") {
                 Some(_) => break,
                 None if Instant::now() >= until => {
                     panic!("process {i} still running after {timeout:?}")
@@ -100,25 +106,24 @@ impl Procs {
                 None => std::thread::sleep(Duration::from_millis(20)),
             }
         }
-        let child = std::mem::replace(
-            &mut self.children[i],
-            Command::new("true").spawn().expect("placeholder"),
-        );
+        let child = self.children[i].take().expect("present");
         child.wait_with_output().expect("collecting output")
     }
 
     /// Sends `sig` to process `i`.
     pub fn signal(&self, i: usize, sig: i32) {
-        // SAFETY: kill(2) on a child we started.
-        unsafe {
-            libc::kill(self.children[i].id() as i32, sig);
+        if self.children[i].is_some() {
+            // SAFETY: kill(2) on a child we started and have not reaped.
+            unsafe {
+                libc::kill(self.pids[i] as i32, sig);
+            }
         }
     }
 }
 
 impl Drop for Procs {
     fn drop(&mut self) {
-        for c in &mut self.children {
+        for c in self.children.iter_mut().flatten() {
             let _ = c.kill();
             let _ = c.wait();
         }
