@@ -32,6 +32,8 @@ use std::time::{Duration, Instant};
 
 /// Longest single wait on the wake-up listener: a lost wake-up costs at most this.
 const WAIT_SLICE: Duration = Duration::from_millis(20);
+/// While commands are late, the world checks this often whether their agents still live.
+const LIVENESS_CHECK: Duration = Duration::from_millis(50);
 /// Status (progress) is published every this many ticks.
 const STATUS_EVERY: u64 = 16;
 /// How long the world waits at the end for the recorder to finish its file.
@@ -95,6 +97,8 @@ struct AgentPorts {
     connected: bool,
     online: bool,
     answered: bool,
+    /// Found dead while the world waited for this tick's commands.
+    gone: bool,
 }
 
 impl AgentPorts {
@@ -369,6 +373,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
             connected: false,
             online: true,
             answered: false,
+            gone: false,
         });
     }
 
@@ -445,12 +450,12 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
             faults: &mut faults,
             run,
         };
-        round.collect(&mut ports, &listener, tick, deadline)?;
+        round.collect(&node, &mut ports, &listener, tick, deadline)?;
         for (k, p) in ports.iter_mut().enumerate() {
-            if p.answered {
+            if p.answered && !p.gone {
                 continue;
             }
-            if ipc::publisher_alive(&node, &p.command_service) {
+            if !p.gone && ipc::publisher_alive(&node, &p.command_service) {
                 for id in p.block.clone() {
                     world.count_missed(RobotId(id));
                 }
@@ -467,6 +472,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
                 );
             } else {
                 p.online = false;
+                p.gone = false;
                 faults.lost += 1;
                 for id in p.block.clone() {
                     world.set_online(RobotId(id), false);
@@ -662,12 +668,15 @@ impl Round<'_> {
     /// gets the controller states and this tick's frames again.
     fn collect(
         &mut self,
+        node: &Node<Ipc>,
         ports: &mut [AgentPorts],
         listener: &Listener<Ipc>,
         tick: u64,
         deadline: Duration,
     ) -> Result<(), IpcError> {
-        let until = Instant::now() + deadline;
+        let started = Instant::now();
+        let until = started + deadline;
+        let mut next_check = started + LIVENESS_CHECK;
         loop {
             for (k, p) in ports.iter_mut().enumerate().filter(|(_, p)| !p.answered) {
                 let mut hello = false;
@@ -704,7 +713,19 @@ impl Round<'_> {
             if now >= until {
                 return Ok(());
             }
-            let _ = listener.timed_wait(|_| {}, (until - now).min(WAIT_SLICE));
+            if now >= next_check {
+                // A killed agent never answers: find out now rather than at the deadline.
+                next_check = now + LIVENESS_CHECK;
+                for p in ports.iter_mut().filter(|p| !p.answered) {
+                    if !ipc::publisher_alive(node, &p.command_service) {
+                        p.gone = true;
+                        p.answered = true;
+                    }
+                }
+                continue;
+            }
+            let _ =
+                listener.timed_wait(|_| {}, (until - now).min(WAIT_SLICE).min(next_check - now));
         }
     }
 }
