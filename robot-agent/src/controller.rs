@@ -244,7 +244,7 @@ mod resume_tests {
                         id: (t * 10 + i as u64) as u32,
                         distance: 0.6 + i as f32 + (t % 3) as f32,
                         bearing: 0.1 * i as f32 - 0.2,
-                        color: ((t + i as u64) % 3 == 0) as u8,
+                        color: (t + i as u64).is_multiple_of(3) as u8,
                         pad: [0; 3],
                     };
                 }

@@ -52,22 +52,26 @@ fn dead_nodes() -> usize {
 fn a_killed_agent_goes_offline_and_a_restarted_one_resumes() {
     let run = prefix("restart");
     let mut procs = Procs::default();
-    let w = world(&mut procs, &run, &["--agents", "2", "--steps", "20000"]);
+    let w = world(&mut procs, &run, &["--agents", "2", "--steps", "100000000"]);
     let a0 = agent(&mut procs, &run, 0);
     agent(&mut procs, &run, 1);
     std::thread::sleep(Duration::from_millis(700));
     procs.signal(a0, libc::SIGKILL);
     std::thread::sleep(Duration::from_millis(300));
     let again = agent(&mut procs, &run, 0);
-    let out = procs.wait(w, Duration::from_secs(120));
-    assert!(out.status.success(), "{}", stderr(&out));
+    std::thread::sleep(Duration::from_millis(1000));
+    // An orderly stop: the world summarises what it did and ends the agents.
+    procs.signal(w, libc::SIGINT);
+    let out = procs.wait(w, Duration::from_secs(30));
+    assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
     let s = json(&out);
-    assert_eq!(s["ticks"], 20000, "the world completes every tick");
+    assert_eq!(s["aborted"], true);
+    assert!(s["ticks"].as_u64().unwrap() > 0, "the world kept ticking");
     assert_eq!(s["faults"]["agents_lost"], 1);
     assert_eq!(s["faults"]["restarts"], 1);
     let missed = s["faults"]["ticks_missed"].as_u64().unwrap();
     assert!(
-        missed > 0 && missed % 10 == 0,
+        missed > 0 && missed.is_multiple_of(10),
         "whole block-ticks missed: {missed}"
     );
     assert!(
@@ -123,6 +127,7 @@ fn a_killed_world_ends_every_agent_quickly_and_cleanly() {
             "30",
             "--agents",
             "3",
+            "--no-record",
             "--run-prefix",
             &run,
         ])

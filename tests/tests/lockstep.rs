@@ -9,6 +9,9 @@ const STEPS: &str = "400";
 
 fn swarm_run(extra: &[&str], test: &str) -> serde_json::Value {
     let mut procs = Procs::default();
+    let run = prefix(test);
+    // Recording is on, as by default: it must not change the trajectory.
+    let trace = std::env::temp_dir().join(format!("{run}.mcap"));
     let mut cmd = Command::new(&bins().swarm);
     cmd.args([
         "run",
@@ -18,7 +21,9 @@ fn swarm_run(extra: &[&str], test: &str) -> serde_json::Value {
         "--schedule",
         "0:0.3,200:0.8",
     ])
-    .args(["--run-prefix", &prefix(test)])
+    .args(["--run-prefix", &run])
+    .arg("--record")
+    .arg(&trace)
     .args(extra);
     let i = procs.spawn(cmd);
     let out = procs.wait(i, Duration::from_secs(120));
@@ -27,7 +32,10 @@ fn swarm_run(extra: &[&str], test: &str) -> serde_json::Value {
         "swarm run {extra:?} failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    json(&out)
+    let summary = json(&out);
+    assert!(trace.is_file(), "the run left its trace");
+    let _ = std::fs::remove_file(&trace);
+    summary
 }
 
 #[test]

@@ -99,7 +99,7 @@ fn bad_scenarios_exit_2_naming_the_field_before_anything_starts() {
     ];
     for (args, field) in cases {
         let out = Command::new(&bins().swarm)
-            .arg("run")
+            .args(["run", "--no-record"])
             .args(&args)
             .output()
             .unwrap();
@@ -124,6 +124,7 @@ fn bad_scenarios_exit_2_naming_the_field_before_anything_starts() {
 fn ctrl_c_stops_every_process_and_the_next_run_starts_clean() {
     let run = prefix("ctrlc");
     let mut procs = Procs::default();
+    let trace = std::env::temp_dir().join(format!("{run}.mcap"));
     let mut cmd = Command::new(&bins().swarm);
     cmd.args([
         "run",
@@ -134,7 +135,9 @@ fn ctrl_c_stops_every_process_and_the_next_run_starts_clean() {
         "3",
         "--run-prefix",
         &run,
-    ]);
+    ])
+    .arg("--record")
+    .arg(&trace);
     let i = procs.spawn(cmd);
     let pid = procs.pids()[i];
     // Wait until the world and the agents run.
@@ -142,12 +145,12 @@ fn ctrl_c_stops_every_process_and_the_next_run_starts_clean() {
     let mut kids = Vec::new();
     while Instant::now() < until {
         kids = children_of(pid);
-        if kids.len() == 4 {
+        if kids.len() == 5 {
             break;
         }
         std::thread::sleep(Duration::from_millis(50));
     }
-    assert_eq!(kids.len(), 4, "a world and three agents");
+    assert_eq!(kids.len(), 5, "a world, a recorder and three agents");
     std::thread::sleep(Duration::from_millis(300));
     procs.signal(i, libc::SIGINT);
     let out = procs.wait(i, Duration::from_secs(20));
@@ -158,6 +161,18 @@ fn ctrl_c_stops_every_process_and_the_next_run_starts_clean() {
     for k in kids {
         assert!(!alive(k), "process {k} outlived swarm run");
     }
+    let analysed = Command::new(&bins().swarm)
+        .args(["analyze", "--out"])
+        .arg(std::env::temp_dir().join(format!("{run}-analysis")))
+        .arg(&trace)
+        .output()
+        .unwrap();
+    assert!(
+        analysed.status.success(),
+        "the interrupted run's trace is finished and readable: {}",
+        stderr(&analysed)
+    );
+    let _ = std::fs::remove_file(&trace);
     // Same prefix again: nothing left behind blocks it.
     let out = Command::new(&bins().swarm)
         .args([
@@ -167,6 +182,7 @@ fn ctrl_c_stops_every_process_and_the_next_run_starts_clean() {
             "50",
             "--agents",
             "3",
+            "--no-record",
             "--run-prefix",
             &run,
         ])

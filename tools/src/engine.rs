@@ -7,7 +7,7 @@ use services::color::initial_color;
 use services::{Config, RobotCommand, RobotFrame};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
-use world_server::{EventSink, RunSummary, World, WorldError};
+use world_server::{EventSink, RunSummary, World, WorldError, WorldEvent};
 
 /// The engine's state: a world and one controller per robot, with frame and command
 /// buffers allocated once.
@@ -88,6 +88,38 @@ impl Engine {
         let ticks = (self.world.tick() - first) as f64;
         let tps = if elapsed > 0.0 { ticks / elapsed } else { 0.0 };
         RunSummary::of(&self.world, "in-process", 0, tps)
+    }
+}
+
+impl Engine {
+    /// Like [`Engine::run`], calling `after` with the world and the step's events once before
+    /// the first tick (no events) and after every tick (the recorder's hook). An error from
+    /// `after` stops the run and is returned.
+    pub fn run_observed<E>(
+        &mut self,
+        stop: Option<&AtomicBool>,
+        mut progress: impl FnMut(&World),
+        mut after: impl FnMut(&World, &[WorldEvent]) -> Result<(), E>,
+    ) -> Result<RunSummary, E> {
+        let mut events: Vec<WorldEvent> = Vec::with_capacity(64);
+        after(&self.world, &events)?;
+        let started = Instant::now();
+        let first = self.world.tick();
+        while !self.world.finished() {
+            if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                break;
+            }
+            events.clear();
+            self.tick(&mut events);
+            after(&self.world, &events)?;
+            if self.world.tick().is_multiple_of(64) {
+                progress(&self.world);
+            }
+        }
+        let elapsed = started.elapsed().as_secs_f64();
+        let ticks = (self.world.tick() - first) as f64;
+        let tps = if elapsed > 0.0 { ticks / elapsed } else { 0.0 };
+        Ok(RunSummary::of(&self.world, "in-process", 0, tps))
     }
 }
 

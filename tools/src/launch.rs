@@ -67,18 +67,34 @@ pub struct Launch {
     pub world: Proc,
     /// The agents, by block.
     pub agents: Vec<Proc>,
+    /// The recorder (`swarm record`), when the run is recorded.
+    pub recorder: Option<Proc>,
     scratch: PathBuf,
 }
 
 /// Starts a child that dies with its parent (PR_SET_PDEATHSIG), so a killed launcher never
 /// leaves orphans behind.
 fn spawn(role: String, program: &Path, args: &[String]) -> anyhow::Result<Proc> {
+    spawn_with(role, program, args, false)
+}
+
+/// [`spawn`], optionally in a process group of its own, so a Ctrl-C at the terminal does not
+/// reach it (the recorder: it must outlive the world to finish the trace).
+fn spawn_with(
+    role: String,
+    program: &Path,
+    args: &[String],
+    own_group: bool,
+) -> anyhow::Result<Proc> {
     let mut cmd = Command::new(program);
     cmd.args(args).stdin(Stdio::null());
-    // SAFETY: prctl is async-signal-safe and touches only the child.
+    // SAFETY: prctl and setpgid are async-signal-safe and touch only the child.
     unsafe {
-        cmd.pre_exec(|| {
+        cmd.pre_exec(move || {
             libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            if own_group {
+                libc::setpgid(0, 0);
+            }
             Ok(())
         });
     }
@@ -95,6 +111,17 @@ fn spawn(role: String, program: &Path, args: &[String]) -> anyhow::Result<Proc> 
 impl Launch {
     /// Starts the world-server with `config` and `agents` robot-agent processes.
     pub fn start(run: RunPrefix, config: &services::Config) -> anyhow::Result<Launch> {
+        Launch::start_recorded(run, config, None)
+    }
+
+    /// [`Launch::start`], and when `trace` is given, first a recorder (`swarm record`, this
+    /// executable) writing to that file (created empty by the caller); the world then waits
+    /// for the recorder before tick 0, so no tick is lost.
+    pub fn start_recorded(
+        run: RunPrefix,
+        config: &services::Config,
+        trace: Option<&Path>,
+    ) -> anyhow::Result<Launch> {
         let world_bin = find_binary("world-server")?;
         let agent_bin = find_binary("robot-agent")?;
         let scratch = std::env::temp_dir().join(format!("swarmlab-{run}"));
@@ -103,22 +130,50 @@ impl Launch {
         let config_path = scratch.join("scenario.toml");
         std::fs::write(&config_path, config.to_toml())
             .with_context(|| format!("writing {}", config_path.display()))?;
-        let world = spawn(
-            "world-server".into(),
-            &world_bin,
-            &[
-                "--run".into(),
-                run.to_string(),
-                "--config".into(),
-                config_path.display().to_string(),
-                "--summary-out".into(),
-                scratch.join("summary.json").display().to_string(),
-            ],
-        )?;
+        let recorder = match trace {
+            Some(path) => {
+                let exe = std::env::current_exe().context("locating the swarm executable")?;
+                let swarm = if exe.file_name().is_some_and(|n| n == "swarm") {
+                    exe
+                } else {
+                    find_binary("swarm")?
+                };
+                Some(spawn_with(
+                    "recorder".into(),
+                    &swarm,
+                    &[
+                        "record".into(),
+                        "--run".into(),
+                        run.to_string(),
+                        "--out".into(),
+                        path.display().to_string(),
+                        "--scenario".into(),
+                        config_path.display().to_string(),
+                        "--claimed".into(),
+                        "--quiet".into(),
+                    ],
+                    true,
+                )?)
+            }
+            None => None,
+        };
+        let mut world_args = vec![
+            "--run".into(),
+            run.to_string(),
+            "--config".into(),
+            config_path.display().to_string(),
+            "--summary-out".into(),
+            scratch.join("summary.json").display().to_string(),
+        ];
+        if recorder.is_some() {
+            world_args.push("--expect-recorder".into());
+        }
+        let world = spawn("world-server".into(), &world_bin, &world_args)?;
         let mut launch = Launch {
             run,
             world,
             agents: Vec::new(),
+            recorder,
             scratch,
         };
         for k in 0..config.agents {
@@ -166,6 +221,30 @@ impl Launch {
         }
     }
 
+    /// Waits for the recorder to finish its file and exit (after the world ended), up to
+    /// `grace`, then stops it (SIGTERM: it still finishes the file) and, 5 s later, kills it.
+    /// Returns its exit status, `None` when there is no recorder.
+    pub fn wait_recorder(&mut self, grace: Duration) -> Option<ExitStatus> {
+        let rec = self.recorder.as_mut()?;
+        let wait = |rec: &mut Proc, d: Duration| {
+            let until = Instant::now() + d;
+            while rec.poll().is_none() && Instant::now() < until {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            rec.poll()
+        };
+        if let Some(s) = wait(rec, grace) {
+            return Some(s);
+        }
+        rec.signal(libc::SIGTERM);
+        if let Some(s) = wait(rec, Duration::from_secs(5)) {
+            return Some(s);
+        }
+        let _ = rec.child.kill();
+        rec.status = rec.child.wait().ok();
+        rec.status
+    }
+
     /// Waits for every agent to exit on its own (after the world finished), up to `grace`.
     pub fn wait_agents(&mut self, grace: Duration) -> bool {
         let until = Instant::now() + grace;
@@ -184,6 +263,7 @@ impl Launch {
 impl Drop for Launch {
     fn drop(&mut self) {
         self.stop_all(libc::SIGTERM, Duration::from_secs(2));
+        self.wait_recorder(Duration::from_secs(2));
         let _ = std::fs::remove_dir_all(&self.scratch);
     }
 }

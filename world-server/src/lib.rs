@@ -4,6 +4,7 @@
 
 pub mod events;
 pub mod geometry;
+pub mod grid;
 pub mod sensors;
 pub mod server;
 pub mod summary;

@@ -405,7 +405,15 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
 
     let mut states = vec![ControllerState::default(); cfg.robots as usize];
     let mut faults = AgentFaults::default();
-    await_hellos(&mut ports, &listener, &info, &mut tracer, &states, opts)?;
+    await_hellos(
+        &mut ports,
+        &listener,
+        &info,
+        &scenario,
+        &mut tracer,
+        &states,
+        opts,
+    )?;
     for (k, p) in ports.iter().enumerate() {
         tracer.pending.push(trace::agent_event(
             TraceEventKind::AgentJoined,
@@ -497,6 +505,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
         tracer.publish(&node, &listener, &world, &events)?;
         if world.tick().is_multiple_of(STATUS_EVERY) {
             let _ = info.update_connections();
+            let _ = scenario.update_connections();
             let online = ports.iter().filter(|p| p.online).count() as u32;
             publish_status(&world, RunState::Running, online);
         }
@@ -529,6 +538,7 @@ fn await_hellos(
     ports: &mut [AgentPorts],
     listener: &Listener<Ipc>,
     info: &Publisher<Ipc, RunInfo, ()>,
+    scenario: &Publisher<Ipc, ScenarioText, ()>,
     tracer: &mut TracePorts,
     states: &[ControllerState],
     opts: &ServerOptions,
@@ -538,6 +548,7 @@ fn await_hellos(
         // A subscriber that joined after the info was sent gets it from the history only
         // once the publisher updates its connections.
         let _ = info.update_connections();
+        let _ = scenario.update_connections();
         for p in ports.iter_mut().filter(|p| !p.connected) {
             if take_hello(p) {
                 p.answer_hello(states, 0, false);

@@ -1,9 +1,15 @@
 //! The arena and its step: robots, pucks, the colour schedule, grasps and motion with
 //! collisions. Pure: no IPC, no clock, only the world's seeded stream. The same `World` runs
 //! in the world-server process, in the in-process engine, in tests and in benchmarks.
+//!
+//! Neighbour searches (camera, IR, collisions, placement) go through uniform grids
+//! ([`crate::grid`]) rebuilt after every step, and grasps find their puck through an id index,
+//! so a tick costs O(robots + pucks). The brute-force scans they replace are kept as the
+//! reference ([`World::set_brute_force`]); both give bit-identical states.
 
 use crate::events::{EventSink, Rejection, WorldEvent};
 use crate::geometry::{point_in_disc, travel_to_disc, travel_to_wall, unit, wrap_angle, Vec2};
+use crate::grid::{Aabb, Entry, Grid, IdIndex, PlacementGrid};
 use rand::Rng;
 use services::color::initial_color;
 use services::consts::{GRASP_DISTANCE, MAX_SPEED, PUCK_WALL_MARGIN, ROBOT_RADIUS};
@@ -15,6 +21,15 @@ use std::f64::consts::PI;
 const PLACEMENT_GAP: f64 = 0.05;
 /// Travel is cut this much short of a contact, so rounding never makes discs overlap.
 const CONTACT_SLACK: f64 = 1e-9;
+/// Cell edge of the robot and puck grids, metres: a camera query covers about 3 × 3 cells.
+pub(crate) const GRID_CELL: f64 = 2.5;
+/// How far a robot may have moved since the robot grid was built (within a step), plus a
+/// margin for rounding: collision queries grow their box by this much.
+const MOVE_MARGIN: f64 = MAX_SPEED + 1e-3;
+/// Bytes of state gathered before they are hashed (see `World::fold_digest`).
+const DIGEST_BATCH: usize = 64 * 1024;
+/// Margin added to every query box against rounding, metres.
+pub(crate) const QUERY_MARGIN: f64 = 1e-6;
 
 /// One robot's state as the world keeps it.
 #[derive(Debug, Clone, PartialEq)]
@@ -87,6 +102,31 @@ pub struct Stats {
     pub rejections: [u64; Rejection::ALL.len()],
 }
 
+impl Entry for Puck {
+    #[inline]
+    fn pos(&self) -> Vec2 {
+        self.pos
+    }
+}
+
+/// What the robot grid keeps of a robot: what the camera reports and where it is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RobotEntry {
+    /// Centre at the start of the step.
+    pub pos: Vec2,
+    /// Its id (index).
+    pub id: u32,
+    /// Its colour at the start of the step.
+    pub color: Color,
+}
+
+impl Entry for RobotEntry {
+    #[inline]
+    fn pos(&self) -> Vec2 {
+        self.pos
+    }
+}
+
 /// The world state.
 pub struct World {
     config: Config,
@@ -97,6 +137,26 @@ pub struct World {
     rng: SimRng,
     stats: Stats,
     digest: blake3::Hasher,
+    /// Every robot as it was at the start of the current step. Robots move only in
+    /// [`World::step`], which rebuilds it at its end.
+    robot_grid: Grid<RobotEntry>,
+    /// Every puck; rebuilt at the end of a step in which a puck was replaced or recoloured.
+    puck_grid: Grid<Puck>,
+    pucks_changed: bool,
+    /// Puck id → slot in `pucks`.
+    puck_slots: IdIndex,
+    /// False when two pucks share an id (only [`World::from_parts`] can make that): then
+    /// every search scans, as the id index cannot tell them apart.
+    unique_ids: bool,
+    brute_force: bool,
+    /// State bytes not yet folded into `digest`: ticks are gathered and hashed in batches
+    /// of at least [`DIGEST_BATCH`] bytes, where BLAKE3 hashes many chunks at once.
+    digest_buf: Vec<u8>,
+    /// Scratch for [`World::sense_range`]: robot ids in grid order.
+    pub(crate) sense_order: Vec<u32>,
+    /// Per robot, a heading and its unit vector as `move_robot` last computed them, for the
+    /// next frame (valid while the robot's heading is still that one).
+    facing: Vec<(f64, Vec2)>,
 }
 
 /// Why a world could not be built.
@@ -121,11 +181,15 @@ impl World {
         let free = radius - ROBOT_RADIUS - PLACEMENT_GAP;
         let min_gap = 2.0 * ROBOT_RADIUS + PLACEMENT_GAP;
         const ATTEMPTS: u32 = 100_000;
+        // Same test as scanning every placed robot for one closer than `min_gap`, through a
+        // grid of the placed ones.
+        let mut placed_grid = PlacementGrid::new(radius, min_gap, config.robots as usize);
         for id in 0..config.robots {
             let mut placed = None;
             for _ in 0..ATTEMPTS {
                 let p = point_in_disc(free, rng.random(), rng.random());
-                if robots.iter().all(|r| (r.pos - p).norm() >= min_gap) {
+                let near = Aabb::around(&p, min_gap + QUERY_MARGIN);
+                if !placed_grid.any_in(&near, |q| (q - p).norm() < min_gap) {
                     placed = Some(p);
                     break;
                 }
@@ -134,6 +198,7 @@ impl World {
                 robot: id,
                 attempts: ATTEMPTS,
             })?;
+            placed_grid.push(pos);
             let heading = wrap_angle(rng.random_range(-PI..PI));
             robots.push(Robot::at(pos, heading, initial_color(id, config.robots)));
         }
@@ -151,12 +216,22 @@ impl World {
                 ..Stats::default()
             },
             digest: blake3::Hasher::new(),
+            robot_grid: Grid::new(radius, GRID_CELL, 0),
+            puck_grid: Grid::new(radius, GRID_CELL, 0),
+            pucks_changed: false,
+            puck_slots: IdIndex::default(),
+            unique_ids: true,
+            brute_force: false,
+            digest_buf: Vec::new(),
+            sense_order: Vec::new(),
+            facing: Vec::new(),
         };
         for i in 0..config.pucks {
             let color = if i < red { Color::Red } else { Color::Green };
             let puck = world.new_puck(color);
             world.pucks.push(puck);
         }
+        world.index_all();
         Ok(world)
     }
 
@@ -174,7 +249,87 @@ impl World {
         world.next_puck_id = pucks.iter().map(|p| p.id + 1).max().unwrap_or(0);
         world.robots = robots;
         world.pucks = pucks;
+        world.index_all();
         world
+    }
+
+    /// Sizes and fills the grids, the id index and the digest buffer for the current robots
+    /// and pucks.
+    fn index_all(&mut self) {
+        let radius = self.config.arena_radius;
+        self.robot_grid = Grid::new(radius, GRID_CELL, self.robots.len());
+        self.puck_grid = Grid::new(radius, GRID_CELL, self.pucks.len());
+        self.puck_slots = IdIndex::with_capacity(self.pucks.len());
+        self.unique_ids = true;
+        for (slot, p) in self.pucks.iter().enumerate() {
+            self.unique_ids &= self.puck_slots.insert(p.id, slot);
+        }
+        let tick_bytes = 8 + 26 * self.robots.len() + 21 * self.pucks.len();
+        self.digest_buf.reserve(DIGEST_BATCH + tick_bytes);
+        self.sense_order = Vec::with_capacity(self.robots.len());
+        self.facing = self
+            .robots
+            .iter()
+            .map(|r| (r.heading, unit(r.heading)))
+            .collect();
+        self.rebuild_robot_grid();
+        self.rebuild_puck_grid();
+    }
+
+    fn rebuild_robot_grid(&mut self) {
+        let robots = &self.robots;
+        self.robot_grid.rebuild(robots.len(), |i| RobotEntry {
+            pos: robots[i].pos,
+            id: i as u32,
+            color: robots[i].color,
+        });
+    }
+
+    fn rebuild_puck_grid(&mut self) {
+        let pucks = &self.pucks;
+        self.puck_grid.rebuild(pucks.len(), |i| pucks[i]);
+        self.pucks_changed = false;
+    }
+
+    /// Makes every neighbour search scan all robots and pucks, as before the grids: the
+    /// O(robots × (robots + pucks)) reference that tests and benchmarks compare against. The
+    /// state it produces is bit-identical to the grid's.
+    pub fn set_brute_force(&mut self, on: bool) {
+        self.brute_force = on;
+    }
+
+    /// Whether neighbour searches go through the grids (see [`World::set_brute_force`]).
+    pub fn uses_grid(&self) -> bool {
+        !self.brute_force && self.unique_ids
+    }
+
+    /// `unit(heading)` of robot `i`, from the last move when its heading is unchanged since.
+    #[inline]
+    pub(crate) fn facing(&self, i: usize) -> Vec2 {
+        let (h, u) = self.facing[i];
+        let heading = self.robots[i].heading;
+        if h.to_bits() == heading.to_bits() {
+            u
+        } else {
+            unit(heading)
+        }
+    }
+
+    pub(crate) fn robot_grid(&self) -> &Grid<RobotEntry> {
+        &self.robot_grid
+    }
+
+    pub(crate) fn puck_grid(&self) -> &Grid<Puck> {
+        &self.puck_grid
+    }
+
+    /// The slot of the puck with id `id`.
+    fn puck_slot(&self, id: u32) -> Option<usize> {
+        if self.uses_grid() {
+            self.puck_slots.get(id)
+        } else {
+            self.pucks.iter().position(|p| p.id == id)
+        }
     }
 
     fn new_puck(&mut self, color: Color) -> Puck {
@@ -225,7 +380,9 @@ impl World {
 
     /// Hex digest of the state after every tick stepped so far.
     pub fn digest_hex(&self) -> String {
-        self.digest.finalize().to_hex().to_string()
+        let mut h = self.digest.clone();
+        h.update(&self.digest_buf);
+        h.finalize().to_hex().to_string()
     }
 
     /// Share of robots currently foraging red.
@@ -248,8 +405,9 @@ impl World {
         }
     }
 
-    pub(crate) fn robots_mut(&mut self) -> &mut [Robot] {
-        &mut self.robots
+    /// Records whether robot `i`'s IR ring saw an obstacle in this tick's frame.
+    pub(crate) fn set_blocked(&mut self, i: usize, blocked: bool) {
+        self.robots[i].blocked = blocked;
     }
 
     /// Advances one tick: applies `commands` (one per robot, in robot-id order), then moves
@@ -302,6 +460,10 @@ impl World {
                 recolored,
             });
         }
+        self.rebuild_robot_grid();
+        if self.pucks_changed {
+            self.rebuild_puck_grid();
+        }
         self.fold_digest();
     }
 
@@ -325,11 +487,8 @@ impl World {
         let color = Color::from_wire(cmd.color).ok_or(Rejection::UnknownColor)?;
         if cmd.grasp != PuckId::NONE {
             let robot = &self.robots[id.index()];
-            let puck = self
-                .pucks
-                .iter()
-                .find(|p| p.id == cmd.grasp)
-                .ok_or(Rejection::NoSuchPuck)?;
+            let slot = self.puck_slot(cmd.grasp).ok_or(Rejection::NoSuchPuck)?;
+            let puck = &self.pucks[slot];
             if (puck.pos - robot.pos).norm() >= GRASP_DISTANCE {
                 return Err(Rejection::PuckTooFar);
             }
@@ -372,10 +531,13 @@ impl World {
             // taken earlier in this step has been replaced and its id is gone (two robots
             // within reach of one puck are within IR range of each other, so this cannot
             // happen to a valid command).
-            if let Some(slot) = self.pucks.iter().position(|p| p.id == cmd.grasp) {
+            if let Some(slot) = self.puck_slot(cmd.grasp) {
                 let taken = self.pucks[slot];
                 let replacement = self.new_puck(taken.color);
                 self.pucks[slot] = replacement;
+                self.puck_slots.remove(taken.id);
+                self.puck_slots.insert(replacement.id, slot);
+                self.pucks_changed = true;
                 self.robots[i].foraged[taken.color.index()] += 1;
                 events.event(WorldEvent::Grasp {
                     tick,
@@ -393,27 +555,36 @@ impl World {
     /// Turns on the spot, then travels along the new heading as far as the wall and the
     /// other robots (at their positions so far this step) allow.
     fn move_robot(&mut self, i: usize, turn: f64, speed: f64) {
-        let heading = wrap_angle(self.robots[i].heading + turn);
+        let heading = fast_wrap(self.robots[i].heading + turn);
         self.robots[i].heading = heading;
         if speed == 0.0 {
             return;
         }
-        let dir = if speed > 0.0 {
-            unit(heading)
-        } else {
-            -unit(heading)
-        };
+        let u = unit(heading);
+        self.facing[i] = (heading, u);
+        let dir = if speed > 0.0 { u } else { -u };
         let want = speed.abs();
         let p = self.robots[i].pos;
         let wall = self.config.arena_radius - ROBOT_RADIUS;
         let mut allowed = want.min(travel_to_wall(&p, &dir, wall));
         let contact = 2.0 * ROBOT_RADIUS;
         let reach = want + contact;
-        for (j, other) in self.robots.iter().enumerate() {
+        let robots = &self.robots;
+        let mut limit = |j: usize| {
+            let other = &robots[j];
             if j == i || (other.pos - p).norm_squared() > reach * reach {
-                continue;
+                return;
             }
             allowed = allowed.min(travel_to_disc(&p, &dir, &other.pos, contact));
+        };
+        if self.uses_grid() {
+            // The grid holds positions from the start of the step; robots moved since by at
+            // most MAX_SPEED, so the grown box still holds every robot within `reach` now.
+            let near = Aabb::around(&p, reach + MOVE_MARGIN);
+            self.robot_grid
+                .for_each_in(&near, |e: &RobotEntry| limit(e.id as usize));
+        } else {
+            (0..robots.len()).for_each(limit);
         }
         let travel = (allowed - CONTACT_SLACK).max(0.0);
         let robot = &mut self.robots[i];
@@ -438,11 +609,15 @@ impl World {
         for chosen in 0..n as usize {
             let pick = self.rng.random_range(chosen..candidates.len());
             candidates.swap(chosen, pick);
-            let puck = &mut self.pucks[candidates[chosen]];
+            let slot = candidates[chosen];
+            let puck = &mut self.pucks[slot];
             let old = puck.id;
             puck.color = to;
             puck.id = self.next_puck_id;
             self.next_puck_id = self.next_puck_id.wrapping_add(1);
+            self.puck_slots.remove(old);
+            self.puck_slots.insert(puck.id, slot);
+            self.pucks_changed = true;
             events.event(WorldEvent::PuckRecolored {
                 tick: self.tick,
                 old: PuckId(old),
@@ -461,21 +636,45 @@ impl World {
         self.stats.phase_ticks[phase] += 1;
     }
 
+    /// Folds the tick's state into the digest. The bytes are gathered over ticks and hashed
+    /// in batches: the digest of a byte stream does not depend on how it is cut, and BLAKE3
+    /// is several times faster on long inputs than on one small tick's.
     fn fold_digest(&mut self) {
-        let h = &mut self.digest;
-        h.update(&self.tick.to_le_bytes());
+        let b = &mut self.digest_buf;
+        b.extend_from_slice(&self.tick.to_le_bytes());
         for r in &self.robots {
-            h.update(&r.pos.x.to_bits().to_le_bytes());
-            h.update(&r.pos.y.to_bits().to_le_bytes());
-            h.update(&r.heading.to_bits().to_le_bytes());
-            h.update(&[r.color as u8, r.online as u8]);
+            b.extend_from_slice(&r.pos.x.to_bits().to_le_bytes());
+            b.extend_from_slice(&r.pos.y.to_bits().to_le_bytes());
+            b.extend_from_slice(&r.heading.to_bits().to_le_bytes());
+            b.extend_from_slice(&[r.color as u8, r.online as u8]);
         }
         for p in &self.pucks {
-            h.update(&p.id.to_le_bytes());
-            h.update(&p.pos.x.to_bits().to_le_bytes());
-            h.update(&p.pos.y.to_bits().to_le_bytes());
-            h.update(&[p.color as u8]);
+            b.extend_from_slice(&p.id.to_le_bytes());
+            b.extend_from_slice(&p.pos.x.to_bits().to_le_bytes());
+            b.extend_from_slice(&p.pos.y.to_bits().to_le_bytes());
+            b.extend_from_slice(&[p.color as u8]);
         }
+        if b.len() >= DIGEST_BATCH {
+            self.digest.update(b);
+            b.clear();
+        }
+    }
+}
+
+/// [`wrap_angle`], bit for bit, without its `%` for an angle already within (−2π, 2π)
+/// (there `a % 2π` is `a` exactly): a heading plus a turn, or an atan2 less a heading.
+#[inline]
+pub(crate) fn fast_wrap(a: f64) -> f64 {
+    if a.abs() < 2.0 * PI {
+        if a <= -PI {
+            a + 2.0 * PI
+        } else if a > PI {
+            a - 2.0 * PI
+        } else {
+            a
+        }
+    } else {
+        wrap_angle(a)
     }
 }
 

@@ -199,12 +199,12 @@ impl CountRing {
             return false;
         }
         let oldest = (self.next + cap - self.len) % cap;
-        for i in 0..self.len {
+        for (i, slot) in out.iter_mut().take(self.len).enumerate() {
             let v = self.slots[(oldest + i) % cap];
             if v[0] > 255 || v[1] > 255 {
                 return false;
             }
-            out[i] = [v[0] as u8, v[1] as u8];
+            *slot = [v[0] as u8, v[1] as u8];
         }
         *len = self.len as u32;
         true

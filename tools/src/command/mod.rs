@@ -1,5 +1,10 @@
 //! The `swarm` subcommands, one file per verb.
 
+pub mod analyze;
+pub mod bench;
+pub mod experiment;
+pub mod kill;
+pub mod record;
 pub mod run;
 
 /// Exit code for bad input (flags, scenario file).

@@ -3,6 +3,8 @@
 
 use crate::engine::Engine;
 use crate::launch::Launch;
+use crate::recorder::capture::Capture;
+use crate::recorder::{file, RecorderOptions, RunEnd, TraceMeta, TraceWriter};
 use crate::report;
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -10,6 +12,7 @@ use services::ipc::{self, Side};
 use services::names::RunPrefix;
 use services::scenario::ScenarioFlags;
 use services::{Config, RunState};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
@@ -29,12 +32,34 @@ pub struct RunArgs {
     /// Run prefix for the iceoryx2 services [default: a fresh unique one].
     #[arg(long)]
     pub run_prefix: Option<String>,
+    /// Trace file (MCAP) [default: runs/<model>-seed<seed>-<YYYYmmdd-HHMMSS>.mcap, UTC].
+    #[arg(long, value_name = "PATH", conflicts_with = "no_record")]
+    pub record: Option<PathBuf>,
+    /// Do not record a trace.
+    #[arg(long)]
+    pub no_record: bool,
+}
+
+/// A finished run: its summary and where its trace is.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    /// The summary.
+    pub summary: RunSummary,
+    /// The trace file, when the run was recorded.
+    pub trace: Option<PathBuf>,
+}
+
+impl std::ops::Deref for RunReport {
+    type Target = RunSummary;
+    fn deref(&self) -> &RunSummary {
+        &self.summary
+    }
 }
 
 /// How a run ended.
 pub enum Outcome {
     /// Finished, or stopped early by a signal (then `summary.aborted`).
-    Done(Box<RunSummary>),
+    Done(Box<RunReport>),
     /// The flags or scenario were refused.
     BadInput(String),
     /// Stopped by a signal before the world stepped a tick.
@@ -54,28 +79,125 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         },
         None => RunPrefix::unique("run"),
     };
-    let bar = progress_bar(config.steps, args.json);
-    let summary = if args.in_process {
-        let mut engine = Engine::new(&config)?;
-        engine.run(&mut world_server::NoEvents, Some(&stop), |w| {
-            bar.set_position(w.tick())
-        })
+    let trace = if args.no_record {
+        None
     } else {
-        match run_processes(run, &config, &stop, &bar)? {
-            Some(s) => s,
-            None => return Ok(Outcome::Interrupted),
+        let wanted = match &args.record {
+            Some(p) => p.clone(),
+            None => file::default_path(Path::new("runs"), &config),
+        };
+        Some(
+            file::create_unique(&wanted)
+                .with_context(|| format!("creating the trace file {}", wanted.display()))?,
+        )
+    };
+    let bar = progress_bar(config.steps, args.json);
+    let (summary, trace) = if args.in_process {
+        let mut engine = Engine::new(&config)?;
+        match trace {
+            None => (
+                engine.run(&mut world_server::NoEvents, Some(&stop), |w| {
+                    bar.set_position(w.tick())
+                }),
+                None,
+            ),
+            Some((path, out)) => {
+                let summary = record_in_process(&mut engine, &config, out, &path, &stop, &bar)?;
+                (summary, Some(path))
+            }
+        }
+    } else {
+        let path = trace.map(|(path, _)| path);
+        match run_processes(run, &config, &stop, &bar, path.as_deref()) {
+            Ok(Some(s)) => (s, path),
+            Ok(None) => {
+                remove_if_empty(path.as_deref());
+                return Ok(Outcome::Interrupted);
+            }
+            Err(e) => {
+                remove_if_empty(path.as_deref());
+                return Err(e);
+            }
         }
     };
     bar.finish_and_clear();
-    Ok(Outcome::Done(Box::new(summary)))
+    Ok(Outcome::Done(Box::new(RunReport { summary, trace })))
 }
 
-/// Prints a finished run's summary.
-pub fn print(summary: &RunSummary, json: bool) -> anyhow::Result<()> {
+/// Removes a trace file the recorder never wrote to.
+fn remove_if_empty(path: Option<&Path>) {
+    if let Some(p) = path {
+        if std::fs::metadata(p).is_ok_and(|m| m.len() == 0) {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
+/// The in-process engine with the recorder core in its loop (no IPC): the same records the
+/// world-server publishes, written after every step.
+fn record_in_process(
+    engine: &mut Engine,
+    config: &Config,
+    out: std::io::BufWriter<std::fs::File>,
+    path: &Path,
+    stop: &AtomicBool,
+    bar: &ProgressBar,
+) -> anyhow::Result<RunSummary> {
+    let meta = TraceMeta {
+        config: config.clone(),
+        scenario_source: "engine".into(),
+        engine: "in-process".into(),
+        resumed: false,
+    };
+    let mut writer = TraceWriter::new(out, &meta, RecorderOptions::default())
+        .with_context(|| format!("starting the trace {}", path.display()))?;
+    let mut capture = Capture::new(engine.world());
+    let summary = engine
+        .run_observed(
+            Some(stop),
+            |w| bar.set_position(w.tick()),
+            |w, events| capture.sample(w, events, &mut writer),
+        )
+        .with_context(|| format!("writing the trace {}", path.display()))?;
+    let end = RunEnd {
+        reason: if summary.aborted {
+            "interrupted"
+        } else {
+            "final"
+        }
+        .into(),
+        state_digest: Some(summary.state_digest.clone()),
+        ticks_per_second: Some(summary.ticks_per_second),
+        input_gaps: 0,
+    };
+    let (_, out) = writer
+        .finish(&end)
+        .with_context(|| format!("finishing the trace {}", path.display()))?;
+    let f = out
+        .into_inner()
+        .map_err(|e| e.into_error())
+        .with_context(|| format!("closing {}", path.display()))?;
+    f.sync_all()
+        .with_context(|| format!("closing {}", path.display()))?;
+    Ok(summary)
+}
+
+/// Prints a finished run's summary (and, with `--json`, the trace path as `"trace"`).
+pub fn print(report: &RunReport, json: bool) -> anyhow::Result<()> {
     if json {
-        println!("{}", serde_json::to_string(summary)?);
+        let mut v = serde_json::to_value(&report.summary)?;
+        if let (Some(obj), Some(trace)) = (v.as_object_mut(), &report.trace) {
+            obj.insert(
+                "trace".into(),
+                serde_json::Value::String(trace.display().to_string()),
+            );
+        }
+        println!("{}", serde_json::to_string(&v)?);
     } else {
-        print!("{}", report::render(summary));
+        print!("{}", report::render(&report.summary));
+        if let Some(trace) = &report.trace {
+            println!("trace: {}", trace.display());
+        }
     }
     Ok(())
 }
@@ -99,8 +221,9 @@ fn run_processes(
     config: &Config,
     stop: &AtomicBool,
     bar: &ProgressBar,
+    trace: Option<&Path>,
 ) -> anyhow::Result<Option<RunSummary>> {
-    let mut launch = Launch::start(run.clone(), config)?;
+    let mut launch = Launch::start_recorded(run.clone(), config, trace)?;
     let node = ipc::node(&run.node("swarm-run"))?;
     let mut status = None;
     let world_status = loop {
@@ -137,6 +260,13 @@ fn run_processes(
                 }
             }
         }
+        // The world waits for its recorder before tick 0: one that failed would stall it.
+        if let Some(s) = launch.recorder.as_mut().and_then(|r| r.poll()) {
+            if !s.success() && !stop.load(Ordering::Relaxed) {
+                launch.stop_all(libc::SIGTERM, Duration::from_secs(3));
+                bail!("the recorder exited with {s} before the run ended; see its message above (or run with --no-record)");
+            }
+        }
         std::thread::sleep(Duration::from_millis(50));
     };
     let interrupted = stop.load(Ordering::Relaxed);
@@ -147,6 +277,14 @@ fn run_processes(
     if !launch.wait_agents(Duration::from_secs(5)) {
         eprintln!("swarm: some agents did not exit after the run ended; stopping them");
         launch.stop_all(libc::SIGTERM, Duration::from_secs(2));
+    }
+    // The world waited for the recorder's last acknowledgement, so it is (nearly) done.
+    if let Some(s) = launch.wait_recorder(Duration::from_secs(10)) {
+        if !s.success() {
+            bar.suspend(|| {
+                eprintln!("swarm: the recorder exited with {s}; the trace may be incomplete")
+            });
+        }
     }
     let path = launch.summary_path();
     if interrupted && !path.exists() {

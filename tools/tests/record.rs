@@ -1,0 +1,292 @@
+//! End to end: `swarm run` records a trace by default, through real world-server,
+//! robot-agent and recorder processes, and `swarm analyze` on that file alone recomputes
+//! what `swarm run --json` printed; a recorder killed mid-run leaves a trace that still
+//! analyses, flagged truncated.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+/// The `swarm` binary of this test's profile, built (with its siblings) once.
+fn swarm() -> &'static PathBuf {
+    static BIN: OnceLock<PathBuf> = OnceLock::new();
+    BIN.get_or_init(|| {
+        let exe = std::env::current_exe().unwrap();
+        let profile_dir = exe.parent().and_then(|p| p.parent()).unwrap().to_path_buf();
+        let target_dir = profile_dir.parent().unwrap();
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let mut cmd = Command::new(cargo);
+        cmd.args(["build", "--bins", "-p", "world-server", "-p", "robot-agent"])
+            .args(["-p", "swarm-tools", "--target-dir"])
+            .arg(target_dir)
+            .current_dir(env!("CARGO_MANIFEST_DIR"));
+        if profile_dir.file_name().is_some_and(|n| n == "release") {
+            cmd.arg("--release");
+        }
+        assert!(cmd.status().unwrap().success(), "building the binaries");
+        profile_dir.join("swarm")
+    })
+}
+
+fn scratch(test: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("swarm-it-{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn prefix(test: &str) -> String {
+    services::names::RunPrefix::unique(&format!("it-{test}")).to_string()
+}
+
+fn ok(out: &Output) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "failed ({}): {err}", out.status);
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn run_json(dir: &Path, extra: &[&str], test: &str) -> Value {
+    let out = Command::new(swarm())
+        .args([
+            "run",
+            "--json",
+            "--steps",
+            "300",
+            "--schedule",
+            "0:0.3,150:0.8",
+        ])
+        .args(["--run-prefix", &prefix(test)])
+        .args(extra)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    serde_json::from_str(ok(&out).trim()).unwrap()
+}
+
+fn analyze(dir: &Path, trace: &Path) -> Value {
+    let out = Command::new(swarm())
+        .arg("analyze")
+        .arg(trace)
+        .arg("--out")
+        .arg(dir.join("analysis"))
+        .output()
+        .unwrap();
+    ok(&out);
+    let text = std::fs::read_to_string(dir.join("analysis/summary.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+const SAME: [&str; 12] = [
+    "config",
+    "engine",
+    "ticks",
+    "aborted",
+    "foraged",
+    "task_changes",
+    "red_robot_share",
+    "robots",
+    "agents",
+    "commands_rejected",
+    "commands_missed",
+    "faults",
+];
+
+#[test]
+fn a_recorded_multi_process_run_analyses_to_its_own_summary() {
+    let dir = scratch("mp");
+    let run = run_json(&dir, &["--agents", "4"], "mp");
+    // Recorded by default, under runs/ of the working folder.
+    let trace = dir.join(run["trace"].as_str().expect("the summary names its trace"));
+    assert!(trace.starts_with(dir.join("runs")), "{}", trace.display());
+    let a = analyze(&dir, &trace);
+    for key in SAME {
+        if key == "faults" {
+            // Kills are counted by the launcher, not in traces.
+            let (mut x, y) = (a[key].clone(), &run[key]);
+            x["kills"] = y["kills"].clone();
+            assert_eq!(&x, y, "faults");
+            continue;
+        }
+        assert_eq!(
+            a[key], run[key],
+            "{key} differs between the trace and swarm run --json"
+        );
+    }
+    let rec = &a["recording"];
+    assert_eq!(rec["truncated"], false);
+    assert_eq!(rec["gaps"].as_array().unwrap().len(), 0, "no sample lost");
+    assert_eq!(rec["ended"], "final");
+    assert_eq!(rec["first_tick"], 0);
+    assert_eq!(rec["events_match_counters"], true);
+    assert!(
+        a["state_digest"].is_null(),
+        "the world does not publish its digest"
+    );
+    for fig in ["fig2-foraged.png", "fig5-red-robot-share.svg", "summary.md"] {
+        assert!(dir.join("analysis").join(fig).is_file(), "{fig}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_in_process_recording_carries_the_digest() {
+    let dir = scratch("inproc");
+    let trace = dir.join("t.mcap");
+    let run = run_json(
+        &dir,
+        &["--in-process", "--record", trace.to_str().unwrap()],
+        "inproc",
+    );
+    assert_eq!(run["trace"].as_str().unwrap(), trace.to_str().unwrap());
+    let a = analyze(&dir, &trace);
+    for key in SAME {
+        assert_eq!(a[key], run[key], "{key}");
+    }
+    assert_eq!(a["state_digest"], run["state_digest"]);
+    // --no-record writes nothing.
+    let none = dir.join("none");
+    std::fs::create_dir_all(&none).unwrap();
+    let run = run_json(&none, &["--in-process", "--no-record"], "norec");
+    assert!(run.get("trace").is_none());
+    assert!(!none.join("runs").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_killed_recorder_leaves_a_trace_that_still_analyses() {
+    let dir = scratch("kill");
+    let run = prefix("kill");
+    let trace = dir.join("k.mcap");
+    let mut world = Command::new(swarm().with_file_name("world-server"))
+        .args([
+            "--run",
+            &run,
+            "--agents",
+            "1",
+            "--steps",
+            "100000",
+            "--expect-recorder",
+        ])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut agent = Command::new(swarm().with_file_name("robot-agent"))
+        .args(["--run", &run, "--agent", "0"])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut rec = Command::new(swarm())
+        .args(["record", "--run", &run, "--quiet", "--out"])
+        .arg(&trace)
+        .spawn()
+        .unwrap();
+    // Let it record a few simulated seconds (chunks close every 100 ticks and every second).
+    let until = Instant::now() + Duration::from_secs(30);
+    while std::fs::metadata(&trace).map(|m| m.len()).unwrap_or(0) < 200_000 {
+        assert!(Instant::now() < until, "the recorder wrote nothing");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    rec.kill().unwrap();
+    rec.wait().unwrap();
+    // The world goes on without the recorder; stop it.
+    unsafe {
+        libc::kill(world.id() as i32, libc::SIGINT);
+    }
+    let _ = world.wait();
+    let _ = agent.wait();
+    let a = analyze(&dir, &trace);
+    let rec = &a["recording"];
+    assert_eq!(rec["truncated"], true);
+    assert!(rec["ended"].is_null());
+    assert!(a["ticks"].as_u64().unwrap() >= 100, "{}", a["ticks"]);
+    assert_eq!(rec["gaps"].as_array().unwrap().len(), 0);
+    let md = std::fs::read_to_string(dir.join("analysis/summary.md")).unwrap();
+    assert!(md.contains("TRUNCATED"), "{md}");
+    let _ = agent.kill();
+    let _ = world.kill();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn analyze_refuses_a_file_that_is_not_a_trace_by_name() {
+    let dir = scratch("garbage");
+    let junk = dir.join("junk.mcap");
+    std::fs::write(&junk, b"not an mcap file").unwrap();
+    let out = Command::new(swarm())
+        .arg("analyze")
+        .arg(&junk)
+        .arg("--out")
+        .arg(dir.join("a"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("junk.mcap") && err.contains("not an MCAP file"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn wait_for_size(path: &Path, bytes: u64) {
+    let until = Instant::now() + Duration::from_secs(30);
+    while std::fs::metadata(path).map(|m| m.len()).unwrap_or(0) < bytes {
+        assert!(Instant::now() < until, "{} stays small", path.display());
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn a_stopped_recorder_finishes_its_file_and_a_resumed_one_continues() {
+    let dir = scratch("resume");
+    let run = prefix("resume");
+    let (first, second) = (dir.join("first.mcap"), dir.join("second.mcap"));
+    let mut world = Command::new(swarm().with_file_name("world-server"))
+        .args(["--run", &run, "--agents", "1", "--steps", "10000000"])
+        .arg("--expect-recorder")
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut agent = Command::new(swarm().with_file_name("robot-agent"))
+        .args(["--run", &run, "--agent", "0"])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let record = |out: &Path, resume: bool| {
+        let mut cmd = Command::new(swarm());
+        cmd.args(["record", "--run", &run, "--quiet", "--out"])
+            .arg(out);
+        if resume {
+            cmd.arg("--resume");
+        }
+        cmd.stderr(std::process::Stdio::null()).spawn().unwrap()
+    };
+    let mut a = record(&first, false);
+    wait_for_size(&first, 100_000);
+    unsafe {
+        libc::kill(a.id() as i32, libc::SIGTERM);
+    }
+    assert_eq!(a.wait().unwrap().code(), Some(130), "stopped by a signal");
+    let mut b = record(&second, true);
+    wait_for_size(&second, 100_000);
+    // The world ends the run: the resumed recorder gets the final sample and exits 0.
+    unsafe {
+        libc::kill(world.id() as i32, libc::SIGINT);
+    }
+    assert!(b.wait().unwrap().success());
+    let _ = world.wait();
+    let _ = agent.wait();
+    let a1 = analyze(&dir, &first);
+    assert_eq!(a1["recording"]["ended"], "interrupted");
+    assert_eq!(a1["recording"]["truncated"], false);
+    let a2 = analyze(&dir, &second);
+    let rec = &a2["recording"];
+    assert_eq!(rec["ended"], "final");
+    assert!(rec["first_tick"].as_u64().unwrap() > a1["ticks"].as_u64().unwrap());
+    assert_eq!(rec["gaps"].as_array().unwrap().len(), 0);
+    assert_eq!(rec["events_match_counters"], true);
+    let _ = std::fs::remove_dir_all(&dir);
+}
