@@ -35,13 +35,21 @@ fn agent(procs: &mut Procs, run: &str, k: u32) -> usize {
     procs.spawn(cmd)
 }
 
-/// Dead nodes left on the machine (all runs): every process that dies must be cleaned up by
-/// a survivor.
-fn dead_nodes() -> usize {
+/// Dead nodes of run `run` left on the machine: every process that dies must be cleaned up
+/// by a survivor (other tests' runs, going on in parallel, are not counted).
+fn dead_nodes(run: &str) -> usize {
+    use iceoryx2::node::NodeView;
+    let ours = format!("swarmlab/{run}/");
     let mut dead = 0;
     let _ = Node::<ipc::Ipc>::list(Config::global_config(), |state| {
-        if matches!(state, NodeState::Dead(_)) {
-            dead += 1;
+        if let NodeState::Dead(view) = &state {
+            let name = view
+                .details()
+                .as_ref()
+                .map(|d| d.name().as_str().to_string());
+            if name.is_some_and(|n| n.starts_with(&ours)) {
+                dead += 1;
+            }
         }
         CallbackProgression::Continue
     });
@@ -134,7 +142,7 @@ fn a_killed_world_ends_every_agent_quickly_and_cleanly() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
-    assert_eq!(dead_nodes(), 0, "dead nodes are cleaned up");
+    assert_eq!(dead_nodes(&run), 0, "dead nodes are cleaned up");
 }
 
 #[test]
@@ -228,4 +236,98 @@ fn a_rogue_agents_malformed_commands_are_counted_and_nothing_crashes() {
     for robot in s["robots"].as_array().unwrap() {
         assert_eq!(robot["commands_rejected"], 20);
     }
+}
+
+#[test]
+fn chaos_kills_and_restarts_agents_and_the_run_completes_with_a_whole_trace() {
+    let run = prefix("chaos");
+    let trace = std::env::temp_dir().join(format!("{run}.mcap"));
+    let mut procs = Procs::default();
+    let mut cmd = Command::new(&bins().swarm);
+    cmd.args(["run", "--json", "--steps", "1000", "--agents", "5"])
+        .args(["--chaos-kill-every", "100", "--chaos-restart-after", "20"])
+        .args(["--run-prefix", &run, "--record"])
+        .arg(&trace);
+    let i = procs.spawn(cmd);
+    let out = procs.wait(i, Duration::from_secs(120));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let s = json(&out);
+    assert_eq!(s["ticks"], 1000, "every tick done despite the kills");
+    let f = &s["faults"];
+    assert_eq!(f["kills"], 9, "a kill at ticks 100, 200, ..., 900");
+    let log = f["log"].as_array().unwrap();
+    let restarts = log.iter().filter(|r| r["action"] == "restart").count();
+    assert!(restarts >= 8, "killed agents come back: {log:?}");
+    // The world's side: it found killed agents gone and took restarted ones back (how many
+    // of each depends on timing: a kill and restart can both fall between two of its checks).
+    assert!(f["agents_lost"].as_u64().unwrap() >= 1, "{f}");
+    assert!(f["restarts"].as_u64().unwrap() >= 1, "{f}");
+    assert!(stderr(&out).contains("resumed"), "{}", stderr(&out));
+
+    let dir = std::env::temp_dir().join(format!("{run}-analysis"));
+    let an = Command::new(&bins().swarm)
+        .args(["analyze", "--out"])
+        .arg(&dir)
+        .arg(&trace)
+        .output()
+        .unwrap();
+    assert!(an.status.success(), "{}", stderr(&an));
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let a: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(a["ticks"], 1000);
+    assert_eq!(a["foraged"], s["foraged"], "the trace agrees with the run");
+    assert_eq!(a["task_changes"], s["task_changes"]);
+    assert_eq!(a["recording"]["truncated"], false);
+    assert_eq!(a["recording"]["gaps"].as_array().unwrap().len(), 0);
+    let _ = std::fs::remove_file(&trace);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn swarm_kill_finds_and_kills_one_agent_of_a_running_run() {
+    let run = prefix("cli-kill");
+    let mut procs = Procs::default();
+    let mut cmd = Command::new(&bins().swarm);
+    cmd.args([
+        "run",
+        "--json",
+        "--steps",
+        "100000000",
+        "--agents",
+        "2",
+        "--no-record",
+    ])
+    .args(["--run-prefix", &run]);
+    let i = procs.spawn(cmd);
+    std::thread::sleep(Duration::from_millis(800));
+    let out = Command::new(&bins().swarm)
+        .args(["kill", "--run", &run, "--robot", "15"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("robot-agent 1 (robots 10-19)"),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let bad = Command::new(&bins().swarm)
+        .args(["kill", "--run", &run, "--agent", "7"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(stderr(&bad).contains("not 7"), "{}", stderr(&bad));
+    std::thread::sleep(Duration::from_millis(300));
+    procs.signal(i, libc::SIGINT);
+    let out = procs.wait(i, Duration::from_secs(20));
+    let s = json(&out);
+    assert_eq!(s["faults"]["agents_lost"], 1, "{}", stderr(&out));
+    let none = Command::new(&bins().swarm)
+        .args(["kill", "--run", &run, "--world"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        none.status.code(),
+        Some(1),
+        "the run is over: nothing to kill"
+    );
 }

@@ -69,6 +69,7 @@ pub struct Launch {
     pub agents: Vec<Proc>,
     /// The recorder (`swarm record`), when the run is recorded.
     pub recorder: Option<Proc>,
+    agent_bin: PathBuf,
     scratch: PathBuf,
 }
 
@@ -174,22 +175,38 @@ impl Launch {
             world,
             agents: Vec::new(),
             recorder,
+            agent_bin,
             scratch,
         };
-        for k in 0..config.agents {
-            let agent = spawn(
-                format!("robot-agent {k}"),
-                &agent_bin,
-                &[
-                    "--run".into(),
-                    launch.run.to_string(),
-                    "--agent".into(),
-                    k.to_string(),
-                ],
-            )?;
+        for k in 0..config.agents as usize {
+            let agent = launch.spawn_agent(k)?;
             launch.agents.push(agent);
         }
         Ok(launch)
+    }
+
+    fn spawn_agent(&self, k: usize) -> anyhow::Result<Proc> {
+        spawn(
+            format!("robot-agent {k}"),
+            &self.agent_bin,
+            &[
+                "--run".into(),
+                self.run.to_string(),
+                "--agent".into(),
+                k.to_string(),
+            ],
+        )
+    }
+
+    /// Starts agent `k` again (after it was killed or crashed); it resumes its robots.
+    pub fn respawn_agent(&mut self, k: usize) -> anyhow::Result<()> {
+        let old = &mut self.agents[k];
+        if old.poll().is_none() {
+            old.signal(libc::SIGKILL);
+            let _ = old.child.wait();
+        }
+        self.agents[k] = self.spawn_agent(k)?;
+        Ok(())
     }
 
     /// Where the world-server writes its summary.
@@ -257,6 +274,25 @@ impl Launch {
             }
             std::thread::sleep(Duration::from_millis(10));
         }
+    }
+}
+
+/// The launcher's agents, as the supervisor drives them.
+impl crate::supervise::Agents for Launch {
+    fn count(&self) -> usize {
+        self.agents.len()
+    }
+    fn running(&mut self, k: usize) -> bool {
+        self.agents[k].poll().is_none()
+    }
+    fn failed(&mut self, k: usize) -> bool {
+        self.agents[k].poll().is_some_and(|s| !s.success())
+    }
+    fn signal(&mut self, k: usize, signal: i32) {
+        self.agents[k].signal(signal);
+    }
+    fn respawn(&mut self, k: usize) -> anyhow::Result<()> {
+        self.respawn_agent(k)
     }
 }
 

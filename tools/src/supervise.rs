@@ -20,6 +20,8 @@ pub struct ChaosPlan {
     pub restart_after: Option<u64>,
     /// Seed of the choice of victims.
     pub seed: u64,
+    /// No kill at or after this tick (the run's last).
+    pub end: u64,
 }
 
 /// What to do when an agent exits on its own with a failure.
@@ -92,6 +94,11 @@ impl Supervisor {
         }
     }
 
+    /// Whether it injects faults (and so wants to follow the world closely).
+    pub fn active(&self) -> bool {
+        self.plan.is_some()
+    }
+
     /// Kills injected so far.
     pub fn kills(&self) -> u64 {
         self.log.iter().filter(|r| r.action == "kill").count() as u64
@@ -106,7 +113,7 @@ impl Supervisor {
     /// crashed agents under the restart policy.
     pub fn on_tick(&mut self, tick: u64, agents: &mut impl Agents) -> anyhow::Result<()> {
         if let Some(plan) = self.plan {
-            while tick >= self.next_kill {
+            while tick >= self.next_kill && self.next_kill < plan.end {
                 let running: Vec<usize> =
                     (0..agents.count()).filter(|&k| agents.running(k)).collect();
                 if let Some(&k) = running.get(self.rng.random_range(0..running.len().max(1))) {
@@ -118,7 +125,7 @@ impl Supervisor {
                         agent: k,
                     });
                     if let Some(after) = plan.restart_after {
-                        self.due_at_tick.push((self.next_kill + after, k));
+                        self.due_at_tick.push((tick + after, k));
                     }
                 }
                 self.next_kill += plan.every.max(1);
@@ -140,7 +147,8 @@ impl Supervisor {
                 i += 1;
             }
         }
-        for k in 0..agents.count() {
+        let over = self.plan.is_some_and(|p| tick >= p.end);
+        for k in (0..agents.count()).filter(|_| !over) {
             let pending = self.due_at_time.iter().any(|&(_, j)| j == k)
                 || self.due_at_tick.iter().any(|&(_, j)| j == k);
             if self.killed[k] || pending || agents.running(k) || !agents.failed(k) {
@@ -231,6 +239,7 @@ mod tests {
             signal: libc::SIGKILL,
             restart_after: Some(20),
             seed,
+            end: 3000,
         };
         let mut s = Supervisor::new(Some(plan), RestartPolicy::Never, 20);
         let mut a = fake(20);

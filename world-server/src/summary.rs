@@ -79,6 +79,20 @@ pub struct Faults {
     pub ticks_missed: u64,
     /// Commands refused, all reasons.
     pub commands_rejected: u64,
+    /// The launcher's fault injections and restarts, in order.
+    #[serde(default)]
+    pub log: Vec<FaultLog>,
+}
+
+/// One kill, crash or restart, as the launcher saw it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FaultLog {
+    /// The world's tick when it happened (as last reported by the world's status).
+    pub tick: u64,
+    /// `kill`, `crash` or `restart`.
+    pub action: String,
+    /// The agent block.
+    pub agent: u32,
 }
 
 /// The summary of a run.

@@ -6,6 +6,7 @@ use crate::launch::Launch;
 use crate::recorder::capture::Capture;
 use crate::recorder::{file, RecorderOptions, RunEnd, TraceMeta, TraceWriter};
 use crate::report;
+use crate::supervise::{ChaosPlan, RestartPolicy, Supervisor};
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 use services::ipc::{self, Side};
@@ -38,6 +39,52 @@ pub struct RunArgs {
     /// Do not record a trace.
     #[arg(long)]
     pub no_record: bool,
+    /// Fault injection: kill a random agent process every TICKS ticks.
+    #[arg(long, value_name = "TICKS")]
+    pub chaos_kill_every: Option<u64>,
+    /// Signal of the chaos kills.
+    #[arg(long, default_value = "KILL", value_parser = ["KILL", "TERM"])]
+    pub chaos_signal: String,
+    /// Start a chaos-killed agent again TICKS ticks after the kill (it resumes its robots).
+    #[arg(long, value_name = "TICKS")]
+    pub chaos_restart_after: Option<u64>,
+    /// Seed of the choice of chaos victims [default: the scenario's seed].
+    #[arg(long)]
+    pub chaos_seed: Option<u64>,
+    /// What to do when an agent dies on its own: never restart it, or restart it on failure
+    /// (backoff from 100 ms, doubling, at most 5 times per agent).
+    #[arg(long, default_value = "never", value_parser = ["never", "on-failure"])]
+    pub restart: String,
+}
+
+impl RunArgs {
+    /// The chaos plan and restart policy the flags ask for.
+    fn supervision(&self, config: &Config) -> Result<(Option<ChaosPlan>, RestartPolicy), String> {
+        let plan =
+            match self.chaos_kill_every {
+                None if self.chaos_restart_after.is_some() => {
+                    return Err("--chaos-restart-after needs --chaos-kill-every".into())
+                }
+                None => None,
+                Some(0) => return Err("--chaos-kill-every must be at least 1 tick".into()),
+                Some(_) if self.in_process => return Err(
+                    "--chaos-kill-every kills agent processes; it has no meaning with --in-process"
+                        .into(),
+                ),
+                Some(every) => Some(ChaosPlan {
+                    every,
+                    signal: crate::command::kill::signal_number(&self.chaos_signal),
+                    restart_after: self.chaos_restart_after,
+                    seed: self.chaos_seed.unwrap_or(config.seed),
+                    end: config.steps,
+                }),
+            };
+        let policy = match self.restart.as_str() {
+            "on-failure" => RestartPolicy::OnFailure { max: 5 },
+            _ => RestartPolicy::Never,
+        };
+        Ok((plan, policy))
+    }
 }
 
 /// A finished run: its summary and where its trace is.
@@ -72,6 +119,11 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         Ok(c) => c,
         Err(e) => return Ok(Outcome::BadInput(e.to_string())),
     };
+    let (plan, policy) = match args.supervision(&config) {
+        Ok(x) => x,
+        Err(e) => return Ok(Outcome::BadInput(e)),
+    };
+    let mut supervisor = Supervisor::new(plan, policy, config.agents as usize);
     let run = match &args.run_prefix {
         Some(p) => match RunPrefix::new(p) {
             Ok(r) => r,
@@ -108,7 +160,7 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         }
     } else {
         let path = trace.map(|(path, _)| path);
-        match run_processes(run, &config, &stop, &bar, path.as_deref()) {
+        match run_processes(run, &config, &stop, &bar, path.as_deref(), &mut supervisor) {
             Ok(Some(s)) => (s, path),
             Ok(None) => {
                 remove_if_empty(path.as_deref());
@@ -222,8 +274,11 @@ fn run_processes(
     stop: &AtomicBool,
     bar: &ProgressBar,
     trace: Option<&Path>,
+    supervisor: &mut Supervisor,
 ) -> anyhow::Result<Option<RunSummary>> {
     let mut launch = Launch::start_recorded(run.clone(), config, trace)?;
+    let chaos = supervisor.active();
+    let mut tick = 0;
     let node = ipc::node(&run.node("swarm-run"))?;
     let mut status = None;
     let world_status = loop {
@@ -241,6 +296,7 @@ fn run_processes(
         if let Some(sub) = &status {
             while let Ok(Some(sample)) = sub.receive() {
                 let st = *sample.payload();
+                tick = st.tick;
                 bar.set_position(st.tick);
                 if RunState::from_wire(st.state) == RunState::Waiting {
                     bar.set_message("waiting for agents");
@@ -252,7 +308,10 @@ fn run_processes(
                 }
             }
         }
-        for a in launch.agents.iter_mut() {
+        if !stop.load(Ordering::Relaxed) {
+            supervisor.on_tick(tick, &mut launch)?;
+        }
+        for a in launch.agents.iter_mut().filter(|_| !chaos) {
             if let Some(s) = a.poll() {
                 if !s.success() && !a.role.ends_with("(reported)") {
                     bar.suspend(|| eprintln!("swarm: {} exited early ({s})", a.role));
@@ -267,14 +326,15 @@ fn run_processes(
                 bail!("the recorder exited with {s} before the run ended; see its message above (or run with --no-record)");
             }
         }
-        std::thread::sleep(Duration::from_millis(50));
+        // Under chaos the supervisor follows the world closely (status comes every 16 ticks).
+        std::thread::sleep(Duration::from_millis(if chaos { 2 } else { 50 }));
     };
     let interrupted = stop.load(Ordering::Relaxed);
     if !world_status.success() && !interrupted {
         launch.stop_all(libc::SIGTERM, Duration::from_secs(3));
         bail!("the world-server exited with {world_status}; see its message above");
     }
-    if !launch.wait_agents(Duration::from_secs(5)) {
+    if !launch.wait_agents(Duration::from_secs(2)) {
         eprintln!("swarm: some agents did not exit after the run ended; stopping them");
         launch.stop_all(libc::SIGTERM, Duration::from_secs(2));
     }
@@ -292,6 +352,17 @@ fn run_processes(
     }
     let text = std::fs::read_to_string(&path)
         .with_context(|| format!("reading the world's summary {}", path.display()))?;
-    let summary: RunSummary = serde_json::from_str(&text).context("parsing the world's summary")?;
+    let mut summary: RunSummary =
+        serde_json::from_str(&text).context("parsing the world's summary")?;
+    summary.faults.kills = supervisor.kills();
+    summary.faults.log = supervisor
+        .log
+        .iter()
+        .map(|r| world_server::summary::FaultLog {
+            tick: r.tick,
+            action: r.action.to_string(),
+            agent: r.agent as u32,
+        })
+        .collect();
     Ok(Some(summary))
 }
