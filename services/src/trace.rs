@@ -12,7 +12,7 @@ pub const TRACE_FINAL: u32 = 1;
 pub const ACK_HELLO: u32 = 1;
 
 /// Header of every trace sample.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
 #[type_name("swarmlab::TraceHeader")]
 pub struct TraceHeader {
@@ -24,6 +24,31 @@ pub struct TraceHeader {
     pub flags: u32,
     /// Number of records in the slice.
     pub count: u32,
+    /// In the final sample only: the world's state digest as lower-case hex (the same as
+    /// the run summary's `state_digest`); zero bytes otherwise.
+    pub digest: [u8; 64],
+}
+
+impl TraceHeader {
+    /// The state digest carried by a final sample, if any.
+    pub fn digest(&self) -> Option<&str> {
+        let n = self.digest.iter().position(|&b| b == 0).unwrap_or(64);
+        std::str::from_utf8(&self.digest[..n])
+            .ok()
+            .filter(|s| !s.is_empty())
+    }
+}
+
+impl Default for TraceHeader {
+    fn default() -> Self {
+        TraceHeader {
+            seq: 0,
+            tick: 0,
+            flags: 0,
+            count: 0,
+            digest: [0; 64],
+        }
+    }
 }
 
 /// One robot's state after a step.

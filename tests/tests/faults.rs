@@ -159,13 +159,15 @@ fn a_rogue_agents_malformed_commands_are_counted_and_nothing_crashes() {
     let p = RunPrefix::new(&run).unwrap();
     let node = ipc::node(&p.node("rogue")).unwrap();
     let until = Instant::now() + Duration::from_secs(20);
-    let commands = loop {
-        if let Ok(s) = ipc::command_service(&node, &p, 0, Side::Open) {
-            break s;
+    // The world creates the block's resume service last: once it opens, all of them do.
+    loop {
+        if ipc::resume_service(&node, &p, 0, Side::Open).is_ok() {
+            break;
         }
         assert!(Instant::now() < until, "the world never appeared");
         std::thread::sleep(Duration::from_millis(20));
-    };
+    }
+    let commands = ipc::command_service(&node, &p, 0, Side::Open).unwrap();
     let publisher = commands
         .publisher_builder()
         .initial_max_slice_len(8)

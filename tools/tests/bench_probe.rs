@@ -62,8 +62,10 @@ fn floors_run_their_lockstep_and_reap_their_agents() {
 
 #[test]
 fn floor_agents_die_with_a_killed_leader() {
+    // iceoryx2 agents would wait 30 s for frames that never come; only the death signal
+    // ends them sooner.
     let mut leader = swarm()
-        .args(["bench-probe", "floor", "--transport", "uds"])
+        .args(["bench-probe", "floor", "--transport", "iceoryx2"])
         .args(["--robots", "4", "--agents", "2", "--ticks", "100000000"])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -78,6 +80,8 @@ fn floor_agents_die_with_a_killed_leader() {
         assert!(Instant::now() < until, "the agents did not start");
         std::thread::sleep(Duration::from_millis(20));
     };
+    // Past the connection phase (an agent that cannot connect exits by itself).
+    std::thread::sleep(Duration::from_millis(800));
     leader.kill().unwrap();
     leader.wait().unwrap();
     let until = Instant::now() + Duration::from_secs(5);

@@ -120,9 +120,9 @@ fn a_recorded_multi_process_run_analyses_to_its_own_summary() {
     assert_eq!(rec["ended"], "final");
     assert_eq!(rec["first_tick"], 0);
     assert_eq!(rec["events_match_counters"], true);
-    assert!(
-        a["state_digest"].is_null(),
-        "the world does not publish its digest"
+    assert_eq!(
+        a["state_digest"], run["state_digest"],
+        "the world's final trace sample carries its digest"
     );
     for fig in ["fig2-foraged.png", "fig5-red-robot-share.svg", "summary.md"] {
         assert!(dir.join("analysis").join(fig).is_file(), "{fig}");

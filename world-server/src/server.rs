@@ -227,8 +227,8 @@ impl TracePorts {
         let header = |count: usize, seq: u64| TraceHeader {
             seq,
             tick,
-            flags: 0,
             count: count as u32,
+            ..TraceHeader::default()
         };
         let robots = world.robots();
         let mut sample = self
@@ -274,17 +274,22 @@ impl TracePorts {
     }
 
     /// Tells the recorder the run is over and waits (bounded) until it has finished its file.
-    fn finish(&mut self, node: &Node<Ipc>, listener: &Listener<Ipc>, tick: u64) {
+    fn finish(&mut self, node: &Node<Ipc>, listener: &Listener<Ipc>, world: &World) {
         if self.recorder_next.is_none() {
             return;
         }
         if let Ok(sample) = self.robots.loan_slice_uninit(0) {
             let mut sample = sample;
+            let mut digest = [0u8; 64];
+            let hex = world.digest_hex();
+            let n = hex.len().min(64);
+            digest[..n].copy_from_slice(&hex.as_bytes()[..n]);
             *sample.user_header_mut() = TraceHeader {
                 seq: self.seq,
-                tick,
+                tick: world.tick(),
                 flags: TRACE_FINAL,
                 count: 0,
+                digest,
             };
             // SAFETY: an empty slice.
             let _ = unsafe { sample.assume_init() }.send();
@@ -519,7 +524,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     for p in ports.iter_mut().filter(|p| p.online) {
         let _ = publish_frames(&mut world, p, u64::MAX, FRAME_FINAL, run);
     }
-    tracer.finish(&node, &listener, world.tick());
+    tracer.finish(&node, &listener, &world);
     let online = ports.iter().filter(|p| p.online).count() as u32;
     let state = if world.finished() {
         RunState::Finished

@@ -83,8 +83,8 @@ pub struct RunAnalysis {
     pub red_robot_share: RedShare,
     /// Per-robot counts.
     pub robots: Vec<RobotSummary>,
-    /// The world's state digest: only in traces recorded in-process (the world-server does
-    /// not publish it), else `null`.
+    /// The world's state digest, from the `run_end` record (the world sends it in its final
+    /// trace sample); `null` in a trace that did not end normally.
     pub state_digest: Option<String>,
     /// The processes that ran.
     pub agents: Agents,

@@ -102,6 +102,14 @@ pub fn run(args: &BenchArgs, stop: &AtomicBool) -> anyhow::Result<Vec<Row>> {
 
 /// Runs one probe.
 pub fn probe(args: &ProbeArgs) -> anyhow::Result<()> {
+    // A probe is a bare measurement process: Ctrl-C or SIGTERM end it at once (its own
+    // probes die with it through their death signal).
+    for sig in [libc::SIGINT, libc::SIGTERM] {
+        // SAFETY: restores the default disposition; no handler runs concurrently with it.
+        unsafe {
+            libc::signal(sig, libc::SIG_DFL);
+        }
+    }
     match &args.probe {
         Probe::Inprocess(flags) => {
             let config = flags.resolve()?;

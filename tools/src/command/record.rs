@@ -186,11 +186,12 @@ pub fn run(args: &RecordArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Recorded>
         format!("recording run '{run}' to {}", path.display())
     });
     ports.ack(first_tick, ACK_HELLO);
-    let (ending, gaps, tps) = pump(&node, &ports, &mut writer, first_tick, &stop)?;
+    let mut digest = None;
+    let (ending, gaps, tps) = pump(&node, &ports, &mut writer, first_tick, &stop, &mut digest)?;
     let stats = writer.stats();
     let end = RunEnd {
         reason: ending.reason().into(),
-        state_digest: None,
+        state_digest: digest,
         ticks_per_second: tps,
         input_gaps: gaps,
     };
@@ -388,6 +389,7 @@ fn pump(
     writer: &mut TraceWriter<BufWriter<File>>,
     first_tick: u64,
     stop: &AtomicBool,
+    digest: &mut Option<String>,
 ) -> anyhow::Result<(Ending, u64, Option<f64>)> {
     let mut robots: Option<TraceSample<RobotRecord>> = None;
     let mut pucks: Option<TraceSample<PuckRecord>> = None;
@@ -421,6 +423,7 @@ fn pump(
             got_any = true;
             let h = *r.user_header();
             if h.flags & TRACE_FINAL != 0 {
+                *digest = h.digest().map(str::to_string);
                 break Ending::Final;
             }
             // A puck or event sample of an older tick lost its robot sample: drop it.
