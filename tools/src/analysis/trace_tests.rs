@@ -292,3 +292,37 @@ fn a_file_that_is_not_mcap_is_a_clear_error() {
     let missing = read_trace(Path::new("/nonexistent/trace.mcap")).unwrap_err();
     assert!(missing.to_string().contains("/nonexistent/trace.mcap"));
 }
+
+/// Fuzzing the trace reader: a real trace cut anywhere, with bytes overwritten anywhere, is
+/// read as far as it is intact or refused with an error; never a panic.
+/// `PROPTEST_CASES=20000 cargo test -p swarm-tools --release fuzz_` runs it long.
+mod fuzz {
+    use super::*;
+    use proptest::prelude::*;
+    use std::sync::OnceLock;
+
+    fn trace() -> &'static [u8] {
+        static BYTES: OnceLock<Vec<u8>> = OnceLock::new();
+        BYTES.get_or_init(|| recorded_run().0)
+    }
+
+    proptest! {
+        #[test]
+        fn fuzz_damaged_traces_never_panic(
+            cut in 0.0f64..=1.0,
+            flips in prop::collection::vec((0.0f64..1.0, any::<u8>()), 0..16),
+        ) {
+            let full = trace();
+            let mut bytes = full[..(full.len() as f64 * cut) as usize].to_vec();
+            for (at, b) in flips {
+                if !bytes.is_empty() {
+                    let i = ((bytes.len() - 1) as f64 * at) as usize;
+                    bytes[i] = b;
+                }
+            }
+            if let Ok(t) = read_trace_bytes(&bytes, Path::new("fuzz.mcap")) {
+                let _ = analyse(&t);
+            }
+        }
+    }
+}
