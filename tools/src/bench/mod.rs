@@ -115,8 +115,11 @@ pub struct Plan {
     pub reps: usize,
     /// Agent counts of the paper scenario through the runtime and the floors.
     pub paper_agents: Vec<u32>,
-    /// Ticks of the paper scenario per repetition.
+    /// Ticks of the paper scenario per repetition through the runtime.
     pub paper_steps: u64,
+    /// Ticks of the paper scenario per in-process repetition (it runs about 20 times
+    /// faster; a longer run keeps scheduling noise out of its figure).
+    pub inprocess_steps: u64,
     /// Timed ticks of each floor repetition.
     pub floor_ticks: u64,
     /// Scale rows: robots and ticks.
@@ -135,7 +138,8 @@ impl Plan {
         Plan {
             reps: 3,
             paper_agents: vec![1, 2, 4, 20],
-            paper_steps: 3000,
+            paper_steps: 10_000,
+            inprocess_steps: 50_000,
             floor_ticks: 10_000,
             scale: vec![(200, 3000), (2_000, 600), (10_000, 200)],
             scale_agents: vec![2, 8],
@@ -149,7 +153,8 @@ impl Plan {
         Plan {
             reps: 3,
             paper_agents: vec![1, 20],
-            paper_steps: 600,
+            paper_steps: 1000,
+            inprocess_steps: 10_000,
             floor_ticks: 1500,
             scale: vec![(2_000, 40)],
             scale_agents: vec![2],
@@ -199,7 +204,7 @@ pub fn run(plan: &Plan, stop: &AtomicBool, mut row: impl FnMut(&Row)) -> anyhow:
     // 2: in-process.
     check_stop!();
     push(
-        inprocess_row(&exe, PAPER, plan.paper_steps, plan.reps),
+        inprocess_row(&exe, PAPER, plan.inprocess_steps, plan.reps),
         &mut rows,
     );
     // 3: floors.
