@@ -169,3 +169,8 @@ pub fn json(out: &Output) -> serde_json::Value {
         )
     })
 }
+
+/// A finished process's standard error, as text (for assertion messages).
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}

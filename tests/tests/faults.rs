@@ -9,11 +9,7 @@ use services::names::RunPrefix;
 use services::{CommandHeader, RobotCommand};
 use std::process::Command;
 use std::time::{Duration, Instant};
-use swarm_tests::{alive, bins, json, prefix, Procs};
-
-fn stderr(out: &std::process::Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
+use swarm_tests::{alive, bins, json, prefix, stderr, Procs};
 
 fn world(procs: &mut Procs, run: &str, args: &[&str]) -> usize {
     let mut cmd = Command::new(&bins().world);

@@ -3,11 +3,7 @@
 
 use std::process::Command;
 use std::time::{Duration, Instant};
-use swarm_tests::{alive, bins, children_of, json, prefix, Procs};
-
-fn stderr(out: &std::process::Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
+use swarm_tests::{alive, bins, children_of, json, prefix, stderr, Procs};
 
 #[test]
 fn world_and_agents_started_by_hand_run_the_scenario() {
