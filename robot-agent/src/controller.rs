@@ -33,6 +33,11 @@ pub struct Controller {
     /// Odometry at which the next camera shot is due.
     next_shot_at: f64,
     shots: u32,
+    /// The model's part of the exported state (estimate and queues) and whether it is
+    /// resumable, refreshed only when the model changes (at a shot): exporting the queues
+    /// every tick was a seventh of the in-process tick.
+    model_state: ControllerState,
+    model_state_valid: bool,
 }
 
 /// The motion a behaviour chose for this tick.
@@ -71,7 +76,7 @@ impl Controller {
         let mut rng = robot_stream(seed, robot);
         let red = draw_threshold(&mut rng);
         let queue_len = queue_len.clamp(1, MAX_QUEUE_LEN) as usize;
-        Controller {
+        let mut c = Controller {
             robot,
             color: initial,
             thresholds: [red, 1.0 - red],
@@ -79,7 +84,17 @@ impl Controller {
             model: AnyModel::new(model, queue_len),
             next_shot_at: 0.0,
             shots: 0,
-        }
+            model_state: ControllerState::default(),
+            model_state_valid: false,
+        };
+        c.refresh_model_state();
+        c
+    }
+
+    /// Exports the model's part of the state again (after the model changed).
+    fn refresh_model_state(&mut self) {
+        self.model_state = ControllerState::default();
+        self.model_state_valid = self.model.export(&mut self.model_state);
     }
 
     /// Decides this tick's command from this tick's frame, writing every field of `out`.
@@ -95,6 +110,7 @@ impl Controller {
             self.color =
                 self.model
                     .on_shot(&Shot::of(frame), self.color, self.thresholds, &mut self.rng);
+            self.refresh_model_state();
         }
         let m = self.behave(frame);
         let turn = (wrap_angle(m.turn) as f32).clamp(-TURN_LIMIT, TURN_LIMIT);
@@ -109,24 +125,26 @@ impl Controller {
             shot: shot as u8,
             pad: 0,
             report: self.report(),
-            state: ControllerState::default(),
+            state: self.state(),
         };
-        self.export_into(&mut out.state);
     }
 
-    /// Writes the whole controller state into `out` (`valid = 0` when the queues are too long
-    /// to fit; such a controller restarts fresh).
-    pub fn export_into(&self, out: &mut ControllerState) {
+    /// The whole controller state (`valid = 0` when the queues are too long to fit; such a
+    /// controller restarts fresh).
+    pub fn state(&self) -> ControllerState {
         let pos = self.rng.get_word_pos();
-        out.rng_word_pos = [pos as u64, (pos >> 64) as u64];
-        out.thresholds = self.thresholds;
-        out.next_shot_at = self.next_shot_at;
-        out.shots = self.shots;
-        out.color = self.color.to_wire();
-        out.valid = self.model.export(out) as u8;
+        ControllerState {
+            rng_word_pos: [pos as u64, (pos >> 64) as u64],
+            thresholds: self.thresholds,
+            next_shot_at: self.next_shot_at,
+            shots: self.shots,
+            color: self.color.to_wire(),
+            valid: self.model_state_valid as u8,
+            ..self.model_state
+        }
     }
 
-    /// The controller of `robot` resumed from a state written by [`Controller::export_into`]
+    /// The controller of `robot` resumed from a state written by [`Controller::state`]
     /// (by this or an earlier process); `None` when the state is not valid.
     pub fn resume(
         robot: u32,
@@ -146,6 +164,7 @@ impl Controller {
         c.next_shot_at = state.next_shot_at;
         c.shots = state.shots;
         c.model.import(state);
+        c.refresh_model_state();
         Some(c)
     }
 
@@ -270,6 +289,31 @@ mod resume_tests {
             let mut resumed = Controller::resume(3, 42, model, 20, &state).unwrap();
             cmds.extend(fs[137..].iter().map(|f| resumed.decide(f)));
             assert_eq!(cmds, reference, "{model}: the resumed run diverges");
+        }
+    }
+
+    #[test]
+    fn the_state_sent_every_tick_is_a_full_export() {
+        // The model's part is exported at shots only; every tick's state must still equal
+        // an export of the whole controller made from scratch.
+        for model in Model::ALL {
+            let mut c = Controller::new(3, 42, model, 20, Color::Green);
+            let mut shots = 0;
+            for f in frames(300) {
+                let cmd = c.decide(&f);
+                shots += cmd.shot as u32;
+                let mut full = ControllerState::default();
+                let valid = c.model.export(&mut full);
+                let pos = c.rng.get_word_pos();
+                full.rng_word_pos = [pos as u64, (pos >> 64) as u64];
+                full.thresholds = c.thresholds;
+                full.next_shot_at = c.next_shot_at;
+                full.shots = c.shots;
+                full.color = c.color.to_wire();
+                full.valid = valid as u8;
+                assert_eq!(cmd.state, full, "{model}, tick {}", f.tick);
+            }
+            assert!(shots > 20, "{model}: the script takes shots");
         }
     }
 
