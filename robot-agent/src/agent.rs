@@ -11,8 +11,9 @@ use services::info::PROTOCOL_VERSION;
 use services::ipc::{self, IpcError, Side};
 use services::layout;
 use services::names::RunPrefix;
+use services::spin::{Spin, SpinMode};
 use services::state::RESUME_VALID;
-use services::{CommandHeader, Model, RobotCommand, RunInfo};
+use services::{CommandHeader, Model, RunInfo};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -308,11 +309,18 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
 
     let mut last_tick: Option<u64> = None;
     let mut last_frame = Instant::now();
+    // The world and every agent of the run wait on each other in turn.
+    let mut spin = Spin::new(info.agents as usize + 1, SpinMode::from_env());
     loop {
         if opts.stop.load(Ordering::Relaxed) {
             return Ok(AgentExit::Stopped);
         }
-        let _ = wake.timed_wait(|_| {}, WAIT_SLICE);
+        if spin.until(|| frames.has_samples().unwrap_or(false)) {
+            // The frames are here; take the wake-up that came with them, without blocking.
+            let _ = wake.try_wait(|_| {});
+        } else {
+            let _ = wake.timed_wait(|_| {}, WAIT_SLICE);
+        }
         while let Ok(Some(sample)) = frames.receive() {
             last_frame = Instant::now();
             let header = *sample.user_header();
@@ -339,8 +347,7 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
             };
             for ((slot, frame), ctl) in out.payload_mut().iter_mut().zip(got).zip(&mut controllers)
             {
-                let cmd = slot.write(RobotCommand::default());
-                ctl.decide_into(frame, cmd);
+                slot.write(ctl.decide(frame));
             }
             // SAFETY: every element was written in the loop above.
             unsafe { out.assume_init() }

@@ -97,8 +97,8 @@ impl Controller {
         self.model_state_valid = self.model.export(&mut self.model_state);
     }
 
-    /// Decides this tick's command from this tick's frame, writing every field of `out`.
-    pub fn decide_into(&mut self, frame: &RobotFrame, out: &mut RobotCommand) {
+    /// Decides this tick's command from this tick's frame.
+    pub fn decide(&mut self, frame: &RobotFrame) -> RobotCommand {
         // The world's record of the colour is authoritative when it is a colour at all.
         if let Some(c) = Color::from_wire(frame.color) {
             self.color = c;
@@ -114,7 +114,7 @@ impl Controller {
         }
         let m = self.behave(frame);
         let turn = (wrap_angle(m.turn) as f32).clamp(-TURN_LIMIT, TURN_LIMIT);
-        *out = RobotCommand {
+        RobotCommand {
             tick: frame.tick,
             robot: frame.robot,
             grasp: m.grasp,
@@ -126,7 +126,12 @@ impl Controller {
             pad: 0,
             report: self.report(),
             state: self.state(),
-        };
+        }
+    }
+
+    /// [`Controller::decide`] into `out`, every field written.
+    pub fn decide_into(&mut self, frame: &RobotFrame, out: &mut RobotCommand) {
+        *out = self.decide(frame);
     }
 
     /// The whole controller state (`valid = 0` when the queues are too long to fit; such a
@@ -166,13 +171,6 @@ impl Controller {
         c.model.import(state);
         c.refresh_model_state();
         Some(c)
-    }
-
-    /// [`Controller::decide_into`] into a fresh command.
-    pub fn decide(&mut self, frame: &RobotFrame) -> RobotCommand {
-        let mut out = RobotCommand::default();
-        self.decide_into(frame, &mut out);
-        out
     }
 
     /// The first behaviour that applies: avoid, grasp, approach, wander.

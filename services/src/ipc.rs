@@ -24,6 +24,8 @@ pub type Ipc = ipc::Service;
 pub const EVENT_COMMANDS: EventId = EventId::new(0);
 /// Event id the world notifies after publishing frames.
 pub const EVENT_FRAMES: EventId = EventId::new(0);
+/// Event id the world notifies when trace samples wait for the recorder.
+pub const EVENT_TRACE: EventId = EventId::new(0);
 /// Event id iceoryx2 sends when a dead notifier's resources are cleaned up.
 pub const EVENT_NOTIFIER_DEAD: EventId = EventId::new(1);
 
@@ -287,6 +289,28 @@ trace_service!(
     trace_events,
     TraceEvent
 );
+
+/// The event the world notifies when trace samples wait for the recorder (every few ticks,
+/// before it waits on the recorder, and after the final sample); the recorder listens, and
+/// its listener also wakes when the world's process dies.
+pub fn trace_wake_service(
+    node: &Node<Ipc>,
+    run: &RunPrefix,
+    side: Side,
+) -> Result<event::PortFactory<Ipc>, IpcError> {
+    let name = run.trace_wake();
+    let b = node
+        .service_builder(&service_name(&name)?)
+        .event()
+        .max_notifiers(1)
+        .max_listeners(TRACE_SUBSCRIBERS)
+        .max_nodes(TRACE_SUBSCRIBERS + 2)
+        .event_id_max_value(EVENT_NOTIFIER_DEAD.as_value())
+        .notifier_dead_event(EVENT_NOTIFIER_DEAD)
+        .disable_notifier_created_event()
+        .disable_notifier_dropped_event();
+    finish!(b, side, name)
+}
 
 /// The recorder's acknowledgements: it publishes how far it has written, then notifies
 /// `world/wake`.

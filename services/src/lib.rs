@@ -5,7 +5,7 @@
 //! message types written in place into iceoryx2 samples ([`frame`], [`command`], [`info`]),
 //! the service names built from a run prefix ([`names`]), how robots are split over agent
 //! processes ([`layout`]), the scenario every process agrees on ([`scenario`]), the seeded
-//! random streams ([`seed`]), what the world publishes for the recorder ([`trace`]) and the
+//! random streams ([`seed`]), the spin-then-block policy of waits ([`spin`]), what the world publishes for the recorder ([`trace`]) and the
 //! iceoryx2 set-up both sides share ([`ipc`]).
 #![warn(missing_docs)]
 
@@ -19,6 +19,7 @@ pub mod layout;
 pub mod names;
 pub mod scenario;
 pub mod seed;
+pub mod spin;
 pub mod state;
 pub mod trace;
 

@@ -98,6 +98,11 @@ impl RunPrefix {
         self.service("trace/events")
     }
 
+    /// Event the world notifies when trace samples are waiting for the recorder.
+    pub fn trace_wake(&self) -> String {
+        self.service("trace/wake")
+    }
+
     /// The recorder's acknowledgements (backpressure for the world).
     pub fn recorder_ack(&self) -> String {
         self.service("trace/ack")

@@ -18,6 +18,7 @@ use services::frame::FRAME_FINAL;
 use services::info::PROTOCOL_VERSION;
 use services::ipc::{self, Ipc, IpcError, Side};
 use services::names::RunPrefix;
+use services::spin::{Spin, SpinMode};
 use services::state::RESUME_VALID;
 use services::trace::{ScenarioText, ACK_HELLO, TRACE_FINAL};
 use services::{
@@ -97,6 +98,8 @@ struct AgentPorts {
     connected: bool,
     online: bool,
     answered: bool,
+    /// This tick's commands of the block are in the world's command array.
+    fresh: bool,
     /// Found dead while the world waited for this tick's commands.
     gone: bool,
 }
@@ -104,14 +107,20 @@ struct AgentPorts {
 impl AgentPorts {
     /// Answers a hello with the block's controller states: the world's copies when it has
     /// them (`valid`), so a restarted agent resumes each robot where it left off.
-    fn answer_hello(&self, states: &[ControllerState], tick: u64, valid: bool) {
-        let states = &states[self.block.start as usize..self.block.end as usize];
-        if let Ok(sample) = self.resume.loan_slice_uninit(states.len()) {
-            let mut sample = sample.write_from_slice(states);
+    /// The states are those of the commands in the world's command array, which keeps the
+    /// state of the last well-formed command of each robot.
+    fn answer_hello(&self, commands: &[RobotCommand], tick: u64, valid: bool) {
+        let commands = &commands[self.block.start as usize..self.block.end as usize];
+        if let Ok(mut sample) = self.resume.loan_slice_uninit(commands.len()) {
+            for (slot, c) in sample.payload_mut().iter_mut().zip(commands) {
+                slot.write(c.state);
+            }
+            // SAFETY: one state written for every slot above.
+            let mut sample = unsafe { sample.assume_init() };
             *sample.user_header_mut() = ResumeHeader {
                 tick,
                 flags: if valid { RESUME_VALID } else { 0 },
-                robots: states.len() as u32,
+                robots: commands.len() as u32,
             };
             let _ = sample.send();
         }
@@ -132,6 +141,11 @@ struct TracePorts {
     events: Publisher<Ipc, [TraceEvent], TraceHeader>,
     acks: Subscriber<Ipc, RecorderAck, ()>,
     ack_service: publish_subscribe::PortFactory<Ipc, RecorderAck, ()>,
+    /// Wakes the recorder: every `wake_every` samples, before waiting on it, at the end.
+    wake: Notifier<Ipc>,
+    wake_every: u64,
+    /// Samples published since the recorder was last woken.
+    unannounced: u64,
     seq: u64,
     /// The next trace tick the recorder waits for; `None` while no recorder is attached.
     recorder_next: Option<u64>,
@@ -163,15 +177,25 @@ impl TracePorts {
             .subscriber_builder()
             .create()
             .map_err(|e| IpcError::new("cannot subscribe to", &run.recorder_ack(), e))?;
+        let wake = ipc::trace_wake_service(node, run, Side::Create)?
+            .notifier_builder()
+            .default_event_id(ipc::EVENT_TRACE)
+            .create()
+            .map_err(|e| IpcError::new("cannot create notifier on", &run.trace_wake(), e))?;
+        let window = services::trace::trace_buffer(cfg.robots) as u64 / 2;
         Ok(TracePorts {
             robots,
             pucks,
             events,
             acks,
             ack_service,
+            wake,
+            // Half the window: the recorder is woken well before the world would wait on it.
+            wake_every: (window / 2).max(1),
+            unannounced: 0,
             seq: 0,
             recorder_next: None,
-            window: services::trace::trace_buffer(cfg.robots) as u64 / 2,
+            window,
             pending: Vec::with_capacity(cfg.agents as usize * 2),
         })
     }
@@ -199,6 +223,7 @@ impl TracePorts {
             if tick < next.saturating_add(self.window) {
                 return;
             }
+            self.wake_recorder();
             if !ipc::publisher_alive(node, &self.ack_service) {
                 eprintln!("world-server: the recorder is gone at tick {tick}; going on without it");
                 self.recorder_next = None;
@@ -270,7 +295,19 @@ impl TracePorts {
         // SAFETY: `n` records for `n` slots, all written above.
         let _ = unsafe { sample.assume_init() }.send();
         self.seq += 1;
+        self.unannounced += 1;
+        if self.unannounced >= self.wake_every {
+            self.wake_recorder();
+        }
         Ok(())
+    }
+
+    /// Tells the recorder that samples are waiting (one wake-up for a batch of ticks: the
+    /// recorder is not in the lockstep, and a notification per tick would cost the world a
+    /// system call per tick).
+    fn wake_recorder(&mut self) {
+        let _ = self.wake.notify();
+        self.unannounced = 0;
     }
 
     /// Tells the recorder the run is over and waits (bounded) until it has finished its file.
@@ -294,6 +331,7 @@ impl TracePorts {
             // SAFETY: an empty slice.
             let _ = unsafe { sample.assume_init() }.send();
         }
+        self.wake_recorder();
         let until = Instant::now() + RECORDER_FINISH_TIMEOUT;
         while Instant::now() < until {
             self.drain_acks();
@@ -378,6 +416,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
             connected: false,
             online: true,
             answered: false,
+            fresh: false,
             gone: false,
         });
     }
@@ -408,7 +447,9 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     };
     publish_status(&world, RunState::Waiting, 0);
 
-    let mut states = vec![ControllerState::default(); cfg.robots as usize];
+    // The commands the next step applies; each keeps the controller state of its robot's
+    // last well-formed command (see `take_commands`), which a restarted agent resumes from.
+    let mut commands = vec![RobotCommand::default(); cfg.robots as usize];
     let mut faults = AgentFaults::default();
     await_hellos(
         &mut ports,
@@ -416,7 +457,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
         &info,
         &scenario,
         &mut tracer,
-        &states,
+        &commands,
         opts,
     )?;
     for (k, p) in ports.iter().enumerate() {
@@ -430,26 +471,25 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     let mut events: Vec<WorldEvent> = Vec::with_capacity(64);
     tracer.publish(&node, &listener, &world, &events)?;
 
-    let mut commands = vec![RobotCommand::default(); cfg.robots as usize];
     let deadline = Duration::from_millis(cfg.deadline_ms as u64);
+    // The world and every agent wait on each other in turn; a recorder needs a core too.
+    let recorder = tracer.recorder_next.is_some() as usize;
+    let mut spin = Spin::new(agents + 1 + recorder, SpinMode::from_env());
     let started = Instant::now();
     while !world.finished() && !opts.stop.load(Ordering::Relaxed) {
         let tick = world.tick();
         for (k, p) in ports.iter_mut().enumerate().filter(|(_, p)| !p.online) {
             if take_hello(p) {
-                rejoin(&mut world, p, k, &states, &mut tracer, &mut faults);
+                rejoin(&mut world, p, k, &commands, &mut tracer, &mut faults);
             }
         }
         for p in ports.iter_mut() {
             p.answered = !p.online;
+            p.fresh = false;
             if !p.online {
                 for id in p.block.clone() {
                     world.count_missed(RobotId(id));
                 }
-            }
-            for id in p.block.clone() {
-                let color = world.robots()[id as usize].color.to_wire();
-                commands[id as usize] = RobotCommand::null(tick, id, color);
             }
             if p.online {
                 publish_frames(&mut world, p, tick, 0, run)?;
@@ -458,10 +498,10 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
         let mut round = Round {
             world: &mut world,
             commands: &mut commands,
-            states: &mut states,
             tracer: &mut tracer,
             faults: &mut faults,
             run,
+            spin: &mut spin,
         };
         round.collect(&node, &mut ports, &listener, tick, deadline)?;
         for (k, p) in ports.iter_mut().enumerate() {
@@ -505,6 +545,16 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
                 );
             }
         }
+        // Robots without a command this tick stand still.
+        for p in ports.iter().filter(|p| !p.fresh) {
+            for id in p.block.clone() {
+                let color = world.robots()[id as usize].color.to_wire();
+                set_motion(
+                    &mut commands[id as usize],
+                    &RobotCommand::null(tick, id, color),
+                );
+            }
+        }
         events.clear();
         world.step(&commands, &mut events);
         tracer.publish(&node, &listener, &world, &events)?;
@@ -545,7 +595,7 @@ fn await_hellos(
     info: &Publisher<Ipc, RunInfo, ()>,
     scenario: &Publisher<Ipc, ScenarioText, ()>,
     tracer: &mut TracePorts,
-    states: &[ControllerState],
+    commands: &[RobotCommand],
     opts: &ServerOptions,
 ) -> Result<(), ServerError> {
     let until = Instant::now() + opts.connect_timeout;
@@ -556,7 +606,7 @@ fn await_hellos(
         let _ = scenario.update_connections();
         for p in ports.iter_mut().filter(|p| !p.connected) {
             if take_hello(p) {
-                p.answer_hello(states, 0, false);
+                p.answer_hello(commands, 0, false);
                 p.connected = true;
             }
         }
@@ -643,11 +693,11 @@ fn rejoin(
     world: &mut World,
     p: &mut AgentPorts,
     k: usize,
-    states: &[ControllerState],
+    commands: &[RobotCommand],
     tracer: &mut TracePorts,
     faults: &mut AgentFaults,
 ) {
-    p.answer_hello(states, world.tick(), true);
+    p.answer_hello(commands, world.tick(), true);
     p.online = true;
     faults.rejoined += 1;
     for id in p.block.clone() {
@@ -671,10 +721,10 @@ fn rejoin(
 struct Round<'a> {
     world: &'a mut World,
     commands: &'a mut [RobotCommand],
-    states: &'a mut [ControllerState],
     tracer: &'a mut TracePorts,
     faults: &'a mut AgentFaults,
     run: &'a RunPrefix,
+    spin: &'a mut Spin,
 }
 
 impl Round<'_> {
@@ -705,20 +755,12 @@ impl Round<'_> {
                     if header.tick != tick {
                         continue;
                     }
-                    let range = p.block.start as usize..p.block.end as usize;
-                    let slots = &mut self.commands[range.clone()];
-                    let got = sample.payload();
-                    let n = got.len().min(slots.len());
-                    slots[..n].copy_from_slice(&got[..n]);
-                    for (i, cmd) in (range.start..).zip(&got[..n]) {
-                        if cmd.robot as usize == i && cmd.tick == tick {
-                            self.states[i] = cmd.state;
-                        }
-                    }
+                    take_commands(self.world, &p.block, sample.payload(), self.commands, tick);
                     p.answered = true;
+                    p.fresh = true;
                 }
                 if hello && !p.answered {
-                    rejoin(self.world, p, k, self.states, self.tracer, self.faults);
+                    rejoin(self.world, p, k, self.commands, self.tracer, self.faults);
                     publish_frames(self.world, p, tick, 0, self.run)?;
                 }
             }
@@ -740,8 +782,68 @@ impl Round<'_> {
                 }
                 continue;
             }
+            let pending = |p: &AgentPorts| !p.answered && p.commands.has_samples().unwrap_or(false);
+            if self.spin.until(|| ports.iter().any(pending)) {
+                // Commands are here; take the wake-ups that came with them, without blocking.
+                let _ = listener.try_wait(|_| {});
+                continue;
+            }
             let _ =
                 listener.timed_wait(|_| {}, (until - now).min(WAIT_SLICE).min(next_check - now));
         }
     }
+}
+
+/// Copies block `block`'s commands for `tick` out of the agent's sample into `commands`. A
+/// well-formed command (its own robot and tick) is copied whole, with the controller state;
+/// any other keeps the state of the robot's last well-formed one (the world refuses the
+/// command itself when it steps). Robots the sample is short of stand still.
+fn take_commands(
+    world: &World,
+    block: &Range<u32>,
+    got: &[RobotCommand],
+    commands: &mut [RobotCommand],
+    tick: u64,
+) {
+    let slots = &mut commands[block.start as usize..block.end as usize];
+    let n = got.len().min(slots.len());
+    for (i, (slot, cmd)) in (block.start..).zip(slots.iter_mut().zip(&got[..n])) {
+        if cmd.robot == i && cmd.tick == tick {
+            *slot = *cmd;
+        } else {
+            set_motion(slot, cmd);
+        }
+    }
+    for (i, slot) in (block.start + n as u32..).zip(&mut slots[n..]) {
+        let color = world.robots()[i as usize].color.to_wire();
+        set_motion(slot, &RobotCommand::null(tick, i, color));
+    }
+}
+
+/// Copies every field of `cmd` but the controller state into `slot` (no copy of the state:
+/// it is most of a command).
+fn set_motion(slot: &mut RobotCommand, cmd: &RobotCommand) {
+    let &RobotCommand {
+        tick,
+        robot,
+        grasp,
+        turn,
+        speed,
+        color,
+        behaviour,
+        shot,
+        pad,
+        report,
+        state: _,
+    } = cmd;
+    slot.tick = tick;
+    slot.robot = robot;
+    slot.grasp = grasp;
+    slot.turn = turn;
+    slot.speed = speed;
+    slot.color = color;
+    slot.behaviour = behaviour;
+    slot.shot = shot;
+    slot.pad = pad;
+    slot.report = report;
 }
