@@ -235,3 +235,9 @@ pub fn trace_buffer(robots: u32) -> usize {
     let per_sample = robots.max(1) as usize * std::mem::size_of::<RobotRecord>();
     (32 * 1024 * 1024 / per_sample).clamp(8, 512)
 }
+
+/// How far (in ticks) the world may run ahead of the recorder's last acknowledgement before
+/// it waits: half of [`trace_buffer`], so no sample is ever dropped.
+pub fn trace_window(robots: u32) -> u64 {
+    trace_buffer(robots) as u64 / 2
+}

@@ -145,12 +145,170 @@ fn an_in_process_recording_carries_the_digest() {
         assert_eq!(a[key], run[key], "{key}");
     }
     assert_eq!(a["state_digest"], run["state_digest"]);
+    robots_are_columns_of_the_run(&trace, &run);
     // --no-record writes nothing.
     let none = dir.join("none");
     std::fs::create_dir_all(&none).unwrap();
     let run = run_json(&none, &["--in-process", "--no-record"], "norec");
     assert!(run.get("trace").is_none());
     assert!(!none.join("runs").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every `/robots` message of `trace`, read as plain JSON (as a reader without this
+/// project's code does), is one array per field with one element per robot, and the last
+/// one holds the run's totals.
+fn robots_are_columns_of_the_run(trace: &Path, run: &Value) {
+    let bytes = std::fs::read(trace).unwrap();
+    let robots = run["robots"].as_array().unwrap();
+    let mut last = None;
+    let mut n = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic != "/robots" {
+            continue;
+        }
+        let v: Value = serde_json::from_slice(&m.data).unwrap();
+        assert_eq!(v["tick"].as_u64(), Some(m.log_time / 10_000_000));
+        for c in swarm::recorder::messages::ROBOT_COLUMNS {
+            assert_eq!(v[c].as_array().map(Vec::len), Some(robots.len()), "{c}");
+        }
+        // The project's reader turns it back into rows.
+        let rows = swarm::recorder::messages::RobotsIn::from_json(&m.data).unwrap();
+        assert_eq!(rows.robots.len(), robots.len());
+        last = Some(v);
+        n += 1;
+    }
+    assert_eq!(n, 301, "one message per tick, 0..=300");
+    let last = last.unwrap();
+    let sum = |col: &str, k: usize| -> u64 {
+        last[col]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p[k].as_u64().unwrap())
+            .sum()
+    };
+    assert_eq!(sum("foraged", 0), run["foraged"]["red"].as_u64().unwrap());
+    assert_eq!(sum("foraged", 1), run["foraged"]["green"].as_u64().unwrap());
+    assert_eq!(
+        sum("changes_to", 0),
+        run["task_changes"]["to_red"].as_u64().unwrap()
+    );
+    for (i, r) in robots.iter().enumerate() {
+        assert_eq!(last["id"][i], r["id"]);
+        assert_eq!(last["color"][i], r["final_color"]);
+    }
+}
+
+/// A trace of a two-robot scenario whose `/robots` messages are `messages` (tick, JSON).
+fn handmade_trace(path: &Path, messages: &[(u64, String)]) {
+    let config = services::Scenario {
+        robots: Some(2),
+        pucks: Some(2),
+        steps: Some(2),
+        ..services::Scenario::default()
+    }
+    .validate()
+    .unwrap();
+    let meta = swarm::recorder::TraceMeta {
+        config,
+        scenario_source: "test".into(),
+        engine: "in-process".into(),
+        resumed: false,
+    };
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(
+        std::fs::File::create(path).unwrap(),
+    ))
+    .unwrap();
+    let schema = swarm::recorder::schema::robots().to_string();
+    let schema = w
+        .add_schema(
+            swarm::recorder::schema::ROBOTS,
+            "jsonschema",
+            schema.as_bytes(),
+        )
+        .unwrap();
+    let channel = w
+        .add_channel(schema, "/robots", "json", &Default::default())
+        .unwrap();
+    w.write_metadata(&mcap::records::Metadata {
+        name: "scenario".into(),
+        metadata: swarm::recorder::writer::scenario_metadata(&meta),
+    })
+    .unwrap();
+    for (tick, json) in messages {
+        let t = tick * 10_000_000;
+        w.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: *tick as u32,
+                log_time: t,
+                publish_time: t,
+            },
+            json.as_bytes(),
+        )
+        .unwrap();
+    }
+    w.finish().unwrap();
+}
+
+/// Two robots at `tick`, in the column form; `x` with only `xs` entries.
+fn robots_json(tick: u64, xs: &str) -> String {
+    format!(
+        concat!(
+            r#"{{"tick":{},"id":[0,1],"x":[{}],"y":[0.5,-0.5],"heading":[0.1,0.2],"#,
+            r#""odometry":[0.0,0.0],"color":["red","green"],"behaviour":["idle","idle"],"#,
+            r#""online":[true,true],"blocked":[false,false],"foraged":[[0,0],[0,0]],"#,
+            r#""changes_to":[[0,0],[0,0]],"rejected":[0,0],"missed":[0,0],"#,
+            r#""shares":[[0.5,0.5],[0.5,0.5]],"scores":[[1.0,1.0],[1.0,1.0]],"#,
+            r#""thresholds":[[0.5,0.5],[0.5,0.5]],"shots":[0,0]}}"#
+        ),
+        tick, xs
+    )
+}
+
+#[test]
+fn analyze_names_the_column_of_a_ragged_robots_message() {
+    let dir = scratch("ragged");
+    // One ragged message among good ones: analysed without it, and the summary says why.
+    let some = dir.join("some.mcap");
+    handmade_trace(
+        &some,
+        &[
+            (0, robots_json(0, "1.0,2.0")),
+            (1, robots_json(1, "1.0")),
+            (2, robots_json(2, "1.5,2.5")),
+        ],
+    );
+    let a = analyze(&dir, &some);
+    let rec = &a["recording"];
+    assert_eq!(rec["undecodable"], 1);
+    let why = rec["decode_error"].as_str().unwrap();
+    assert!(
+        why.contains("/robots") && why.contains("tick 1") && why.contains("`x`"),
+        "{why}"
+    );
+    let md = std::fs::read_to_string(dir.join("analysis/summary.md")).unwrap();
+    assert!(md.contains("`x`"), "{md}");
+    // Nothing decodable: the file is refused with the reason.
+    let none = dir.join("none.mcap");
+    handmade_trace(&none, &[(0, robots_json(0, "1.0,2.0,3.0"))]);
+    let out = Command::new(swarm())
+        .arg("analyze")
+        .arg(&none)
+        .arg("--out")
+        .arg(dir.join("b"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("none.mcap")
+            && err.contains("tick 0")
+            && err.contains("column `x` has 3 entries"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

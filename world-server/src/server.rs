@@ -182,7 +182,7 @@ impl TracePorts {
             .default_event_id(ipc::EVENT_TRACE)
             .create()
             .map_err(|e| IpcError::new("cannot create notifier on", &run.trace_wake(), e))?;
-        let window = services::trace::trace_buffer(cfg.robots) as u64 / 2;
+        let window = services::trace::trace_window(cfg.robots);
         Ok(TracePorts {
             robots,
             pucks,

@@ -41,6 +41,14 @@ pub enum AnalyzeError {
     /// No `/robots` message could be read.
     #[error("{0} holds no /robots message: nothing to analyse")]
     NoTicks(PathBuf),
+    /// `/robots` messages are there, but none decodes.
+    #[error("{path}: no /robots message decodes; the first: {first}")]
+    Undecodable {
+        /// The file.
+        path: PathBuf,
+        /// Why the first undecodable message did not decode.
+        first: String,
+    },
     /// Writing an output failed.
     #[error("cannot write {path}: {source}")]
     Write {

@@ -1,10 +1,12 @@
 //! Reading a trace: every record of an MCAP file in file order, chunks unpacked, as far as
 //! the file is intact. A file cut short (a killed recorder) yields what its closed chunks
 //! hold and is flagged truncated; a file that is not MCAP is an error naming it. Sequence
-//! numbers of the per-tick topics are checked for gaps.
+//! numbers of the per-tick topics are checked for gaps. A message that does not decode is
+//! skipped and counted; the first such error (topic, tick, column) is kept.
 
 use super::AnalyzeError;
 use crate::recorder::messages::{EventsIn, RobotsIn};
+use crate::recorder::TICK_NS;
 use mcap::read::parse_record;
 use mcap::records::Record;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
@@ -48,6 +50,9 @@ pub struct Trace {
     pub damage: Option<String>,
     /// Messages whose JSON did not decode (skipped).
     pub undecodable: u64,
+    /// Why the first of them did not decode: the topic, its tick and, for `/robots`, the
+    /// column at fault.
+    pub decode_error: Option<String>,
 }
 
 impl Trace {
@@ -64,8 +69,9 @@ impl Trace {
     }
 }
 
-/// Topics whose messages come one per tick, so their sequence numbers must not jump.
-const PER_TICK: [&str; 2] = ["/robots", "/events"];
+/// Topics whose messages come one per tick, so their sequence numbers must not jump
+/// (`/events` has a message only at ticks with events).
+const PER_TICK: [&str; 1] = ["/robots"];
 
 /// Reads `path` as a trace.
 pub fn read_trace(path: &Path) -> Result<Trace, AnalyzeError> {
@@ -150,16 +156,34 @@ fn scan(buf: &[u8], trace: &mut Trace) {
                     }
                 }
             }
-            match topic.as_str() {
-                "/robots" => match serde_json::from_slice::<RobotsIn>(&data) {
-                    Ok(m) => trace.robots.push(m),
-                    Err(_) => trace.undecodable += 1,
+            // Where the message sits, for an error: its log time is its tick.
+            let whence = || {
+                format!(
+                    "(sequence {}, logged at tick {})",
+                    header.sequence,
+                    header.log_time / TICK_NS
+                )
+            };
+            let failed = match topic.as_str() {
+                "/robots" => match RobotsIn::from_json(&data) {
+                    Ok(m) => {
+                        trace.robots.push(m);
+                        None
+                    }
+                    Err(e) => Some(format!("{e} {}", whence())),
                 },
                 "/events" => match serde_json::from_slice::<EventsIn>(&data) {
-                    Ok(m) => trace.events.push(m),
-                    Err(_) => trace.undecodable += 1,
+                    Ok(m) => {
+                        trace.events.push(m);
+                        None
+                    }
+                    Err(e) => Some(format!("/events message: {e} {}", whence())),
                 },
-                _ => {}
+                _ => None,
+            };
+            if let Some(why) = failed {
+                trace.undecodable += 1;
+                trace.decode_error.get_or_insert(why);
             }
         }
         Record::Footer(_) => trace.truncated = false,

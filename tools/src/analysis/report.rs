@@ -113,7 +113,7 @@ pub fn run_markdown(r: &RunAnalysis, out: &mut String) {
     let gaps: u64 = t.gaps.iter().map(|g| g.missing as u64).sum();
     let _ = writeln!(
         out,
-        "\nTrace: {} bytes ({:.1} bytes per robot-tick), ticks {}..={}, ended: {}, sequence gaps: {} ({} messages), events agree with counters: {}{}.\n",
+        "\nTrace: {} bytes ({:.1} bytes per robot-tick), ticks {}..={}, ended: {}, sequence gaps: {} ({} messages), events agree with counters: {}{}{}.\n",
         t.bytes,
         t.bytes_per_robot_tick,
         t.first_tick,
@@ -125,6 +125,13 @@ pub fn run_markdown(r: &RunAnalysis, out: &mut String) {
         t.damage
             .as_ref()
             .map(|d| format!(", reading stopped at: {d}"))
+            .unwrap_or_default(),
+        t.decode_error
+            .as_ref()
+            .map(|d| format!(
+                ", UNDECODABLE messages skipped: {} (the first: {d})",
+                t.undecodable
+            ))
             .unwrap_or_default()
     );
 }

@@ -54,6 +54,9 @@ pub struct TraceInfo {
     pub input_gaps: Option<u64>,
     /// Messages that did not decode.
     pub undecodable: u64,
+    /// Why the first of them did not decode (absent when all did).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decode_error: Option<String>,
     /// The grasp and colour-change events add up to the robots' counters.
     pub events_match_counters: bool,
     /// Robot-ticks spent wandering (the paper's Fig. 6 "wandering count").
@@ -115,7 +118,15 @@ pub fn analyse(trace: &Trace) -> Result<RunAnalysis, AnalyzeError> {
     let config = trace.config()?;
     let (first, last) = match (trace.robots.first(), trace.robots.last()) {
         (Some(f), Some(l)) => (f, l),
-        _ => return Err(AnalyzeError::NoTicks(trace.path.clone())),
+        _ => {
+            return Err(match &trace.decode_error {
+                Some(first) => AnalyzeError::Undecodable {
+                    path: trace.path.clone(),
+                    first: first.clone(),
+                },
+                None => AnalyzeError::NoTicks(trace.path.clone()),
+            })
+        }
     };
     let phases = config.schedule.phases();
     let mut series = Series {
@@ -264,6 +275,7 @@ pub fn analyse(trace: &Trace) -> Result<RunAnalysis, AnalyzeError> {
             gaps: trace.gaps.clone(),
             input_gaps: end.and_then(|e| e.get("input_gaps")?.parse().ok()),
             undecodable: trace.undecodable,
+            decode_error: trace.decode_error.clone(),
             events_match_counters: events_match,
             wandering_robot_ticks: wandering_total,
             first_phase_red_foraged_share: first_phase_share,

@@ -9,6 +9,7 @@
 
 use crate::recorder::{file, RecorderOptions, RunEnd, TickSample, TraceMeta, TraceWriter};
 use anyhow::{bail, Context};
+use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -28,8 +29,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// Sleep after a poll round that found nothing.
-const IDLE_WAIT: Duration = Duration::from_millis(2);
+/// Longest wait for the world's wake-up after a round that found nothing (the world wakes
+/// the recorder every few ticks; the timeout bounds a lost wake-up and paces the hello and
+/// liveness checks while the world is quiet).
+const IDLE_WAIT: Duration = Duration::from_millis(20);
 /// Acknowledge at least every this many ticks (the world requires at least every 16).
 const ACK_EVERY: u64 = 8;
 /// Close a chunk at least this often in wall-clock time, whatever the tick rate.
@@ -114,16 +117,25 @@ struct Ports {
     >,
     acks: Publisher<Ipc, RecorderAck, ()>,
     wake: Notifier<Ipc>,
+    /// The world's wake-ups: trace samples are waiting.
+    samples: Listener<Ipc>,
+    /// How far the world runs ahead of the last acknowledgement before it waits.
+    window: u64,
 }
 
 impl Ports {
-    fn ack(&self, next_tick: u64, flags: u32) {
+    /// Acknowledges `next_tick`. `wake`: also notify the world, which may be waiting for
+    /// it (an acknowledgement it is not waiting for is read at its next tick, without a
+    /// wake-up in the middle of its lockstep).
+    fn ack(&self, next_tick: u64, flags: u32, wake: bool) {
         let _ = self.acks.send_copy(RecorderAck {
             next_tick,
             flags,
             pad: 0,
         });
-        let _ = self.wake.notify();
+        if wake {
+            let _ = self.wake.notify();
+        }
     }
 }
 
@@ -185,7 +197,7 @@ pub fn run(args: &RecordArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Recorded>
     say(args.quiet, || {
         format!("recording run '{run}' to {}", path.display())
     });
-    ports.ack(first_tick, ACK_HELLO);
+    ports.ack(first_tick, ACK_HELLO, true);
     let mut digest = None;
     let (ending, gaps, tps) = pump(&node, &ports, &mut writer, first_tick, &stop, &mut digest)?;
     let stats = writer.stats();
@@ -200,7 +212,7 @@ pub fn run(args: &RecordArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Recorded>
         .with_context(|| format!("finishing the trace {}", path.display()))?;
     finish_file(out).with_context(|| format!("closing {}", path.display()))?;
     // The world waits (bounded) for this before it exits.
-    ports.ack(u64::MAX, 0);
+    ports.ack(u64::MAX, 0, true);
     Ok(Recorded {
         path,
         ending,
@@ -331,6 +343,10 @@ fn open_ports(
         .default_event_id(ipc::EVENT_COMMANDS)
         .create()
         .map_err(|e| ipc::IpcError::new("cannot create notifier on", &run.world_wake(), e))?;
+    let samples = ipc::trace_wake_service(node, run, Side::Open)?
+        .listener_builder()
+        .create()
+        .map_err(|e| ipc::IpcError::new("cannot listen on", &run.trace_wake(), e))?;
     Ok(Ports {
         robots,
         pucks,
@@ -338,6 +354,8 @@ fn open_ports(
         robots_service,
         acks,
         wake,
+        samples,
+        window: services::trace::trace_window(config.robots),
     })
 }
 
@@ -486,8 +504,11 @@ fn pump(
         }
         if let Some(t) = written_to {
             if t + 1 >= acked + ACK_EVERY || (!progressed && t + 1 > acked) {
+                // The world waits once it is `window` ticks past the last acknowledgement:
+                // wake it when it may be near that.
+                let wake = t + 1 >= acked + ports.window / 2;
                 acked = t + 1;
-                ports.ack(acked, 0);
+                ports.ack(acked, 0, wake);
             }
         }
         if last_flush.elapsed() >= FLUSH_WALL {
@@ -506,7 +527,7 @@ fn pump(
         }
         if !got_any && last_hello.elapsed() >= Duration::from_millis(100) {
             // The world's acknowledgement subscriber may not have been connected yet.
-            ports.ack(first_tick, ACK_HELLO);
+            ports.ack(first_tick, ACK_HELLO, true);
             last_hello = Instant::now();
         }
         if last_liveness.elapsed() >= LIVENESS_EVERY {
@@ -517,7 +538,7 @@ fn pump(
                 continue;
             }
         }
-        let _ = node.wait(IDLE_WAIT);
+        let _ = ports.samples.timed_wait(|_| {}, IDLE_WAIT);
     };
     let gaps = seqs.iter().map(|s| s.gaps).sum();
     let tps = match (first_at, last_at) {

@@ -1,6 +1,8 @@
 //! The `/scene` topic: a `foxglove.SceneUpdate` (Foxglove's JSON form) that draws the arena
 //! (floor disc and wall ring), every robot as a cylinder in its colour and every puck as a
 //! small sphere, all in the fixed frame [`FRAME_ID`]. Serialised straight from the records.
+//! Only the fields that differ from Foxglove's defaults are written (no orientations,
+//! lifetimes, empty primitive lists or opaque alphas), positions rounded to the centimetre.
 
 use serde::ser::{SerializeSeq, Serializer};
 use serde::Serialize;
@@ -9,9 +11,9 @@ use services::{Color, PuckRecord, RobotRecord};
 /// The one frame every entity is drawn in: the arena, origin at its centre, z up.
 pub const FRAME_ID: &str = "arena";
 /// Height of a robot's cylinder, metres (drawing only).
-const ROBOT_HEIGHT: f64 = 0.2;
+const ROBOT_HEIGHT: f32 = 0.2;
 /// Diameter of a puck's sphere, metres (drawing only).
-const PUCK_SIZE: f64 = 0.12;
+const PUCK_SIZE: f32 = 0.12;
 /// Points of the wall ring.
 const WALL_POINTS: usize = 96;
 
@@ -21,25 +23,27 @@ struct Time {
     nsec: u32,
 }
 
+/// A point or a size; f32 is plenty for a drawing (positions are rounded to the cm).
 #[derive(Serialize, Clone, Copy)]
 struct Vec3 {
-    x: f64,
-    y: f64,
-    z: f64,
+    x: f32,
+    y: f32,
+    z: f32,
 }
 
-#[derive(Serialize, Clone, Copy)]
-struct Quat {
-    x: f64,
-    y: f64,
-    z: f64,
-    w: f64,
-}
-
+/// A pose without `orientation`: Foxglove takes a missing one as the identity (every
+/// shape here is round or at the origin).
 #[derive(Serialize, Clone, Copy)]
 struct Pose {
     position: Vec3,
-    orientation: Quat,
+}
+
+/// An opaque colour: Foxglove takes a missing `a` as 1.
+#[derive(Serialize, Clone, Copy)]
+struct Rgb {
+    r: f32,
+    g: f32,
+    b: f32,
 }
 
 #[derive(Serialize, Clone, Copy)]
@@ -50,66 +54,78 @@ struct Rgba {
     a: f32,
 }
 
+/// A cylinder; `bottom_scale` is left to Foxglove's default (1), `top_scale` when 1 too.
 #[derive(Serialize)]
-struct Cylinder {
+struct Cylinder<C: Serialize> {
     pose: Pose,
     size: Vec3,
-    bottom_scale: f64,
-    top_scale: f64,
-    color: Rgba,
+    #[serde(skip_serializing_if = "is_one")]
+    top_scale: f32,
+    color: C,
+}
+
+fn is_one(v: &f32) -> bool {
+    *v == 1.0
 }
 
 #[derive(Serialize)]
 struct Sphere {
     pose: Pose,
     size: Vec3,
-    color: Rgba,
+    color: Rgb,
 }
 
+/// A point on the floor: Foxglove takes a missing `z` as 0.
+#[derive(Serialize, Clone, Copy)]
+struct Vec2 {
+    x: f32,
+    y: f32,
+}
+
+/// A line loop at the origin (no `pose`: Foxglove's default is the origin, unrotated).
 #[derive(Serialize)]
 struct Line<'a> {
     #[serde(rename = "type")]
     kind: u8,
-    pose: Pose,
-    thickness: f64,
-    scale_invariant: bool,
-    points: &'a [Vec3],
-    color: Rgba,
-    colors: [Rgba; 0],
-    indices: [u32; 0],
+    thickness: f32,
+    points: &'a [Vec2],
+    color: Rgb,
 }
 
-/// One `foxglove.SceneEntity` with the primitive lists this scene uses.
+/// The fields of a `foxglove.SceneEntity` every entity here sets; Foxglove takes the
+/// rest (lifetime 0 = forever, not frame-locked, no metadata, empty primitive lists) as
+/// their defaults.
 #[derive(Serialize)]
-struct Entity<C: Serialize, S: Serialize, L: Serialize> {
+struct ArenaEntity<'a> {
     timestamp: Time,
     frame_id: &'static str,
     id: &'static str,
-    lifetime: Time,
-    frame_locked: bool,
-    metadata: [u8; 0],
-    arrows: [u8; 0],
-    cubes: [u8; 0],
-    spheres: S,
-    cylinders: C,
-    lines: L,
-    triangles: [u8; 0],
-    texts: [u8; 0],
-    models: [u8; 0],
+    cylinders: [Cylinder<Rgba>; 1],
+    lines: [Line<'a>; 1],
 }
 
-const NO_TURN: Quat = Quat {
-    x: 0.0,
-    y: 0.0,
-    z: 0.0,
-    w: 1.0,
-};
-
-fn round_mm(v: f64) -> f64 {
-    (v * 1000.0).round() / 1000.0
+#[derive(Serialize)]
+struct PucksEntity<'a> {
+    timestamp: Time,
+    frame_id: &'static str,
+    id: &'static str,
+    spheres: Pucks<'a>,
 }
 
-fn color_rgba(color: u8, online: bool, puck: bool) -> Rgba {
+#[derive(Serialize)]
+struct RobotsEntity<'a> {
+    timestamp: Time,
+    frame_id: &'static str,
+    id: &'static str,
+    cylinders: Robots<'a>,
+}
+
+/// `v` metres rounded to the centimetre: a drawing needs no finer.
+fn round_cm(v: f64) -> f32 {
+    (super::messages::round(v * 100.0) / 100.0) as f32
+}
+
+fn color_rgb(color: u8, online: bool, puck: bool) -> Rgb {
     let (r, g, b) = match Color::from_wire(color) {
         _ if !online => (0.5, 0.5, 0.5),
         Some(Color::Red) if puck => (1.0, 0.45, 0.45),
@@ -117,13 +133,13 @@ fn color_rgba(color: u8, online: bool, puck: bool) -> Rgba {
         Some(Color::Green) if puck => (0.45, 0.9, 0.45),
         _ => (0.1, 0.65, 0.15),
     };
-    Rgba { r, g, b, a: 1.0 }
+    Rgb { r, g, b }
 }
 
 /// The arena's fixed geometry, computed once.
 pub struct Arena {
     radius: f64,
-    wall: Vec<Vec3>,
+    wall: Vec<Vec2>,
 }
 
 impl Arena {
@@ -132,10 +148,9 @@ impl Arena {
         let wall = (0..WALL_POINTS)
             .map(|k| {
                 let a = k as f64 * std::f64::consts::TAU / WALL_POINTS as f64;
-                Vec3 {
-                    x: round_mm(radius * a.cos()),
-                    y: round_mm(radius * a.sin()),
-                    z: 0.0,
+                Vec2 {
+                    x: round_cm(radius * a.cos()),
+                    y: round_cm(radius * a.sin()),
                 }
             })
             .collect();
@@ -160,26 +175,25 @@ struct Robots<'a>(&'a [RobotRecord]);
 
 impl Serialize for Robots<'_> {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let diameter = 2.0 * services::consts::ROBOT_RADIUS as f32;
         let mut seq = s.serialize_seq(Some(self.0.len()))?;
         for r in self.0 {
+            // A cylinder looks the same in every heading: no orientation.
             seq.serialize_element(&Cylinder {
                 pose: Pose {
                     position: Vec3 {
-                        x: round_mm(r.x),
-                        y: round_mm(r.y),
+                        x: round_cm(r.x),
+                        y: round_cm(r.y),
                         z: ROBOT_HEIGHT / 2.0,
                     },
-                    // A cylinder looks the same in every heading.
-                    orientation: NO_TURN,
                 },
                 size: Vec3 {
-                    x: 2.0 * services::consts::ROBOT_RADIUS,
-                    y: 2.0 * services::consts::ROBOT_RADIUS,
+                    x: diameter,
+                    y: diameter,
                     z: ROBOT_HEIGHT,
                 },
-                bottom_scale: 1.0,
                 top_scale: 0.6,
-                color: color_rgba(r.color, r.online != 0, false),
+                color: color_rgb(r.color, r.online != 0, false),
             })?;
         }
         seq.end()
@@ -195,18 +209,17 @@ impl Serialize for Pucks<'_> {
             seq.serialize_element(&Sphere {
                 pose: Pose {
                     position: Vec3 {
-                        x: round_mm(p.x as f64),
-                        y: round_mm(p.y as f64),
+                        x: round_cm(p.x as f64),
+                        y: round_cm(p.y as f64),
                         z: PUCK_SIZE / 2.0,
                     },
-                    orientation: NO_TURN,
                 },
                 size: Vec3 {
                     x: PUCK_SIZE,
                     y: PUCK_SIZE,
                     z: PUCK_SIZE,
                 },
-                color: color_rgba(p.color, true, true),
+                color: color_rgb(p.color, true, true),
             })?;
         }
         seq.end()
@@ -218,32 +231,17 @@ struct Entities<'a>(&'a SceneOut<'a>);
 impl Serialize for Entities<'_> {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         let scene = self.0;
-        let t = Time {
+        let timestamp = Time {
             sec: scene.time_ns / 1_000_000_000,
             nsec: (scene.time_ns % 1_000_000_000) as u32,
         };
-        let forever = Time { sec: 0, nsec: 0 };
         let n = 1 + scene.pucks.is_some() as usize + scene.arena.is_some() as usize;
         let mut seq = s.serialize_seq(Some(n))?;
         if let Some(arena) = scene.arena {
-            let centre = Pose {
-                position: Vec3 {
-                    x: 0.0,
-                    y: 0.0,
-                    z: 0.0,
-                },
-                orientation: NO_TURN,
-            };
-            seq.serialize_element(&Entity {
-                timestamp: t,
+            seq.serialize_element(&ArenaEntity {
+                timestamp,
                 frame_id: FRAME_ID,
                 id: "arena",
-                lifetime: forever,
-                frame_locked: false,
-                metadata: [],
-                arrows: [],
-                cubes: [],
-                spheres: [0u8; 0],
                 cylinders: [Cylinder {
                     pose: Pose {
                         position: Vec3 {
@@ -251,14 +249,12 @@ impl Serialize for Entities<'_> {
                             y: 0.0,
                             z: -0.01,
                         },
-                        ..centre
                     },
                     size: Vec3 {
-                        x: 2.0 * arena.radius,
-                        y: 2.0 * arena.radius,
+                        x: 2.0 * arena.radius as f32,
+                        y: 2.0 * arena.radius as f32,
                         z: 0.02,
                     },
-                    bottom_scale: 1.0,
                     top_scale: 1.0,
                     color: Rgba {
                         r: 0.85,
@@ -269,57 +265,29 @@ impl Serialize for Entities<'_> {
                 }],
                 lines: [Line {
                     kind: 1,
-                    pose: centre,
                     thickness: 0.05,
-                    scale_invariant: false,
                     points: &arena.wall,
-                    color: Rgba {
+                    color: Rgb {
                         r: 0.2,
                         g: 0.2,
                         b: 0.2,
-                        a: 1.0,
                     },
-                    colors: [],
-                    indices: [],
                 }],
-                triangles: [],
-                texts: [],
-                models: [],
             })?;
         }
         if let Some(pucks) = scene.pucks {
-            seq.serialize_element(&Entity {
-                timestamp: t,
+            seq.serialize_element(&PucksEntity {
+                timestamp,
                 frame_id: FRAME_ID,
                 id: "pucks",
-                lifetime: forever,
-                frame_locked: false,
-                metadata: [],
-                arrows: [],
-                cubes: [],
                 spheres: Pucks(pucks),
-                cylinders: [0u8; 0],
-                lines: [0u8; 0],
-                triangles: [],
-                texts: [],
-                models: [],
             })?;
         }
-        seq.serialize_element(&Entity {
-            timestamp: t,
+        seq.serialize_element(&RobotsEntity {
+            timestamp,
             frame_id: FRAME_ID,
             id: "robots",
-            lifetime: forever,
-            frame_locked: false,
-            metadata: [],
-            arrows: [],
-            cubes: [],
-            spheres: [0u8; 0],
             cylinders: Robots(scene.robots),
-            lines: [0u8; 0],
-            triangles: [],
-            texts: [],
-            models: [],
         })?;
         seq.end()
     }
@@ -328,8 +296,8 @@ impl Serialize for Entities<'_> {
 impl Serialize for SceneOut<'_> {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         use serde::ser::SerializeStruct;
-        let mut st = s.serialize_struct("SceneUpdate", 2)?;
-        st.serialize_field("deletions", &[0u8; 0])?;
+        // No `deletions`: entities are replaced by id, never deleted.
+        let mut st = s.serialize_struct("SceneUpdate", 1)?;
         st.serialize_field("entities", &Entities(self))?;
         st.end()
     }

@@ -1,7 +1,8 @@
 //! The JSON Schemas embedded in every trace, one per topic (`jsonschema` schema encoding,
 //! `json` message encoding), so a reader needs no project code to decode a message.
 //! `/scene` uses the name `foxglove.SceneUpdate` so Foxglove draws it in its 3D panel; its
-//! schema here describes the subset of Foxglove's fields this recorder writes.
+//! schema here describes the subset of Foxglove's fields this recorder writes (Foxglove
+//! fills in the rest with its defaults).
 
 use serde_json::{json, Value};
 
@@ -23,40 +24,48 @@ fn color() -> Value {
     json!({"type": "string", "enum": ["red", "green"]})
 }
 
-/// The schema of `/robots`.
+/// A `/robots` column: one `item` per robot.
+fn column(item: Value, what: &str) -> Value {
+    json!({"type": "array", "items": item, "description": format!("{what}, per robot")})
+}
+
+/// The schema of `/robots`: column-oriented, element `i` of every array is robot `id[i]`.
 pub fn robots() -> Value {
+    let int = |what: &str| column(json!({"type": "integer", "minimum": 0}), what);
+    let num = |what: &str| column(json!({"type": "number"}), what);
+    let bool = |what: &str| column(json!({"type": "boolean"}), what);
+    let mut required = vec!["tick"];
+    required.extend_from_slice(super::messages::ROBOT_COLUMNS);
     json!({
         "title": ROBOTS,
-        "description": "Every robot's state after `tick` steps (one message per tick)",
+        "description": "Every robot's state after `tick` steps (one message per tick), one array \
+                        per field: element i of every array is robot id[i]; all arrays have one \
+                        element per robot",
         "type": "object",
-        "required": ["tick", "robots"],
+        "required": required,
         "properties": {
             "tick": {"type": "integer", "minimum": 0, "description": "steps done"},
-            "robots": {"type": "array", "items": {
-                "type": "object",
-                "required": ["id", "x", "y", "heading", "color", "behaviour", "foraged", "changes_to"],
-                "properties": {
-                    "id": {"type": "integer", "description": "robot id"},
-                    "x": {"type": "number", "description": "centre x, metres"},
-                    "y": {"type": "number", "description": "centre y, metres"},
-                    "heading": {"type": "number", "description": "heading, radians"},
-                    "odometry": {"type": "number", "description": "distance travelled, metres"},
-                    "color": color(),
-                    "behaviour": {"type": "string",
-                                  "enum": ["avoid", "grasp", "approach", "wander", "idle"],
-                                  "description": "behaviour of the command applied in the last step"},
-                    "online": {"type": "boolean"},
-                    "blocked": {"type": "boolean", "description": "IR ring saw an obstacle"},
-                    "foraged": pair("integer", "pucks foraged so far"),
-                    "changes_to": pair("integer", "colour changes so far to each colour"),
-                    "rejected": {"type": "integer", "description": "commands refused so far"},
-                    "missed": {"type": "integer", "description": "ticks without a command so far"},
-                    "shares": pair("number", "stimulus S at the latest camera shot"),
-                    "scores": pair("number", "score S/theta (ratio model: puck minus robot share)"),
-                    "thresholds": pair("number", "response thresholds theta"),
-                    "shots": {"type": "integer", "description": "camera shots so far"}
-                }
-            }}
+            "id": int("robot id (ascending)"),
+            "x": num("centre x, metres (mm)"),
+            "y": num("centre y, metres (mm)"),
+            "heading": num("heading, radians (mrad)"),
+            "odometry": num("distance travelled, metres (mm)"),
+            "color": column(color(), "the colour it forages"),
+            "behaviour": column(json!({"type": "string",
+                                       "enum": ["avoid", "grasp", "approach", "wander", "idle"]}),
+                                "behaviour of the command applied in the last step"),
+            "online": bool("its agent is alive"),
+            "blocked": bool("its IR ring saw an obstacle"),
+            "foraged": column(pair("integer", "pucks foraged so far"), "pucks foraged"),
+            "changes_to": column(pair("integer", "colour changes so far to each colour"),
+                                 "colour changes"),
+            "rejected": int("commands refused so far"),
+            "missed": int("ticks without a command so far"),
+            "shares": column(pair("number", "stimulus S at the latest camera shot"), "stimuli"),
+            "scores": column(pair("number", "score S/theta (ratio model: puck minus robot share)"),
+                             "scores"),
+            "thresholds": column(pair("number", "response thresholds theta"), "thresholds"),
+            "shots": int("camera shots so far")
         }
     })
 }
@@ -113,41 +122,40 @@ pub fn events() -> Value {
     })
 }
 
-/// The schema of `/scene`: the part of Foxglove's `foxglove.SceneUpdate` written here.
+/// The schema of `/scene`: the part of Foxglove's `foxglove.SceneUpdate` written here
+/// (Foxglove takes every field left out as its default).
 pub fn scene() -> Value {
     let num = json!({"type": "number"});
     let time = json!({"type": "object", "properties": {
         "sec": {"type": "integer", "minimum": 0},
         "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}});
-    let vec3 = json!({"type": "object", "properties": {"x": num, "y": num, "z": num}});
-    let quat = json!({"type": "object", "properties": {"x": num, "y": num, "z": num, "w": num}});
-    let pose = json!({"type": "object", "properties": {"position": vec3, "orientation": quat}});
-    let rgba = json!({"type": "object", "properties": {"r": num, "g": num, "b": num, "a": num}});
-    let any_list = json!({"type": "array"});
+    let vec3 = json!({"type": "object", "description": "a missing component is 0",
+        "properties": {"x": num, "y": num, "z": num}});
+    let pose = json!({"type": "object",
+        "description": "a missing orientation is the identity, a missing position the origin",
+        "properties": {"position": vec3}});
+    let rgba = json!({"type": "object", "description": "a missing alpha is 1",
+        "properties": {"r": num, "g": num, "b": num, "a": num}});
     let spheres = json!({"type": "array", "items": {"type": "object", "properties": {
         "pose": pose, "size": vec3, "color": rgba}}});
     let cylinders = json!({"type": "array", "items": {"type": "object", "properties": {
-        "pose": pose, "size": vec3, "bottom_scale": num, "top_scale": num, "color": rgba}}});
+        "pose": pose, "size": vec3,
+        "top_scale": {"type": "number", "description": "1 when missing"},
+        "color": rgba}}});
     let lines = json!({"type": "array", "items": {"type": "object", "properties": {
         "type": {"type": "integer", "description": "0 strip, 1 loop, 2 list"},
-        "pose": pose, "thickness": num, "scale_invariant": {"type": "boolean"},
-        "points": {"type": "array", "items": vec3}, "color": rgba,
-        "colors": {"type": "array", "items": rgba},
-        "indices": {"type": "array", "items": {"type": "integer"}}}}});
-    let metadata = json!({"type": "array", "items": {"type": "object", "properties": {
-        "key": {"type": "string"}, "value": {"type": "string"}}}});
-    let entity = json!({"type": "object", "properties": {
+        "pose": pose, "thickness": num, "points": {"type": "array", "items": vec3},
+        "color": rgba}}});
+    let entity = json!({"type": "object", "required": ["timestamp", "frame_id", "id"],
+        "description": "lifetime 0 (forever), not frame-locked; primitive lists left out are empty",
+        "properties": {
         "timestamp": time, "frame_id": {"type": "string"}, "id": {"type": "string"},
-        "lifetime": time, "frame_locked": {"type": "boolean"}, "metadata": metadata,
-        "arrows": any_list, "cubes": any_list, "triangles": any_list, "texts": any_list,
-        "models": any_list, "spheres": spheres, "cylinders": cylinders, "lines": lines}});
+        "spheres": spheres, "cylinders": cylinders, "lines": lines}});
     json!({
         "title": SCENE,
         "description": "Entities to draw in a 3D panel: the arena, robots and pucks",
         "type": "object",
         "properties": {
-            "deletions": {"type": "array", "items": {"type": "object", "properties": {
-                "timestamp": time, "type": {"type": "integer"}, "id": {"type": "string"}}}},
             "entities": {"type": "array", "items": entity}
         }
     })

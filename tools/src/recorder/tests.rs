@@ -1,8 +1,14 @@
 //! Round trips of the recorder core: every message type written with [`TraceWriter`] into
 //! memory, read back with the MCAP crate and the analysis reader, and compared.
 
-use super::messages::{EventJson, PuckJson, RobotJson, RobotsIn};
-use super::writer::{RecorderOptions, RunEnd, TickSample, TraceMeta, TraceWriter, TICK_NS};
+use super::messages::{
+    EventJson, MapSeq, PuckJson, PucksOut, RobotJson, RobotsError, RobotsIn, RobotsOut,
+    ROBOT_COLUMNS,
+};
+use super::writer::{
+    scenario_metadata, PuckCache, RecorderOptions, RunEnd, TickSample, TraceMeta, TraceWriter,
+    TICK_NS,
+};
 use crate::analysis::read_trace_bytes;
 use services::{
     Color, Config, ModelReport, PuckRecord, RobotRecord, Scenario, TraceEvent, TraceEventKind,
@@ -201,12 +207,14 @@ fn write_sample_trace(options: RecorderOptions) -> Vec<u8> {
     };
     let (stats, out) = w.finish(&end).unwrap();
     assert_eq!(stats.ticks, 3);
-    let scenes = match (options_scene, options_every) {
-        (false, _) => 0,
-        (true, 1) => 3,
-        (true, _) => 2,
+    // A scene at tick 0, then every `scene_every` ticks.
+    let scenes = if options_scene {
+        (0..3).filter(|t| t % options_every == 0).count() as u64
+    } else {
+        0
     };
-    assert_eq!(stats.messages, [3, 2, 3, scenes]);
+    // Events at the first tick (empty) and at tick 1, not at the empty tick 2.
+    assert_eq!(stats.messages, [3, 2, 2, scenes]);
     out.into_inner()
 }
 
@@ -234,7 +242,7 @@ fn every_message_type_round_trips() {
     assert_eq!(robots.len(), 3);
     for (k, (seq, time, data)) in robots.iter().enumerate() {
         assert_eq!((*seq, *time), (k as u32, k as u64 * TICK_NS));
-        let msg: RobotsIn = serde_json::from_slice(data).unwrap();
+        let msg = RobotsIn::from_json(data).unwrap();
         assert_eq!(msg.tick, k as u64);
         let want = [robot(0, Color::Red, 3, 1.0), robot(1, Color::Green, 1, 2.5)]
             .map(|r| RobotJson::from_record(&r));
@@ -242,6 +250,56 @@ fn every_message_type_round_trips() {
         assert_eq!(msg.robots[1].color, Color::Green);
         assert_eq!(msg.robots[0].thresholds, [0.375, 0.625]);
     }
+    // As a reader without this project's code sees it: one array per field, column i is
+    // robot id[i] (what a plot path like `/robots.x[1]` reads).
+    let v: serde_json::Value = serde_json::from_slice(&robots[1].2).unwrap();
+    let obj = v.as_object().unwrap();
+    let mut want_keys = vec!["tick"];
+    want_keys.extend_from_slice(ROBOT_COLUMNS);
+    assert_eq!(obj.len(), want_keys.len());
+    let text = std::str::from_utf8(&robots[1].2).unwrap();
+    let at: Vec<usize> = want_keys
+        .iter()
+        .map(|k| text.find(&format!("\"{k}\":")).unwrap())
+        .collect();
+    assert!(
+        at.windows(2).all(|w| w[0] < w[1]),
+        "fields in the documented order: {text}"
+    );
+    for c in ROBOT_COLUMNS {
+        assert_eq!(v[c].as_array().unwrap().len(), 2, "{c}");
+    }
+    assert_eq!(v["tick"], 1);
+    assert_eq!(v["id"], serde_json::json!([0, 1]));
+    assert_eq!(v["x"], serde_json::json!([1.0, 2.5]));
+    assert_eq!(v["y"][1], -1.25);
+    assert_eq!(v["heading"][0], 0.5);
+    assert_eq!(v["color"], serde_json::json!(["red", "green"]));
+    assert_eq!(v["behaviour"], serde_json::json!(["wander", "grasp"]));
+    assert_eq!(v["blocked"], serde_json::json!([false, true]));
+    assert_eq!(v["foraged"], serde_json::json!([[0, 2], [1, 2]]));
+    assert_eq!(v["shares"][1], serde_json::json!([0.25, 0.75]));
+    // ... and as its embedded schema says: every required field, arrays where it says so.
+    let schema = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .find(|m| m.channel.topic == "/robots")
+        .and_then(|m| m.channel.schema.clone())
+        .unwrap();
+    let schema: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+    for key in schema["required"].as_array().unwrap() {
+        let key = key.as_str().unwrap();
+        let prop = &schema["properties"][key];
+        assert!(obj.contains_key(key), "{key} is required");
+        if prop["type"] == "array" {
+            assert!(v[key].is_array(), "{key} is an array");
+        }
+    }
+    assert_eq!(
+        schema["properties"].as_object().unwrap().len(),
+        obj.len(),
+        "the schema describes every field"
+    );
     // Pucks: at the first tick and when they changed (tick 2), not at tick 1.
     let p = &by_topic["/pucks"];
     assert_eq!(p.iter().map(|m| m.0).collect::<Vec<_>>(), vec![0, 2]);
@@ -277,6 +335,40 @@ fn every_message_type_round_trips() {
     let cyl = &scene["entities"][0]["cylinders"];
     assert_eq!(cyl.as_array().unwrap().len(), 2);
     assert_eq!(cyl[1]["pose"]["position"]["x"], 2.5);
+    assert_eq!(cyl[1]["pose"]["position"]["y"], -1.25);
+    // Only what differs from Foxglove's defaults: no deletions, lifetimes, orientations,
+    // empty primitive lists, opaque alphas or unit scales.
+    assert_eq!(scene.as_object().unwrap().len(), 1, "{scene}");
+    let robots_entity = scene["entities"][0].as_object().unwrap();
+    let keys: Vec<&str> = robots_entity.keys().map(String::as_str).collect();
+    assert_eq!(
+        keys,
+        ["cylinders", "frame_id", "id", "timestamp"],
+        "(sorted)"
+    );
+    assert_eq!(
+        scene["entities"][0]["timestamp"],
+        serde_json::json!({"sec": 0, "nsec": TICK_NS})
+    );
+    let c = cyl[0].as_object().unwrap();
+    let keys: Vec<&str> = c.keys().map(String::as_str).collect();
+    assert_eq!(keys, ["color", "pose", "size", "top_scale"], "(sorted)");
+    assert_eq!(
+        cyl[0]["pose"].as_object().unwrap().len(),
+        1,
+        "position only"
+    );
+    assert_eq!(cyl[0]["color"].as_object().unwrap().len(), 3, "r, g, b");
+    // The first scene draws everything; the arena's wall is a closed loop on the floor.
+    let first: serde_json::Value = serde_json::from_slice(&by_topic["/scene"][0].2).unwrap();
+    let arena = &first["entities"][0];
+    assert_eq!(arena["lines"][0]["type"], 1);
+    assert!(arena["lines"][0]["points"].as_array().unwrap().len() > 10);
+    assert_eq!(first["entities"][1]["spheres"].as_array().unwrap().len(), 2);
+    assert_eq!(
+        first["entities"][1]["spheres"][0]["pose"]["position"]["x"],
+        0.5
+    );
 
     // Summary: chunked, zstd, indexed, every schema.
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
@@ -296,7 +388,7 @@ fn every_message_type_round_trips() {
             "swarmlab.Robots"
         ]
     );
-    assert_eq!(summary.stats.unwrap().message_count, 11);
+    assert_eq!(summary.stats.unwrap().message_count, 10);
     assert!(t_gapless(&bytes));
 
     // Metadata, through the analysis reader.
@@ -312,15 +404,34 @@ fn every_message_type_round_trips() {
 }
 
 #[test]
-fn the_scene_comes_every_other_tick_by_default() {
-    let bytes = write_sample_trace(RecorderOptions::default());
+fn the_scene_comes_every_fifth_tick_by_default() {
+    let meta = TraceMeta {
+        config: config(),
+        scenario_source: "test".into(),
+        engine: "in-process".into(),
+        resumed: false,
+    };
+    let mut w =
+        TraceWriter::new(Cursor::new(Vec::new()), &meta, RecorderOptions::default()).unwrap();
+    let robots = [robot(0, Color::Red, 3, 1.0)];
+    for tick in 0..12 {
+        w.write_tick(&TickSample {
+            seq: tick,
+            tick,
+            robots: &robots,
+            pucks: None,
+            events: Some(&[]),
+        })
+        .unwrap();
+    }
+    let bytes = w.finish(&RunEnd::default()).unwrap().1.into_inner();
     let ticks: Vec<u64> = mcap::MessageStream::new(&bytes)
         .unwrap()
         .map(|m| m.unwrap())
         .filter(|m| m.channel.topic == "/scene")
         .map(|m| m.log_time / TICK_NS)
         .collect();
-    assert_eq!(ticks, [0, 2]);
+    assert_eq!(ticks, [0, 5, 10]);
 }
 
 #[test]
@@ -363,4 +474,384 @@ fn t_gapless(bytes: &[u8]) -> bool {
         .unwrap()
         .gaps
         .is_empty()
+}
+
+/// The trace formatter writes exactly what serde_json writes, fast path or not.
+#[test]
+fn the_fast_number_path_spells_numbers_as_serde_json_does() {
+    use super::messages::{quantize, TraceFormatter};
+    use serde::Serialize;
+    let fast = |v: f32| {
+        let mut out = Vec::new();
+        v.serialize(&mut serde_json::Serializer::with_formatter(
+            &mut out,
+            TraceFormatter,
+        ))
+        .unwrap();
+        String::from_utf8(out).unwrap()
+    };
+    let check = |v: f32| assert_eq!(fast(v), serde_json::to_string(&v).unwrap(), "{v:e}");
+    // Every thousandth up to ±30 m, then a sparser sweep to the end of the fast range.
+    for k in -30_000i64..=30_000 {
+        check(quantize(k as f64 / 1000.0, 1000.0));
+    }
+    for k in (-1_000_000i64..=1_000_000).step_by(997) {
+        check(quantize(k as f64 / 1000.0, 1000.0));
+    }
+    for v in [
+        0.0f32,
+        -0.0,
+        0.001,
+        -0.001,
+        999.999,
+        1000.0,
+        -1000.0,
+        123_456.79,
+        1e-7,
+        0.31303835,
+        f32::MAX,
+        f32::MIN_POSITIVE,
+        0.1,
+        0.6,
+        2.0,
+    ] {
+        check(v);
+    }
+    // Values that are no thousandths go to serde_json's formatting.
+    let mut x = 0.123_456_79f32;
+    for _ in 0..1000 {
+        check(x);
+        x = x * 1.618 + 0.1;
+        if x > 1e6 {
+            x /= 1e6;
+        }
+    }
+}
+
+/// The inline rounding is `f64::round`, bit for bit (signed zeros, halves, huge, NaN).
+#[test]
+fn the_inline_round_is_f64_round() {
+    use super::messages::round;
+    let mut xs = vec![
+        0.0,
+        -0.0,
+        0.5,
+        -0.5,
+        1.5,
+        -1.5,
+        2.5,
+        -2.5,
+        0.49999999999999994,
+        -0.49999999999999994,
+        4_503_599_627_370_495.5,
+        4_503_599_627_370_496.0,
+        -4_503_599_627_370_497.0,
+        1e300,
+        -1e300,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::MIN_POSITIVE,
+        -f64::MIN_POSITIVE,
+    ];
+    let mut x = 0.000_123_4f64;
+    while x < 1e18 {
+        xs.extend([x, -x, x + 0.5, -x - 0.5, (x * 1000.0).floor() + 0.5]);
+        x *= 1.37;
+    }
+    for k in -20_000..20_000 {
+        xs.push(k as f64 * 0.25);
+        xs.push(k as f64 * 0.001 * 1000.0);
+    }
+    for x in xs {
+        assert_eq!(round(x).to_bits(), x.round().to_bits(), "{x:e}");
+    }
+    assert!(round(f64::NAN).is_nan());
+}
+
+/// A `/robots` message of the two sample robots at `tick`, as written, as a JSON value.
+fn robots_message(tick: u64) -> serde_json::Value {
+    let robots = [robot(0, Color::Red, 3, 1.0), robot(1, Color::Green, 1, 2.5)];
+    serde_json::to_value(RobotsOut {
+        tick,
+        robots: &robots,
+    })
+    .unwrap()
+}
+
+/// The JSON of a message, `tick` first as the recorder writes it (a `Value` sorts keys).
+fn message_bytes(v: &serde_json::Value) -> Vec<u8> {
+    let mut fields: Vec<String> = Vec::new();
+    if let Some(t) = v.get("tick") {
+        fields.push(format!("\"tick\":{t}"));
+    }
+    for (k, x) in v.as_object().unwrap() {
+        if k != "tick" {
+            fields.push(format!("{}:{x}", serde_json::Value::from(k.as_str())));
+        }
+    }
+    format!("{{{}}}", fields.join(",")).into_bytes()
+}
+
+fn decode(v: &serde_json::Value) -> Result<RobotsIn, RobotsError> {
+    RobotsIn::from_json(&message_bytes(v))
+}
+
+#[test]
+fn a_column_of_the_wrong_length_is_an_error_naming_it() {
+    let mut v = robots_message(7);
+    v["x"].as_array_mut().unwrap().pop();
+    let err = decode(&v).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            RobotsError::Ragged {
+                tick: 7,
+                column: "x",
+                len: 1,
+                robots: 2
+            }
+        ),
+        "{err:?}"
+    );
+    assert_eq!(err.column(), Some("x"));
+    let msg = err.to_string();
+    assert!(
+        msg.contains("/robots") && msg.contains("tick 7") && msg.contains("`x`"),
+        "{msg}"
+    );
+    // A column longer than `id` too, and a pair column.
+    let mut v = robots_message(8);
+    v["thresholds"]
+        .as_array_mut()
+        .unwrap()
+        .push(serde_json::json!([0.5, 0.5]));
+    assert_eq!(decode(&v).unwrap_err().column(), Some("thresholds"));
+}
+
+#[test]
+fn a_malformed_robots_message_is_an_error_naming_the_column_never_a_panic() {
+    // A missing column.
+    let mut v = robots_message(3);
+    v.as_object_mut().unwrap().remove("heading");
+    let err = decode(&v).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            RobotsError::Missing {
+                tick: Some(3),
+                column: "heading"
+            }
+        ),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("`heading` is missing"), "{err}");
+    // A missing tick.
+    let mut v = robots_message(3);
+    v.as_object_mut().unwrap().remove("tick");
+    assert_eq!(decode(&v).unwrap_err().column(), Some("tick"));
+    // A value of the wrong type inside a column.
+    let mut v = robots_message(4);
+    v["color"][1] = serde_json::json!("blue");
+    let err = decode(&v).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            RobotsError::BadColumn {
+                tick: Some(4),
+                column: "color",
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    let msg = err.to_string();
+    assert!(msg.contains("tick 4") && msg.contains("`color`"), "{msg}");
+    let mut v = robots_message(4);
+    v["foraged"][0] = serde_json::json!([1, 2, 3]);
+    assert_eq!(decode(&v).unwrap_err().column(), Some("foraged"));
+    let mut v = robots_message(4);
+    v["online"] = serde_json::json!(true);
+    assert_eq!(decode(&v).unwrap_err().column(), Some("online"));
+    // Not an object, not JSON, cut short, trailing bytes: errors without a column.
+    for bad in [
+        &b"[1, 2]"[..],
+        b"",
+        b"{\"tick\": 1,",
+        b"nonsense",
+        b"{\"tick\":1} x",
+    ] {
+        let err = RobotsIn::from_json(bad).unwrap_err();
+        assert!(err.to_string().starts_with("/robots message"), "{err}");
+    }
+    // Unknown fields are ignored (a later recorder may add columns).
+    let mut v = robots_message(5);
+    v["battery"] = serde_json::json!([1, 2]);
+    assert_eq!(decode(&v).unwrap().robots.len(), 2);
+    // No robots at all is a message of no robots.
+    let empty = serde_json::to_vec(&RobotsOut {
+        tick: 9,
+        robots: &[],
+    })
+    .unwrap();
+    assert_eq!(RobotsIn::from_json(&empty).unwrap().robots, []);
+}
+
+mod fuzz {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Any bytes, and a real message with bytes overwritten or cut: decoded or refused,
+        /// never a panic.
+        #[test]
+        fn fuzz_robots_messages_never_panic(
+            junk in prop::collection::vec(any::<u8>(), 0..64),
+            cut in 0.0f64..=1.0,
+            flips in prop::collection::vec((0.0f64..1.0, any::<u8>()), 0..8),
+        ) {
+            let _ = RobotsIn::from_json(&junk);
+            let mut bytes = message_bytes(&robots_message(1));
+            bytes.truncate((bytes.len() as f64 * cut) as usize);
+            for (at, b) in flips {
+                if !bytes.is_empty() {
+                    let i = ((bytes.len() - 1) as f64 * at) as usize;
+                    bytes[i] = b;
+                }
+            }
+            let _ = RobotsIn::from_json(&bytes);
+        }
+    }
+}
+
+/// The cached `/pucks` message is byte for byte what serialising the pucks gives.
+#[test]
+fn the_puck_cache_writes_what_the_serialiser_writes() {
+    let mut cache = PuckCache::default();
+    let reference = |tick: u64, p: &[PuckRecord]| {
+        serde_json::to_vec(&PucksOut {
+            tick,
+            pucks: MapSeq(p, PuckJson::from_record),
+        })
+        .unwrap()
+    };
+    let mut p = pucks(0.5);
+    p.push(PuckRecord {
+        id: 99,
+        color: Color::Red.to_wire(),
+        pad: [0; 3],
+        x: -0.0005,
+        y: 7.123,
+    });
+    let mut sets = vec![p.clone()];
+    p[1].x = 3.25; // one moved
+    sets.push(p.clone());
+    sets.push(p.clone()); // unchanged
+    p[0].id = 1000; // replaced
+    p[2].color = Color::Green.to_wire();
+    sets.push(p.clone());
+    p.pop(); // fewer
+    sets.push(p.clone());
+    p.push(PuckRecord::default()); // more, equal to the default record
+    sets.push(p.clone());
+    sets.push(Vec::new());
+    sets.push(pucks(0.75));
+    let mut buf = Vec::new();
+    let mut last: Option<Vec<PuckRecord>> = None;
+    for (tick, set) in sets.iter().enumerate() {
+        let changed = cache.update(set).unwrap();
+        assert_eq!(changed, last.as_ref() != Some(set), "tick {tick}");
+        assert_eq!(cache.records(), set.as_slice());
+        cache.message_into(tick as u64 * 1234, &mut buf);
+        assert_eq!(
+            String::from_utf8(buf.clone()).unwrap(),
+            String::from_utf8(reference(tick as u64 * 1234, set)).unwrap()
+        );
+        last = Some(set.clone());
+    }
+}
+
+/// An MCAP file with the sample scenario and the given `/robots` messages (tick, JSON).
+fn trace_with_robots(messages: &[(u64, serde_json::Value)]) -> Vec<u8> {
+    let meta = TraceMeta {
+        config: config(),
+        scenario_source: "test".into(),
+        engine: "in-process".into(),
+        resumed: false,
+    };
+    let mut w = mcap::Writer::new(Cursor::new(Vec::new())).unwrap();
+    let schema = w
+        .add_schema(
+            super::schema::ROBOTS,
+            "jsonschema",
+            super::schema::robots().to_string().as_bytes(),
+        )
+        .unwrap();
+    let channel = w
+        .add_channel(schema, "/robots", "json", &Default::default())
+        .unwrap();
+    w.write_metadata(&mcap::records::Metadata {
+        name: "scenario".into(),
+        metadata: scenario_metadata(&meta),
+    })
+    .unwrap();
+    for (tick, v) in messages {
+        w.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: *tick as u32,
+                log_time: tick * TICK_NS,
+                publish_time: tick * TICK_NS,
+            },
+            &message_bytes(v),
+        )
+        .unwrap();
+    }
+    w.finish().unwrap();
+    w.into_inner().into_inner()
+}
+
+#[test]
+fn the_analysis_reports_a_ragged_robots_message_by_topic_tick_and_column() {
+    let mut ragged = robots_message(1);
+    ragged["odometry"].as_array_mut().unwrap().pop();
+    let bytes = trace_with_robots(&[(0, robots_message(0)), (1, ragged), (2, robots_message(2))]);
+    let t = read_trace_bytes(&bytes, Path::new("ragged.mcap")).unwrap();
+    assert_eq!(t.robots.iter().map(|m| m.tick).collect::<Vec<_>>(), [0, 2]);
+    assert_eq!(t.undecodable, 1);
+    let why = t.decode_error.clone().unwrap();
+    assert!(
+        why.contains("/robots") && why.contains("tick 1") && why.contains("`odometry`"),
+        "{why}"
+    );
+    // The analysis goes on with what decodes, and says what it skipped.
+    let a = crate::analysis::analyse(&t).unwrap();
+    assert_eq!(a.recording.undecodable, 1);
+    assert_eq!(a.recording.decode_error.as_deref(), Some(why.as_str()));
+    // With nothing decodable, the error says why.
+    let mut bad = robots_message(0);
+    bad["x"].as_array_mut().unwrap().pop();
+    let bytes = trace_with_robots(&[(0, bad)]);
+    let t = read_trace_bytes(&bytes, Path::new("bad.mcap")).unwrap();
+    let err = crate::analysis::analyse(&t).unwrap_err().to_string();
+    assert!(
+        err.contains("bad.mcap") && err.contains("tick 0") && err.contains("`x`"),
+        "{err}"
+    );
+}
+
+/// Traces written before the column form (`"robots": [{...}, ...]`) still read.
+#[test]
+fn the_row_form_of_earlier_traces_still_reads() {
+    let rows = [robot(0, Color::Red, 3, 1.0), robot(1, Color::Green, 1, 2.5)]
+        .map(|r| RobotJson::from_record(&r));
+    let old = serde_json::json!({"tick": 4, "robots": rows});
+    let msg = decode(&old).unwrap();
+    assert_eq!(msg.tick, 4);
+    assert_eq!(msg.robots, rows);
+    // The same robots in both forms decode the same.
+    assert_eq!(decode(&robots_message(4)).unwrap(), msg);
+    // A broken row is an error naming the field.
+    let mut bad = old.clone();
+    bad["robots"][1]["color"] = serde_json::json!(7);
+    assert_eq!(decode(&bad).unwrap_err().column(), Some("robots"));
 }

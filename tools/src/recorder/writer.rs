@@ -4,7 +4,7 @@
 //! `scenario` metadata record goes first (a truncated file still has it); a `run_end`
 //! record goes last, before the summary.
 
-use super::messages::{EventJson, EventsOut, MapSeq, PuckJson, PucksOut, RobotJson, RobotsOut};
+use super::messages::{EventJson, EventsOut, MapSeq, PuckJson, RobotsOut, TraceFormatter};
 use super::scene::{Arena, SceneOut};
 use super::schema;
 use mcap::records::{MessageHeader, Metadata};
@@ -54,10 +54,11 @@ pub struct RecorderOptions {
     pub flush_ticks: u64,
     /// Write the `/scene` topic.
     pub scene: bool,
-    /// Write `/scene` every this many ticks (a display needs no more; it is the costliest
-    /// topic to encode).
+    /// Write `/scene` every this many ticks (default 5: 20 frames per simulated second, as
+    /// much as a display needs; per message it is the costliest topic to encode).
     pub scene_every: u64,
-    /// zstd level (0 = the library's default).
+    /// zstd level (0 = the library's default, 3). Default 1: on traces it is both faster
+    /// and smaller than 3 (the fast strategy finds the same repeats across ticks).
     pub compression_level: u32,
 }
 
@@ -66,8 +67,8 @@ impl Default for RecorderOptions {
         RecorderOptions {
             flush_ticks: TICKS_PER_SECOND,
             scene: true,
-            scene_every: 2,
-            compression_level: 0,
+            scene_every: 5,
+            compression_level: 1,
         }
     }
 }
@@ -141,12 +142,82 @@ pub struct TraceWriter<W: Write + Seek> {
     options: RecorderOptions,
     arena: Arena,
     buf: Vec<u8>,
-    last_pucks: Vec<PuckRecord>,
+    pucks: PuckCache,
     last_flush: u64,
     last_scene: u64,
     last_scene_pucks: u64,
     scene_pucks_stale: bool,
     stats: TraceStats,
+}
+
+/// The pucks last written, with the JSON of each: a `/pucks` message after a grasp
+/// re-encodes only the pucks that changed (one or two of fifty, typically) and copies the
+/// rest. The message is byte for byte what [`PucksOut`](super::messages::PucksOut) gives (a
+/// unit test holds them equal).
+#[derive(Debug, Default)]
+pub struct PuckCache {
+    records: Vec<PuckRecord>,
+    json: Vec<Vec<u8>>,
+}
+
+impl PuckCache {
+    /// An empty cache for about `pucks` pucks.
+    pub fn with_capacity(pucks: usize) -> PuckCache {
+        PuckCache {
+            records: Vec::with_capacity(pucks),
+            json: Vec::with_capacity(pucks),
+        }
+    }
+
+    /// Takes `pucks` as the current set, re-encoding those that differ from the last set;
+    /// whether any did (or the number of pucks changed).
+    pub fn update(&mut self, pucks: &[PuckRecord]) -> Result<bool, RecordError> {
+        let known = self.records.len().min(pucks.len());
+        let mut changed = pucks.len() != self.records.len();
+        self.json.resize_with(pucks.len(), Vec::new);
+        for (i, p) in pucks.iter().enumerate() {
+            if i >= known || self.records[i] != *p {
+                json_into(&mut self.json[i], "/pucks", &PuckJson::from_record(p))?;
+                changed = true;
+            }
+        }
+        if changed {
+            self.records.clear();
+            self.records.extend_from_slice(pucks);
+        }
+        Ok(changed)
+    }
+
+    /// The pucks of the last update.
+    pub fn records(&self) -> &[PuckRecord] {
+        &self.records
+    }
+
+    /// The `/pucks` message of the last update at `tick`, into `buf`.
+    pub fn message_into(&self, tick: u64, buf: &mut Vec<u8>) {
+        buf.clear();
+        buf.extend_from_slice(b"{\"tick\":");
+        let mut digits = [0u8; 20];
+        let mut at = digits.len();
+        let mut t = tick;
+        loop {
+            at -= 1;
+            digits[at] = b'0' + (t % 10) as u8;
+            t /= 10;
+            if t == 0 {
+                break;
+            }
+        }
+        buf.extend_from_slice(&digits[at..]);
+        buf.extend_from_slice(b",\"pucks\":[");
+        for (i, j) in self.json.iter().enumerate() {
+            if i > 0 {
+                buf.push(b',');
+            }
+            buf.extend_from_slice(j);
+        }
+        buf.extend_from_slice(b"]}");
+    }
 }
 
 /// Topics, in [`TraceStats::messages`] order.
@@ -158,7 +229,9 @@ fn json_into(
     v: &impl serde::Serialize,
 ) -> Result<(), RecordError> {
     buf.clear();
-    serde_json::to_writer(&mut *buf, v).map_err(|source| RecordError::Json { topic, source })
+    let mut json = serde_json::Serializer::with_formatter(&mut *buf, TraceFormatter);
+    v.serialize(&mut json)
+        .map_err(|source| RecordError::Json { topic, source })
 }
 
 /// The `scenario` metadata record's key-value pairs.
@@ -229,7 +302,7 @@ impl<W: Write + Seek> TraceWriter<W> {
             channels,
             arena: Arena::new(meta.config.arena_radius),
             buf: Vec::with_capacity(64 * 1024),
-            last_pucks: Vec::with_capacity(meta.config.pucks as usize),
+            pucks: PuckCache::with_capacity(meta.config.pucks as usize),
             last_flush: 0,
             last_scene: 0,
             last_scene_pucks: 0,
@@ -259,7 +332,8 @@ impl<W: Write + Seek> TraceWriter<W> {
         Ok(())
     }
 
-    /// Writes one tick: `/robots` and `/events` always, `/pucks` when the pucks changed (and
+    /// Writes one tick: `/robots` always, `/events` when the step had events (and at the
+    /// first tick), `/pucks` when the pucks changed (and
     /// at the first tick), `/scene` every `scene_every` ticks with the robots, plus the pucks
     /// when they changed since the last scene and the arena at the first tick and every
     /// `flush_ticks`. Closes the chunk every `flush_ticks` ticks.
@@ -279,11 +353,14 @@ impl<W: Write + Seek> TraceWriter<W> {
             "/robots",
             &RobotsOut {
                 tick: s.tick,
-                robots: MapSeq(s.robots, RobotJson::from_record),
+                robots: s.robots,
             },
         )?;
         self.put(self.channels.robots, 0, s.seq, s.tick)?;
-        if let Some(events) = s.events {
+        // Most steps have no events: a message only when there are some (and at the first
+        // tick, so every file has the topic), which saves a message and its index entry per
+        // tick.
+        if let Some(events) = s.events.filter(|e| first || !e.is_empty()) {
             json_into(
                 &mut self.buf,
                 "/events",
@@ -295,22 +372,13 @@ impl<W: Write + Seek> TraceWriter<W> {
             self.put(self.channels.events, 2, s.seq, s.tick)?;
         }
         let changed = match s.pucks {
-            Some(p) if first || p != self.last_pucks.as_slice() => {
-                self.last_pucks.clear();
-                self.last_pucks.extend_from_slice(p);
-                json_into(
-                    &mut self.buf,
-                    "/pucks",
-                    &PucksOut {
-                        tick: s.tick,
-                        pucks: MapSeq(p, PuckJson::from_record),
-                    },
-                )?;
-                self.put(self.channels.pucks, 1, s.seq, s.tick)?;
-                true
-            }
-            _ => false,
+            Some(p) => self.pucks.update(p)? || first,
+            None => false,
         };
+        if changed {
+            self.pucks.message_into(s.tick, &mut self.buf);
+            self.put(self.channels.pucks, 1, s.seq, s.tick)?;
+        }
         self.scene_pucks_stale |= changed;
         let keyframe = first || s.tick.saturating_sub(self.last_flush) >= self.options.flush_ticks;
         let scene_due = first || s.tick.saturating_sub(self.last_scene) >= self.options.scene_every;
@@ -323,7 +391,7 @@ impl<W: Write + Seek> TraceWriter<W> {
             let scene = SceneOut {
                 time_ns: s.tick.saturating_mul(TICK_NS),
                 robots: s.robots,
-                pucks: pucks_due.then_some(self.last_pucks.as_slice()),
+                pucks: pucks_due.then_some(self.pucks.records()),
                 arena: keyframe.then_some(&self.arena),
             };
             json_into(&mut self.buf, "/scene", &scene)?;
