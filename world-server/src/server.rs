@@ -847,3 +847,47 @@ fn set_motion(slot: &mut RobotCommand, cmd: &RobotCommand) {
     slot.pad = pad;
     slot.report = report;
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn with_state(tick: u64, robot: u32, marker: u32) -> RobotCommand {
+        let mut c = RobotCommand::null(tick, robot, 0);
+        c.speed = 0.1;
+        c.state.shots = marker;
+        c.state.valid = 1;
+        c
+    }
+
+    #[test]
+    fn commands_keep_the_state_of_the_last_well_formed_one() {
+        let world = World::new(&Config::default()).unwrap();
+        let block = 2..6;
+        let mut commands = vec![RobotCommand::default(); 8];
+        let first: Vec<_> = block.clone().map(|i| with_state(7, i, 100 + i)).collect();
+        take_commands(&world, &block, &first, &mut commands, 7);
+        assert_eq!(commands[2..6], first[..]);
+
+        // Tick 8: robot 2 well formed, robot 3 names the wrong robot, robot 4 the wrong
+        // tick, robot 5 is missing from a short sample.
+        let second = [
+            with_state(8, 2, 900),
+            with_state(8, 2, 901),
+            with_state(3, 4, 902),
+        ];
+        take_commands(&world, &block, &second, &mut commands, 8);
+        let shots: Vec<u32> = commands[2..6].iter().map(|c| c.state.shots).collect();
+        assert_eq!(shots, [900, 103, 104, 105]);
+        // The malformed commands themselves are kept for the world to refuse...
+        assert_eq!((commands[3].robot, commands[3].tick), (2, 8));
+        assert_eq!((commands[4].robot, commands[4].tick), (4, 3));
+        // ...and the missing robot stands still.
+        assert_eq!((commands[5].robot, commands[5].tick), (5, 8));
+        assert_eq!(commands[5].speed, 0.0);
+        assert_eq!(commands[5].behaviour, services::Behaviour::Idle as u8);
+        // Robots outside the block are untouched.
+        assert_eq!(commands[0], RobotCommand::default());
+        assert_eq!(commands[6], RobotCommand::default());
+    }
+}
