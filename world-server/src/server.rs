@@ -35,6 +35,8 @@ use std::time::{Duration, Instant};
 const WAIT_SLICE: Duration = Duration::from_millis(20);
 /// While commands are late, the world checks this often whether their agents still live.
 const LIVENESS_CHECK: Duration = Duration::from_millis(50);
+/// The longest interval between two liveness checks of one wait.
+const LIVENESS_CHECK_MAX: Duration = Duration::from_millis(400);
 /// Status (progress) is published every this many ticks.
 const STATUS_EVERY: u64 = 16;
 /// How long the world waits at the end for the recorder to finish its file.
@@ -742,7 +744,8 @@ impl Round<'_> {
     ) -> Result<(), IpcError> {
         let started = Instant::now();
         let until = started + deadline;
-        let mut next_check = started + LIVENESS_CHECK;
+        let mut check_every = LIVENESS_CHECK;
+        let mut next_check = started + check_every;
         loop {
             for (k, p) in ports.iter_mut().enumerate().filter(|(_, p)| !p.answered) {
                 let mut hello = false;
@@ -772,8 +775,11 @@ impl Round<'_> {
                 return Ok(());
             }
             if now >= next_check {
-                // A killed agent never answers: find out now rather than at the deadline.
-                next_check = now + LIVENESS_CHECK;
+                // A killed agent never answers: find out now rather than at the deadline. The
+                // check lists the run's nodes; a long wait (a stalled agent, a long deadline)
+                // checks ever less often, so waiting costs next to no CPU.
+                check_every = (check_every * 2).min(LIVENESS_CHECK_MAX);
+                next_check = now + check_every;
                 for p in ports.iter_mut().filter(|p| !p.answered) {
                     if !ipc::publisher_alive(node, &p.command_service) {
                         p.gone = true;
