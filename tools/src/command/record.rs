@@ -67,6 +67,36 @@ pub struct RecordArgs {
     /// `--out` was created (empty) by the launcher for this recorder: write it as it is.
     #[arg(long, hide = true)]
     pub claimed: bool,
+    /// CPU priority: `idle` runs the recorder only on cores the run leaves idle (Linux
+    /// SCHED_IDLE), so it never preempts the world or an agent (the world waits for it if it
+    /// falls a window behind); `normal` competes like any process.
+    #[arg(long, value_enum, default_value_t = Priority::Idle)]
+    pub priority: Priority,
+}
+
+/// The recorder's CPU priority.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Priority {
+    /// Only cores nothing else wants (SCHED_IDLE).
+    Idle,
+    /// Like any process.
+    Normal,
+}
+
+/// Moves this process to the SCHED_IDLE policy. Woken by the world, a recorder of normal
+/// priority preempted the world (or an agent) in the middle of its lockstep: recording cost
+/// 12 % of a 20-agent run's ticks per second, against 6 % at idle priority (medians of six
+/// 6000-tick runs, in the same session). Where the policy is refused, it stays normal.
+fn set_idle_priority() {
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: sched_setscheduler(2) on this process (pid 0) with a valid parameter.
+    let refused = unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) } != 0;
+    if refused {
+        eprintln!(
+            "swarm record: cannot take the idle CPU priority ({}); recording at normal priority",
+            std::io::Error::last_os_error()
+        );
+    }
 }
 
 /// How a recording ended.
@@ -152,6 +182,9 @@ pub fn run(args: &RecordArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Recorded>
         bail!("--connect-timeout must be a positive number of seconds");
     }
     let until = Instant::now() + Duration::from_secs_f64(args.connect_timeout);
+    if args.priority == Priority::Idle {
+        set_idle_priority();
+    }
     let node = ipc::node(&run.node("recorder"))?;
     let (config, source) = match &args.scenario {
         Some(path) => (
