@@ -6,7 +6,7 @@ use crate::controller::Controller;
 use iceoryx2::port::publisher::PublisherCreateError;
 use services::color::initial_color;
 use services::command::COMMAND_HELLO;
-use services::frame::FRAME_FINAL;
+use services::frame::{FRAME_FINAL, FRAME_SPIN};
 use services::info::PROTOCOL_VERSION;
 use services::ipc::{self, IpcError, Side};
 use services::layout;
@@ -309,13 +309,16 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
 
     let mut last_tick: Option<u64> = None;
     let mut last_frame = Instant::now();
-    // The world and every agent of the run wait on each other in turn.
+    // The world and every agent wait on each other in turn; the world says in each frame
+    // whether the whole lockstep (a recorder included, which an agent does not see) fits the
+    // cores, and the agent spins only then.
     let mut spin = Spin::new(info.agents as usize + 1, SpinMode::from_env());
+    let mut world_spins = false;
     loop {
         if opts.stop.load(Ordering::Relaxed) {
             return Ok(AgentExit::Stopped);
         }
-        if spin.until(|| frames.has_samples().unwrap_or(false)) {
+        if world_spins && spin.until(|| frames.has_samples().unwrap_or(false)) {
             // The frames are here; take the wake-up that came with them, without blocking.
             let _ = wake.try_wait(|_| {});
         } else {
@@ -327,6 +330,7 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
             if header.flags & FRAME_FINAL != 0 {
                 return Ok(AgentExit::Finished);
             }
+            world_spins = header.flags & FRAME_SPIN != 0;
             if last_tick.is_some_and(|t| header.tick <= t) {
                 continue; // a frame already answered (history after a reconnect)
             }

@@ -6,6 +6,10 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// `flags` bit: the run is over; the agent answers nothing and exits.
 pub const FRAME_FINAL: u32 = 1;
+/// `flags` bit: the world spins while it waits this tick (its lockstep, recorder included,
+/// fits the cores), so the agent may spin too while it waits for the next frame; without
+/// it the agent blocks at once (see `services::spin`).
+pub const FRAME_SPIN: u32 = 2;
 
 /// Header of one agent's frame sample.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]

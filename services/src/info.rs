@@ -4,8 +4,9 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-/// Version of this protocol; an agent refuses a world with another.
-pub const PROTOCOL_VERSION: u32 = 1;
+/// Version of this protocol; an agent refuses a world with another. 2: frames carry
+/// `FRAME_SPIN`, the world wakes the recorder on `trace/wake`.
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// What every agent needs to know about the run, from the world.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]

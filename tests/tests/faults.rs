@@ -4,6 +4,7 @@
 
 use iceoryx2::prelude::*;
 use services::command::COMMAND_HELLO;
+use services::frame::FRAME_FINAL;
 use services::ipc::{self, Side};
 use services::names::RunPrefix;
 use services::{CommandHeader, RobotCommand};
@@ -204,7 +205,7 @@ fn a_rogue_agents_malformed_commands_are_counted_and_nothing_crashes() {
             continue;
         };
         let tick = sample.user_header().tick;
-        if sample.user_header().flags != 0 {
+        if sample.user_header().flags & FRAME_FINAL != 0 {
             break;
         }
         let mut cmds = [RobotCommand::null(tick, 0, 0); 4];

@@ -14,7 +14,7 @@ use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::{AllocationStrategy, Node};
 use iceoryx2::service::port_factory::publish_subscribe;
 use services::command::COMMAND_HELLO;
-use services::frame::FRAME_FINAL;
+use services::frame::{FRAME_FINAL, FRAME_SPIN};
 use services::info::PROTOCOL_VERSION;
 use services::ipc::{self, Ipc, IpcError, Side};
 use services::names::RunPrefix;
@@ -480,6 +480,8 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     let started = Instant::now();
     while !world.finished() && !opts.stop.load(Ordering::Relaxed) {
         let tick = world.tick();
+        // Agents spin only when the world does: only the world knows the whole lockstep.
+        let frame_flags = if spin.enabled() { FRAME_SPIN } else { 0 };
         for (k, p) in ports.iter_mut().enumerate().filter(|(_, p)| !p.online) {
             if take_hello(p) {
                 rejoin(&mut world, p, k, &commands, &mut tracer, &mut faults);
@@ -494,7 +496,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
                 }
             }
             if p.online {
-                publish_frames(&mut world, p, tick, 0, run)?;
+                publish_frames(&mut world, p, tick, frame_flags, run)?;
             }
         }
         let mut round = Round {
@@ -504,6 +506,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
             faults: &mut faults,
             run,
             spin: &mut spin,
+            frame_flags,
         };
         round.collect(&node, &mut ports, &listener, tick, deadline)?;
         for (k, p) in ports.iter_mut().enumerate() {
@@ -727,6 +730,8 @@ struct Round<'a> {
     faults: &'a mut AgentFaults,
     run: &'a RunPrefix,
     spin: &'a mut Spin,
+    /// The flags of this tick's frames.
+    frame_flags: u32,
 }
 
 impl Round<'_> {
@@ -764,7 +769,7 @@ impl Round<'_> {
                 }
                 if hello && !p.answered {
                     rejoin(self.world, p, k, self.commands, self.tracer, self.faults);
-                    publish_frames(self.world, p, tick, 0, self.run)?;
+                    publish_frames(self.world, p, tick, FRAME_SPIN & self.frame_flags, self.run)?;
                 }
             }
             if ports.iter().all(|p| p.answered) {
