@@ -171,17 +171,26 @@ fn pucks(x: f32) -> Vec<PuckRecord> {
     ]
 }
 
-/// Writes ticks 0..=2: the pucks change at tick 2 only; every event at tick 1.
-fn write_sample_trace(options: RecorderOptions) -> Vec<u8> {
-    let options_scene = options.scene;
-    let options_every = options.scene_every;
-    let meta = TraceMeta {
+/// The trace metadata of the sample scenario.
+fn sample_meta() -> TraceMeta {
+    TraceMeta {
         config: config(),
         scenario_source: "test".into(),
         engine: "in-process".into(),
         resumed: false,
-    };
-    let mut w = TraceWriter::new(Cursor::new(Vec::new()), &meta, options).unwrap();
+    }
+}
+
+/// A trace writer of the sample scenario into memory.
+fn memory_writer(options: RecorderOptions) -> TraceWriter<Cursor<Vec<u8>>> {
+    TraceWriter::new(Cursor::new(Vec::new()), &sample_meta(), options).unwrap()
+}
+
+/// Writes ticks 0..=2: the pucks change at tick 2 only; every event at tick 1.
+fn write_sample_trace(options: RecorderOptions) -> Vec<u8> {
+    let options_scene = options.scene;
+    let options_every = options.scene_every;
+    let mut w = memory_writer(options);
     let robots = [robot(0, Color::Red, 3, 1.0), robot(1, Color::Green, 1, 2.5)];
     let events = every_event();
     let (p0, p2) = (pucks(0.5), pucks(0.75));
@@ -405,14 +414,7 @@ fn every_message_type_round_trips() {
 
 #[test]
 fn the_scene_comes_every_fifth_tick_by_default() {
-    let meta = TraceMeta {
-        config: config(),
-        scenario_source: "test".into(),
-        engine: "in-process".into(),
-        resumed: false,
-    };
-    let mut w =
-        TraceWriter::new(Cursor::new(Vec::new()), &meta, RecorderOptions::default()).unwrap();
+    let mut w = memory_writer(RecorderOptions::default());
     let robots = [robot(0, Color::Red, 3, 1.0)];
     for tick in 0..12 {
         w.write_tick(&TickSample {
@@ -449,14 +451,7 @@ fn the_scene_can_be_left_out() {
 
 #[test]
 fn ticks_out_of_order_are_refused() {
-    let meta = TraceMeta {
-        config: config(),
-        scenario_source: "test".into(),
-        engine: "in-process".into(),
-        resumed: false,
-    };
-    let mut w =
-        TraceWriter::new(Cursor::new(Vec::new()), &meta, RecorderOptions::default()).unwrap();
+    let mut w = memory_writer(RecorderOptions::default());
     let robots = [robot(0, Color::Red, 3, 0.0)];
     let s = |tick| TickSample {
         seq: tick,
@@ -772,12 +767,7 @@ fn the_puck_cache_writes_what_the_serialiser_writes() {
 
 /// An MCAP file with the sample scenario and the given `/robots` messages (tick, JSON).
 fn trace_with_robots(messages: &[(u64, serde_json::Value)]) -> Vec<u8> {
-    let meta = TraceMeta {
-        config: config(),
-        scenario_source: "test".into(),
-        engine: "in-process".into(),
-        resumed: false,
-    };
+    let meta = sample_meta();
     let mut w = mcap::Writer::new(Cursor::new(Vec::new())).unwrap();
     let schema = w
         .add_schema(
