@@ -51,7 +51,8 @@ pub struct ServerOptions {
     pub config: Config,
     /// How long to wait for every agent block to connect before tick 0.
     pub connect_timeout: Duration,
-    /// Set from outside (a signal handler) to stop after the current tick.
+    /// Set from outside (a signal handler) to stop at the next tick boundary: a tick whose
+    /// commands are still awaited is abandoned, not stepped.
     pub stop: Arc<AtomicBool>,
     /// Wait for a recorder to attach before tick 0 (as `swarm run` does when recording).
     pub expect_recorder: bool,
@@ -508,7 +509,11 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
             spin: &mut spin,
             frame_flags,
         };
-        round.collect(&node, &mut ports, &listener, tick, deadline)?;
+        if !round.collect(&node, &mut ports, &listener, tick, deadline, &opts.stop)? {
+            // Stopped while commands were due: the agents are being stopped too, so the
+            // tick is not stepped and no agent that exits now counts as lost.
+            break;
+        }
         for (k, p) in ports.iter_mut().enumerate() {
             if p.answered && !p.gone {
                 continue;
@@ -735,7 +740,8 @@ struct Round<'a> {
 }
 
 impl Round<'_> {
-    /// Drains commands until every online block answered `tick` or the deadline passed.
+    /// Drains commands until every online block answered `tick` or the deadline passed
+    /// (`true`), or until `stop` is set (`false`: the tick is abandoned).
     /// Waits on the listener between drains, never longer than [`WAIT_SLICE`], so a lost
     /// wake-up costs little. A hello from a block means its agent was replaced: the new one
     /// gets the controller states and this tick's frames again.
@@ -746,7 +752,8 @@ impl Round<'_> {
         listener: &Listener<Ipc>,
         tick: u64,
         deadline: Duration,
-    ) -> Result<(), IpcError> {
+        stop: &AtomicBool,
+    ) -> Result<bool, IpcError> {
         let started = Instant::now();
         let until = started + deadline;
         let mut check_every = LIVENESS_CHECK;
@@ -773,11 +780,14 @@ impl Round<'_> {
                 }
             }
             if ports.iter().all(|p| p.answered) {
-                return Ok(());
+                return Ok(true);
+            }
+            if stop.load(Ordering::Relaxed) {
+                return Ok(false);
             }
             let now = Instant::now();
             if now >= until {
-                return Ok(());
+                return Ok(true);
             }
             if now >= next_check {
                 // A killed agent never answers: find out now rather than at the deadline. The
