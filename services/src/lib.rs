@@ -5,8 +5,9 @@
 //! message types written in place into iceoryx2 samples ([`frame`], [`command`], [`info`]),
 //! the service names built from a run prefix ([`names`]), how robots are split over agent
 //! processes ([`layout`]), the scenario every process agrees on ([`scenario`]), the seeded
-//! random streams ([`seed`]), the spin-then-block policy of waits ([`spin`]), what the world publishes for the recorder ([`trace`]) and the
-//! iceoryx2 set-up both sides share ([`ipc`]).
+//! random streams ([`seed`]), the spin-then-block policy of waits ([`spin`]), what the world
+//! publishes for the recorder ([`trace`]) and the iceoryx2 set-up both sides share
+//! ([`ipc`]).
 #![warn(missing_docs)]
 
 pub mod color;
