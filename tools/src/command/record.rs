@@ -67,10 +67,11 @@ pub struct RecordArgs {
     /// `--out` was created (empty) by the launcher for this recorder: write it as it is.
     #[arg(long, hide = true)]
     pub claimed: bool,
-    /// CPU priority: `idle` runs the recorder only on cores the run leaves idle (Linux
-    /// SCHED_IDLE), so it never preempts the world or an agent (the world waits for it if it
-    /// falls a window behind); `normal` competes like any process.
-    #[arg(long, value_enum, default_value_t = Priority::Idle)]
+    /// CPU priority: `normal` competes like any process; `idle` runs the recorder only on
+    /// cores nothing else wants (Linux SCHED_IDLE), so it never preempts the world or an
+    /// agent, but on a machine busy with other work it starves and the world waits for it
+    /// (a process cannot leave SCHED_IDLE again without privileges). For a dedicated machine.
+    #[arg(long, value_enum, default_value_t = Priority::Normal)]
     pub priority: Priority,
 }
 
@@ -83,10 +84,13 @@ pub enum Priority {
     Normal,
 }
 
-/// Moves this process to the SCHED_IDLE policy. Woken by the world, a recorder of normal
-/// priority preempted the world (or an agent) in the middle of its lockstep: recording cost
-/// 12 % of a 20-agent run's ticks per second, against 6 % at idle priority (medians of six
-/// 6000-tick runs, in the same session). Where the policy is refused, it stays normal.
+/// Moves this process to the SCHED_IDLE policy. On a quiet machine, a recorder of normal
+/// priority woken by the world preempts the world (or an agent) in the middle of its
+/// lockstep: recording cost 12 % of a 20-agent run's ticks per second against 6 % at idle
+/// priority (medians of six 6000-tick runs). But with two CPU-bound processes beside it, a
+/// 4-agent recorded run fell from 5,989 to 160 ticks/s at idle priority: the recorder
+/// starves and the world waits for it. Hence not the default. Where the policy is refused,
+/// the recorder stays at normal priority.
 fn set_idle_priority() {
     let param = libc::sched_param { sched_priority: 0 };
     // SAFETY: sched_setscheduler(2) on this process (pid 0) with a valid parameter.
@@ -451,6 +455,9 @@ fn pump(
         SeqCheck::default(),
     ];
     let mut acked = first_tick;
+    // The world notified `trace/wake` since the last acknowledgement that woke it: it does
+    // so every half window and whenever it waits on the recorder.
+    let mut world_called = false;
     let mut written_to: Option<u64> = None;
     let mut got_any = false;
     let mut last_hello = Instant::now();
@@ -537,11 +544,16 @@ fn pump(
         }
         if let Some(t) = written_to {
             if t + 1 >= acked + ACK_EVERY || (!progressed && t + 1 > acked) {
-                // The world waits once it is `window` ticks past the last acknowledgement:
-                // wake it when it may be near that.
-                let wake = t + 1 >= acked + ports.window / 2;
+                // Wake the world only when it may be waiting: it called (it calls when it
+                // blocks on the recorder, and every half window), or this acknowledgement
+                // moves half a window at once.
+                let _ = ports.samples.try_wait(|_| world_called = true);
+                let wake = world_called || t + 1 >= acked + ports.window / 2;
                 acked = t + 1;
                 ports.ack(acked, 0, wake);
+                if wake {
+                    world_called = false;
+                }
             }
         }
         if last_flush.elapsed() >= FLUSH_WALL {
@@ -571,7 +583,7 @@ fn pump(
                 continue;
             }
         }
-        let _ = ports.samples.timed_wait(|_| {}, IDLE_WAIT);
+        let _ = ports.samples.timed_wait(|_| world_called = true, IDLE_WAIT);
     };
     let gaps = seqs.iter().map(|s| s.gaps).sum();
     let tps = match (first_at, last_at) {
