@@ -108,6 +108,11 @@ struct AgentPorts {
 }
 
 impl AgentPorts {
+    /// The trace event `kind` (joined, left, deadline missed) of this port's block `k`.
+    fn event(&self, kind: TraceEventKind, k: usize) -> TraceEvent {
+        trace::agent_event(kind, k as u32, self.block.start, self.block.end - 1)
+    }
+
     /// Answers a hello with the block's controller states: the world's copies when it has
     /// them (`valid`), so a restarted agent resumes each robot where it left off.
     /// The states are those of the commands in the world's command array, which keeps the
@@ -464,12 +469,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
         opts,
     )?;
     for (k, p) in ports.iter().enumerate() {
-        tracer.pending.push(trace::agent_event(
-            TraceEventKind::AgentJoined,
-            k as u32,
-            p.block.start,
-            p.block.end - 1,
-        ));
+        tracer.pending.push(p.event(TraceEventKind::AgentJoined, k));
     }
     let mut events: Vec<WorldEvent> = Vec::with_capacity(64);
     tracer.publish(&node, &listener, &world, &events)?;
@@ -522,12 +522,9 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
                 for id in p.block.clone() {
                     world.count_missed(RobotId(id));
                 }
-                tracer.pending.push(trace::agent_event(
-                    TraceEventKind::DeadlineMissed,
-                    k as u32,
-                    p.block.start,
-                    p.block.end - 1,
-                ));
+                tracer
+                    .pending
+                    .push(p.event(TraceEventKind::DeadlineMissed, k));
                 eprintln!(
                     "world-server: tick {tick}: agent {k} (robots {}-{}) missed its deadline",
                     p.block.start,
@@ -541,12 +538,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
                     world.set_online(RobotId(id), false);
                     world.count_missed(RobotId(id));
                 }
-                tracer.pending.push(trace::agent_event(
-                    TraceEventKind::AgentLeft,
-                    k as u32,
-                    p.block.start,
-                    p.block.end - 1,
-                ));
+                tracer.pending.push(p.event(TraceEventKind::AgentLeft, k));
                 let _ = node.try_cleanup_dead_nodes();
                 eprintln!(
                     "world-server: tick {tick}: agent {k} (robots {}-{}) is gone; its robots are offline",
@@ -713,12 +705,7 @@ fn rejoin(
     for id in p.block.clone() {
         world.set_online(RobotId(id), true);
     }
-    tracer.pending.push(trace::agent_event(
-        TraceEventKind::AgentJoined,
-        k as u32,
-        p.block.start,
-        p.block.end - 1,
-    ));
+    tracer.pending.push(p.event(TraceEventKind::AgentJoined, k));
     eprintln!(
         "world-server: tick {}: agent {k} (robots {}-{}) is back; its robots resume",
         world.tick(),

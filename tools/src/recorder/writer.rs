@@ -196,20 +196,8 @@ impl PuckCache {
     /// The `/pucks` message of the last update at `tick`, into `buf`.
     pub fn message_into(&self, tick: u64, buf: &mut Vec<u8>) {
         buf.clear();
-        buf.extend_from_slice(b"{\"tick\":");
-        let mut digits = [0u8; 20];
-        let mut at = digits.len();
-        let mut t = tick;
-        loop {
-            at -= 1;
-            digits[at] = b'0' + (t % 10) as u8;
-            t /= 10;
-            if t == 0 {
-                break;
-            }
-        }
-        buf.extend_from_slice(&digits[at..]);
-        buf.extend_from_slice(b",\"pucks\":[");
+        // Writing into a Vec cannot fail.
+        let _ = write!(buf, "{{\"tick\":{tick},\"pucks\":[");
         for (i, j) in self.json.iter().enumerate() {
             if i > 0 {
                 buf.push(b',');
