@@ -4,19 +4,19 @@
 
 use crate::controller::Controller;
 use iceoryx2::port::publisher::PublisherCreateError;
-use services::color::initial_color;
-use services::command::COMMAND_HELLO;
-use services::frame::{FRAME_FINAL, FRAME_SPIN};
-use services::info::PROTOCOL_VERSION;
-use services::ipc::{self, IpcError, Side};
-use services::layout;
-use services::names::RunPrefix;
-use services::spin::{Spin, SpinMode};
-use services::state::RESUME_VALID;
-use services::{CommandHeader, Model, RunInfo};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use swarmlab_services::color::initial_color;
+use swarmlab_services::command::COMMAND_HELLO;
+use swarmlab_services::frame::{FRAME_FINAL, FRAME_SPIN};
+use swarmlab_services::info::PROTOCOL_VERSION;
+use swarmlab_services::ipc::{self, IpcError, Side};
+use swarmlab_services::layout;
+use swarmlab_services::names::RunPrefix;
+use swarmlab_services::spin::{Spin, SpinMode};
+use swarmlab_services::state::RESUME_VALID;
+use swarmlab_services::{CommandHeader, Model, RunInfo};
 
 /// Longest single wait for the world's wake-up: a lost wake-up costs at most this.
 const WAIT_SLICE: Duration = Duration::from_millis(50);

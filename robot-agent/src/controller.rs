@@ -6,12 +6,12 @@ use crate::grasp::Reach;
 use crate::models::{AnyModel, Shot, TaskModel};
 use crate::{avoidance, grasp, wander};
 use rand::Rng;
-use services::consts::SHOT_DISTANCE;
-use services::seed::{robot_stream, SimRng};
-use services::{
+use std::f64::consts::{PI, TAU};
+use swarmlab_services::consts::SHOT_DISTANCE;
+use swarmlab_services::seed::{robot_stream, SimRng};
+use swarmlab_services::{
     Behaviour, Color, ControllerState, Model, ModelReport, PuckId, RobotCommand, RobotFrame,
 };
-use std::f64::consts::{PI, TAU};
 
 /// Longest task queue a controller allocates; a longer `queue_len` is cut to this (the
 /// scenario refuses more anyway), a zero one raised to 1.
@@ -70,7 +70,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 impl Controller {
     /// The controller of robot `robot` in a run seeded `seed`, using `model` with task queues
     /// of `queue_len` (clamped to 1..=[`MAX_QUEUE_LEN`]). `initial` is
-    /// `services::color::initial_color(robot, robots)`. Draws the thresholds first, whatever
+    /// `swarmlab_services::color::initial_color(robot, robots)`. Draws the thresholds first, whatever
     /// the model, so every model sees the same thresholds for the same robot and seed.
     pub fn new(robot: u32, seed: u64, model: Model, queue_len: u32, initial: Color) -> Controller {
         let mut rng = robot_stream(seed, robot);
@@ -240,7 +240,7 @@ impl Controller {
 #[cfg(test)]
 mod resume_tests {
     use super::*;
-    use services::PuckSighting;
+    use swarmlab_services::PuckSighting;
 
     /// A varied frame sequence: pucks of both colours at changing distances, obstacles now
     /// and then, odometry growing so shots happen.
@@ -333,8 +333,8 @@ mod tests {
     use crate::avoidance::AVOID_NOISE_SD;
     use crate::wander::WANDER_TURN_SD;
     use rand_distr::StandardNormal;
-    use services::{PuckSighting, RobotSighting};
     use std::f64::consts::FRAC_PI_4;
+    use swarmlab_services::{PuckSighting, RobotSighting};
 
     const R: Color = Color::Red;
     const G: Color = Color::Green;

@@ -1,12 +1,12 @@
 //! `robot-agent`: drives one block of a run's robots from its own process.
 
 use clap::Parser;
-use robot_agent::agent::{drive, AgentExit, AgentOptions, BlockSelect};
-use services::names::RunPrefix;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
+use swarmlab_robot_agent::agent::{drive, AgentExit, AgentOptions, BlockSelect};
+use swarmlab_services::names::RunPrefix;
 
 /// Drives a block of a swarmlab run's robots: reads their sensor frames each tick, decides
 /// colour and motion, publishes their commands.
@@ -38,7 +38,7 @@ fn main() -> ExitCode {
     };
     let select = match (&args.robots, args.agent) {
         (_, Some(k)) => BlockSelect::Agent(k),
-        (Some(r), None) => match services::layout::parse_range(r) {
+        (Some(r), None) => match swarmlab_services::layout::parse_range(r) {
             Ok((a, b)) => BlockSelect::Robots(a, b),
             Err(e) => {
                 eprintln!("robot-agent: --robots: {e}");
@@ -69,9 +69,9 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("robot-agent: {e}");
             ExitCode::from(match e {
-                robot_agent::agent::AgentError::AlreadyOwned { .. }
-                | robot_agent::agent::AgentError::NoSuchBlock { .. } => 2,
-                robot_agent::agent::AgentError::WorldGone { .. } => 3,
+                swarmlab_robot_agent::agent::AgentError::AlreadyOwned { .. }
+                | swarmlab_robot_agent::agent::AgentError::NoSuchBlock { .. } => 2,
+                swarmlab_robot_agent::agent::AgentError::WorldGone { .. } => 3,
                 _ => 1,
             })
         }

@@ -3,6 +3,7 @@
 
 use crate::state::ControllerState;
 use iceoryx2::prelude::ZeroCopySend;
+use serde::{Deserialize, Serialize};
 
 /// `CommandHeader::flags` bit: not commands but an agent's hello after it connected.
 pub const COMMAND_HELLO: u32 = 1;
@@ -20,8 +21,10 @@ pub struct CommandHeader {
     pub flags: u32,
 }
 
-/// The behaviour a controller chose for a tick, in priority order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+/// The behaviour a controller chose for a tick, in priority order. Traces spell it in
+/// lower case (its [`Behaviour::name`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 #[repr(u8)]
 pub enum Behaviour {
     /// Turning away from an obstacle seen by the IR sensors.

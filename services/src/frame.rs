@@ -8,7 +8,7 @@ use iceoryx2::prelude::ZeroCopySend;
 pub const FRAME_FINAL: u32 = 1;
 /// `flags` bit: the world spins while it waits this tick (its lockstep, recorder included,
 /// fits the cores), so the agent may spin too while it waits for the next frame; without
-/// it the agent blocks at once (see `services::spin`).
+/// it the agent blocks at once (see `swarmlab_services::spin`).
 pub const FRAME_SPIN: u32 = 2;
 
 /// Header of one agent's frame sample.

@@ -6,8 +6,9 @@
 //! the service names built from a run prefix ([`names`]), how robots are split over agent
 //! processes ([`layout`]), the scenario every process agrees on ([`scenario`]), the seeded
 //! random streams ([`seed`]), the spin-then-block policy of waits ([`spin`]), what the world
-//! publishes for the recorder ([`trace`]) and the iceoryx2 set-up both sides share
-//! ([`ipc`]).
+//! publishes for the recorder ([`trace`]), the iceoryx2 set-up both sides share ([`ipc`]),
+//! why a command is refused ([`rejection`]) and the run summary with the one fold that
+//! computes it, for the world and the analysis alike ([`summary`]).
 #![warn(missing_docs)]
 
 pub mod color;
@@ -18,10 +19,12 @@ pub mod info;
 pub mod ipc;
 pub mod layout;
 pub mod names;
+pub mod rejection;
 pub mod scenario;
 pub mod seed;
 pub mod spin;
 pub mod state;
+pub mod summary;
 pub mod trace;
 
 pub use color::Color;
@@ -29,8 +32,10 @@ pub use command::{Behaviour, CommandHeader, ModelReport, RobotCommand};
 pub use frame::{FrameHeader, PuckSighting, RobotFrame, RobotSighting};
 pub use ids::{PuckId, RobotId, Tick};
 pub use info::{RunInfo, RunState, WorldStatus};
+pub use rejection::Rejection;
 pub use scenario::{Config, Model, Scenario, ScenarioError, Schedule};
 pub use state::{ControllerState, ResumeHeader};
+pub use summary::RunSummary;
 pub use trace::{PuckRecord, RecorderAck, RobotRecord, TraceEvent, TraceEventKind, TraceHeader};
 
 /// Physical constants of the paper's robots and arena, shared by world and agents.

@@ -183,6 +183,20 @@ pub struct TraceEvent {
     pub value: f32,
 }
 
+impl TraceEvent {
+    /// An event about an agent block (`AgentJoined`, `AgentLeft`, `DeadlineMissed`):
+    /// `robot` is the block's first robot, `a` the block, `b` its last robot.
+    pub fn agent(kind: TraceEventKind, block: u32, first: u32, last: u32) -> TraceEvent {
+        TraceEvent {
+            kind: kind as u8,
+            robot: first,
+            a: block,
+            b: last,
+            ..TraceEvent::default()
+        }
+    }
+}
+
 /// The recorder's progress, published after every sample it has written.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]

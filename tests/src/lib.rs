@@ -1,11 +1,14 @@
-//! The multi-process test harness: builds the real binaries once, starts them under a unique
-//! run prefix, and kills and reaps every process it started on `Drop`, so no test leaks a
-//! process or blocks the next one.
+//! The multi-process test harness: builds the real binaries once, gives each test a
+//! [`Setup`] (a unique run prefix, a private scratch folder, starters for `swarm`,
+//! `world-server` and `robot-agent`, and a readiness wait on the world's status), and kills
+//! and reaps every process it started on `Drop`, so no test leaks a process or blocks the
+//! next one.
 
 use std::path::PathBuf;
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Command, Output, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
+use swarmlab_proc::{Options, Proc};
 
 /// Paths of the project's binaries, as built for this test run.
 #[derive(Debug, Clone)]
@@ -38,11 +41,11 @@ pub fn bins() -> &'static Bins {
             "build",
             "--bins",
             "-p",
-            "world-server",
+            "swarmlab-world-server",
             "-p",
-            "robot-agent",
+            "swarmlab-robot-agent",
             "-p",
-            "swarm-tools",
+            "swarmlab-cli",
         ])
         .arg("--target-dir")
         .arg(&target_dir)
@@ -62,14 +65,122 @@ pub fn bins() -> &'static Bins {
 
 /// A fresh run prefix for one test.
 pub fn prefix(test: &str) -> String {
-    services::names::RunPrefix::unique(&format!("t-{test}")).to_string()
+    swarmlab_services::names::RunPrefix::unique(&format!("t-{test}")).to_string()
+}
+
+/// One test's world: a unique run prefix, a private scratch folder (removed on drop) and the
+/// processes it started (killed and reaped on drop, before the folder goes), so a failed
+/// assert leaves nothing running and nothing behind.
+pub struct Setup {
+    /// The run prefix of the test's run.
+    pub prefix: String,
+    /// The test's scratch folder.
+    pub dir: PathBuf,
+    /// The processes it started.
+    pub procs: Procs,
+}
+
+/// A fresh [`Setup`] for the test `name`.
+pub fn setup(name: &str) -> Setup {
+    let prefix = prefix(name);
+    let dir = std::env::temp_dir().join(format!("swarmlab-test-{prefix}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("creating the test's scratch folder");
+    Setup {
+        prefix,
+        dir,
+        procs: Procs::default(),
+    }
+}
+
+impl Setup {
+    /// `swarm` with these arguments, run in the scratch folder.
+    pub fn swarm(&self) -> Command {
+        let mut c = Command::new(&bins().swarm);
+        c.current_dir(&self.dir);
+        c
+    }
+
+    /// `world-server --run <prefix>`.
+    pub fn world(&self) -> Command {
+        let mut c = Command::new(&bins().world);
+        c.args(["--run", &self.prefix]).current_dir(&self.dir);
+        c
+    }
+
+    /// `robot-agent --run <prefix> --agent k`.
+    pub fn agent(&self, k: u32) -> Command {
+        let mut c = Command::new(&bins().agent);
+        c.args(["--run", &self.prefix, "--agent", &k.to_string()])
+            .current_dir(&self.dir);
+        c
+    }
+
+    /// Starts `cmd` (piped output) as one of the test's processes; its index.
+    pub fn spawn(&mut self, cmd: Command) -> usize {
+        self.procs.spawn(cmd)
+    }
+
+    /// Runs `cmd` to its end as one of the test's processes (killed on time-out, and on a
+    /// failed assert of the caller) and returns its output.
+    pub fn output(&mut self, cmd: Command, timeout: Duration) -> Output {
+        let i = self.procs.spawn(cmd);
+        self.procs.wait(i, timeout)
+    }
+
+    /// Waits until the world of the test's run reports a tick of at least `tick` on its
+    /// status service (so a process is known to be running its lockstep), up to `timeout`.
+    pub fn wait_for_tick(&self, tick: u64, timeout: Duration) -> bool {
+        let until = Instant::now() + timeout;
+        while Instant::now() < until {
+            if world_tick(&self.prefix).is_some_and(|t| t >= tick) {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        false
+    }
+}
+
+impl Drop for Setup {
+    fn drop(&mut self) {
+        self.procs.kill_all();
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// The tick the world of run `prefix` last published on its status service, if a world of
+/// that prefix is up.
+pub fn world_tick(prefix: &str) -> Option<u64> {
+    use swarmlab_services::ipc::{self, Side};
+    use swarmlab_services::names::RunPrefix;
+    let run = RunPrefix::new(prefix).ok()?;
+    let node = ipc::node(&run.node("test-probe")).ok()?;
+    let sub = ipc::status_service(&node, &run, Side::Open)
+        .ok()?
+        .subscriber_builder()
+        .history_request(1)
+        .create()
+        .ok()?;
+    let until = Instant::now() + Duration::from_millis(300);
+    let mut last = None;
+    while Instant::now() < until {
+        while let Ok(Some(s)) = sub.receive() {
+            last = Some(s.payload().tick);
+        }
+        if last.is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    last
 }
 
 /// Processes one test started; all killed and reaped on drop.
 #[derive(Default)]
 pub struct Procs {
     /// Children still to be reaped (`None` once [`Procs::wait`] collected one).
-    children: Vec<Option<Child>>,
+    children: Vec<Option<Proc>>,
     pids: Vec<u32>,
 }
 
@@ -79,9 +190,11 @@ impl Procs {
         cmd.stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped());
-        let child = cmd.spawn().expect("spawning a test process");
-        self.pids.push(child.id());
-        self.children.push(Some(child));
+        let role = format!("{:?}", cmd.get_program());
+        let p = Proc::spawn(role, cmd, Options::default().death_signal(libc::SIGKILL))
+            .expect("spawning a test process");
+        self.pids.push(p.pid());
+        self.children.push(Some(p));
         self.children.len() - 1
     }
 
@@ -93,71 +206,32 @@ impl Procs {
     /// Waits for process `i` to exit, up to `timeout`; returns its output. Panics (after
     /// clean-up in drop) on time-out.
     pub fn wait(&mut self, i: usize, timeout: Duration) -> Output {
-        let until = Instant::now() + timeout;
-        let child = self.children[i]
-            .as_mut()
+        let mut p = self.children[i]
+            .take()
             .expect("each process is waited for once");
-        loop {
-            match child.try_wait().expect("try_wait") {
-                Some(_) => break,
-                None if Instant::now() >= until => {
-                    panic!("process {i} still running after {timeout:?}")
-                }
-                None => std::thread::sleep(Duration::from_millis(20)),
-            }
-        }
-        let child = self.children[i].take().expect("present");
-        child.wait_with_output().expect("collecting output")
+        p.wait_output(timeout)
+            .unwrap_or_else(|e| panic!("process {i}: {e}"))
     }
 
     /// Sends `sig` to process `i`.
-    pub fn signal(&self, i: usize, sig: i32) {
-        if self.children[i].is_some() {
-            // SAFETY: kill(2) on a child we started and have not reaped.
-            unsafe {
-                libc::kill(self.pids[i] as i32, sig);
-            }
+    pub fn signal(&mut self, i: usize, sig: i32) {
+        if let Some(p) = self.children[i].as_mut() {
+            p.signal(sig);
         }
     }
-}
 
-impl Drop for Procs {
-    fn drop(&mut self) {
-        for c in self.children.iter_mut().flatten() {
-            let _ = c.kill();
-            let _ = c.wait();
+    /// Kills and reaps every process still running.
+    pub fn kill_all(&mut self) {
+        for p in self.children.iter_mut().flatten() {
+            p.kill();
         }
     }
 }
 
 /// Whether a process with this pid exists and is not a zombie.
-pub fn alive(pid: u32) -> bool {
-    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
-        Ok(stat) => !stat
-            .rsplit(')')
-            .next()
-            .is_some_and(|rest| rest.trim_start().starts_with('Z')),
-        Err(_) => false,
-    }
-}
-
+pub use swarmlab_proc::procfs::alive;
 /// Pids of the processes whose parent is `pid`.
-pub fn children_of(pid: u32) -> Vec<u32> {
-    let Ok(dir) = std::fs::read_dir("/proc") else {
-        return Vec::new();
-    };
-    dir.filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
-        .filter(|p| {
-            std::fs::read_to_string(format!("/proc/{p}/stat"))
-                .ok()
-                .and_then(|s| {
-                    let rest = s.rsplit(')').next()?.to_string();
-                    rest.split_whitespace().nth(1)?.parse::<u32>().ok()
-                })
-                == Some(pid)
-        })
-        .collect()
-}
+pub use swarmlab_proc::procfs::children_of;
 
 /// Parses the one JSON object `swarm run --json` prints.
 pub fn json(out: &Output) -> serde_json::Value {

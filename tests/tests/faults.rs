@@ -3,14 +3,14 @@
 //! counted, no process or shared-memory resource is left behind.
 
 use iceoryx2::prelude::*;
-use services::command::COMMAND_HELLO;
-use services::frame::FRAME_FINAL;
-use services::ipc::{self, Side};
-use services::names::RunPrefix;
-use services::{CommandHeader, RobotCommand};
 use std::process::Command;
 use std::time::{Duration, Instant};
-use swarm_tests::{alive, bins, json, prefix, stderr, Procs};
+use swarmlab_services::command::COMMAND_HELLO;
+use swarmlab_services::frame::FRAME_FINAL;
+use swarmlab_services::ipc::{self, Side};
+use swarmlab_services::names::RunPrefix;
+use swarmlab_services::{CommandHeader, RobotCommand};
+use swarmlab_tests::{alive, bins, json, prefix, stderr, Procs};
 
 fn world(procs: &mut Procs, run: &str, args: &[&str]) -> usize {
     let mut cmd = Command::new(&bins().world);

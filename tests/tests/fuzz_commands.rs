@@ -5,9 +5,9 @@
 //! --release --test fuzz_commands` runs it long.
 
 use proptest::prelude::*;
-use services::consts::ROBOT_RADIUS;
-use services::{Config, ModelReport, RobotCommand, Scenario};
-use world_server::{World, WorldEvent};
+use swarmlab_services::consts::ROBOT_RADIUS;
+use swarmlab_services::{Config, ModelReport, RobotCommand, Scenario};
+use swarmlab_world_server::{World, WorldEvent};
 
 fn config() -> Config {
     Scenario {
@@ -71,7 +71,7 @@ proptest! {
     ) {
         let cfg = config();
         let mut world = World::new(&cfg).unwrap();
-        let mut frame = services::RobotFrame::default();
+        let mut frame = swarmlab_services::RobotFrame::default();
         for round in rounds {
             let tick = world.tick();
             let mut cmds = round;

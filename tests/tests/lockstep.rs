@@ -3,7 +3,7 @@
 
 use std::process::Command;
 use std::time::Duration;
-use swarm_tests::{bins, json, prefix, Procs};
+use swarmlab_tests::{bins, json, prefix, Procs};
 
 const STEPS: &str = "400";
 

@@ -3,7 +3,7 @@
 
 use std::process::Command;
 use std::time::{Duration, Instant};
-use swarm_tests::{alive, bins, children_of, json, prefix, stderr, Procs};
+use swarmlab_tests::{alive, bins, children_of, json, prefix, stderr, Procs};
 
 #[test]
 fn world_and_agents_started_by_hand_run_the_scenario() {

@@ -2,64 +2,7 @@
 //! go (a trace, a test's vector, nowhere).
 
 use crate::geometry::Vec2;
-use services::{Color, PuckId, RobotId};
-
-/// Why a command was refused. The robot then gets a null command for the tick.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Rejection {
-    /// The command is for another tick.
-    WrongTick,
-    /// The command names another robot than its slot.
-    WrongRobot,
-    /// Turn or speed is NaN or infinite.
-    NotFinite,
-    /// Speed outside [−0.25, 0.25] m per step.
-    SpeedOutOfRange,
-    /// Turn outside [−π, π].
-    TurnOutOfRange,
-    /// The colour byte is neither red nor green.
-    UnknownColor,
-    /// No puck with that id near the robot.
-    NoSuchPuck,
-    /// The puck is 0.5 m away or more.
-    PuckTooFar,
-    /// The puck is not of the robot's colour.
-    PuckWrongColor,
-    /// The robot's IR sensors see an obstacle this tick: it is avoiding, not grasping.
-    GraspWhileAvoiding,
-}
-
-impl Rejection {
-    /// Every reason, in a fixed order (for per-reason counters).
-    pub const ALL: [Rejection; 10] = [
-        Rejection::WrongTick,
-        Rejection::WrongRobot,
-        Rejection::NotFinite,
-        Rejection::SpeedOutOfRange,
-        Rejection::TurnOutOfRange,
-        Rejection::UnknownColor,
-        Rejection::NoSuchPuck,
-        Rejection::PuckTooFar,
-        Rejection::PuckWrongColor,
-        Rejection::GraspWhileAvoiding,
-    ];
-
-    /// Snake-case name, as in summaries and traces.
-    pub fn name(self) -> &'static str {
-        match self {
-            Rejection::WrongTick => "wrong_tick",
-            Rejection::WrongRobot => "wrong_robot",
-            Rejection::NotFinite => "not_finite",
-            Rejection::SpeedOutOfRange => "speed_out_of_range",
-            Rejection::TurnOutOfRange => "turn_out_of_range",
-            Rejection::UnknownColor => "unknown_color",
-            Rejection::NoSuchPuck => "no_such_puck",
-            Rejection::PuckTooFar => "puck_too_far",
-            Rejection::PuckWrongColor => "puck_wrong_color",
-            Rejection::GraspWhileAvoiding => "grasp_while_avoiding",
-        }
-    }
-}
+use swarmlab_services::{Color, PuckId, Rejection, RobotId};
 
 /// Something that happened during a step.
 #[derive(Debug, Clone, PartialEq)]

@@ -3,6 +3,7 @@
 //! robot-agent processes over iceoryx2, tick by tick.
 
 pub mod events;
+pub mod flags;
 pub mod geometry;
 pub mod grid;
 pub mod sensors;
@@ -14,6 +15,7 @@ pub mod world;
 #[cfg(test)]
 mod world_tests;
 
-pub use events::{EventSink, NoEvents, Rejection, WorldEvent};
-pub use summary::RunSummary;
+pub use events::{EventSink, NoEvents, WorldEvent};
+pub use summary::summarise;
+pub use swarmlab_services::Rejection;
 pub use world::{Puck, Robot, World, WorldError};

@@ -2,14 +2,14 @@
 
 use anyhow::Context;
 use clap::Parser;
-use services::names::RunPrefix;
-use services::scenario::ScenarioFlags;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use world_server::server::{serve, ServerOptions};
+use swarmlab_services::names::RunPrefix;
+use swarmlab_world_server::flags::ScenarioFlags;
+use swarmlab_world_server::server::{serve, ServerOptions};
 
 /// Serves a swarmlab arena: publishes sensor frames, collects robot commands, steps the
 /// world, tick by tick.

@@ -3,7 +3,7 @@
 //! moves data in and out; all simulation is in `World::step` and `World::sense`.
 
 use crate::events::WorldEvent;
-use crate::summary::RunSummary;
+use crate::summary::summarise;
 use crate::trace;
 use crate::world::{World, WorldError};
 use iceoryx2::port::listener::Listener;
@@ -13,23 +13,24 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::{AllocationStrategy, Node};
 use iceoryx2::service::port_factory::publish_subscribe;
-use services::command::COMMAND_HELLO;
-use services::frame::{FRAME_FINAL, FRAME_SPIN};
-use services::info::PROTOCOL_VERSION;
-use services::ipc::{self, Ipc, IpcError, Side};
-use services::names::RunPrefix;
-use services::spin::{Spin, SpinMode};
-use services::state::RESUME_VALID;
-use services::trace::{ScenarioText, ACK_HELLO, TRACE_FINAL};
-use services::{
-    CommandHeader, Config, ControllerState, FrameHeader, PuckRecord, RecorderAck, ResumeHeader,
-    RobotCommand, RobotFrame, RobotId, RobotRecord, RunInfo, RunState, TraceEvent, TraceEventKind,
-    TraceHeader, WorldStatus,
-};
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use swarmlab_services::command::COMMAND_HELLO;
+use swarmlab_services::frame::{FRAME_FINAL, FRAME_SPIN};
+use swarmlab_services::info::PROTOCOL_VERSION;
+use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
+use swarmlab_services::names::RunPrefix;
+use swarmlab_services::spin::{Spin, SpinMode};
+use swarmlab_services::state::RESUME_VALID;
+use swarmlab_services::trace::{ScenarioText, ACK_HELLO, TRACE_FINAL};
+use swarmlab_services::RunSummary;
+use swarmlab_services::{
+    CommandHeader, Config, ControllerState, FrameHeader, PuckRecord, RecorderAck, ResumeHeader,
+    RobotCommand, RobotFrame, RobotId, RobotRecord, RunInfo, RunState, TraceEvent, TraceEventKind,
+    TraceHeader, WorldStatus,
+};
 
 /// Longest single wait on the wake-up listener: a lost wake-up costs at most this.
 const WAIT_SLICE: Duration = Duration::from_millis(20);
@@ -110,7 +111,7 @@ struct AgentPorts {
 impl AgentPorts {
     /// The trace event `kind` (joined, left, deadline missed) of this port's block `k`.
     fn event(&self, kind: TraceEventKind, k: usize) -> TraceEvent {
-        trace::agent_event(kind, k as u32, self.block.start, self.block.end - 1)
+        TraceEvent::agent(kind, k as u32, self.block.start, self.block.end - 1)
     }
 
     /// Answers a hello with the block's controller states: the world's copies when it has
@@ -190,7 +191,7 @@ impl TracePorts {
             .default_event_id(ipc::EVENT_TRACE)
             .create()
             .map_err(|e| IpcError::new("cannot create notifier on", &run.trace_wake(), e))?;
-        let window = services::trace::trace_window(cfg.robots);
+        let window = swarmlab_services::trace::trace_window(cfg.robots);
         Ok(TracePorts {
             robots,
             pucks,
@@ -391,7 +392,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
 
     let mut ports = Vec::with_capacity(agents);
     for k in 0..cfg.agents {
-        let block = services::layout::block(cfg.robots, cfg.agents, k);
+        let block = swarmlab_services::layout::block(cfg.robots, cfg.agents, k);
         let frame_service = ipc::frame_service(&node, run, k, Side::Create)?;
         let frames = frame_service
             .publisher_builder()
@@ -584,7 +585,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
         RunState::Aborted
     };
     publish_status(&world, state, online);
-    let mut summary = RunSummary::of(&world, "multi-process", cfg.agents, tps);
+    let mut summary = summarise(&world, "multi-process", cfg.agents, tps);
     summary.faults.agents_lost = faults.lost;
     summary.faults.restarts = faults.rejoined;
     Ok(summary)
@@ -893,7 +894,10 @@ mod tests {
         // ...and the missing robot stands still.
         assert_eq!((commands[5].robot, commands[5].tick), (5, 8));
         assert_eq!(commands[5].speed, 0.0);
-        assert_eq!(commands[5].behaviour, services::Behaviour::Idle as u8);
+        assert_eq!(
+            commands[5].behaviour,
+            swarmlab_services::Behaviour::Idle as u8
+        );
         // Robots outside the block are untouched.
         assert_eq!(commands[0], RobotCommand::default());
         assert_eq!(commands[6], RobotCommand::default());

@@ -2,9 +2,9 @@
 //! from the world's state and events. Used by the server (into loaned samples) and by the
 //! in-process engine (into its own buffers), so both record the same thing.
 
-use crate::events::{Rejection, WorldEvent};
+use crate::events::WorldEvent;
 use crate::world::{Puck, Robot};
-use services::{PuckRecord, RobotRecord, TraceEvent, TraceEventKind};
+use swarmlab_services::{PuckRecord, RobotRecord, TraceEvent, TraceEventKind};
 
 /// Writes robot `id`'s record.
 pub fn write_robot(id: u32, r: &Robot, out: &mut RobotRecord) {
@@ -35,11 +35,6 @@ pub fn write_puck(p: &Puck, out: &mut PuckRecord) {
         x: p.pos.x as f32,
         y: p.pos.y as f32,
     };
-}
-
-/// Code of a rejection reason in trace events: its index in [`Rejection::ALL`].
-pub fn rejection_code(r: Rejection) -> u32 {
-    Rejection::ALL.iter().position(|x| *x == r).unwrap_or(0) as u32
 }
 
 /// The fixed-size form of a world event.
@@ -100,19 +95,8 @@ pub fn event_record(e: &WorldEvent) -> TraceEvent {
         WorldEvent::Rejected { robot, reason, .. } => TraceEvent {
             kind: TraceEventKind::Rejected as u8,
             robot: robot.0,
-            a: rejection_code(reason),
+            a: reason.code(),
             ..blank
         },
-    }
-}
-
-/// An event about an agent block (joined, left, missed a deadline).
-pub fn agent_event(kind: TraceEventKind, block: u32, first: u32, last: u32) -> TraceEvent {
-    TraceEvent {
-        kind: kind as u8,
-        robot: first,
-        a: block,
-        b: last,
-        ..TraceEvent::default()
     }
 }

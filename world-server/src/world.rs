@@ -7,15 +7,18 @@
 //! so a tick costs O(robots + pucks). The brute-force scans they replace are kept as the
 //! reference ([`World::set_brute_force`]); both give bit-identical states.
 
-use crate::events::{EventSink, Rejection, WorldEvent};
+use crate::events::{EventSink, WorldEvent};
 use crate::geometry::{point_in_disc, travel_to_disc, travel_to_wall, unit, wrap_angle, Vec2};
 use crate::grid::{Aabb, Entry, Grid, IdIndex, PlacementGrid};
 use rand::Rng;
-use services::color::initial_color;
-use services::consts::{GRASP_DISTANCE, MAX_SPEED, PUCK_WALL_MARGIN, ROBOT_RADIUS};
-use services::seed::{world_stream, SimRng};
-use services::{Behaviour, Color, Config, ModelReport, PuckId, RobotCommand, RobotId, Schedule};
 use std::f64::consts::PI;
+use swarmlab_services::color::initial_color;
+use swarmlab_services::consts::{GRASP_DISTANCE, MAX_SPEED, PUCK_WALL_MARGIN, ROBOT_RADIUS};
+use swarmlab_services::seed::{world_stream, SimRng};
+use swarmlab_services::summary::{red_share, PhaseShares};
+use swarmlab_services::{
+    Behaviour, Color, Config, ModelReport, PuckId, Rejection, RobotCommand, RobotId, Schedule,
+};
 
 /// Gap kept between robots when they are placed at the start, metres.
 const PLACEMENT_GAP: f64 = 0.05;
@@ -94,11 +97,9 @@ pub struct Puck {
 /// Running statistics for the summary.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Stats {
-    /// Per schedule phase: sum over its ticks of the share of red robots.
-    pub red_share_sum: Vec<f64>,
-    /// Per schedule phase: ticks counted.
-    pub phase_ticks: Vec<u64>,
-    /// Commands refused, per [`Rejection::ALL`] index.
+    /// The mean share of red robots per schedule phase, folded tick by tick.
+    pub red_shares: PhaseShares,
+    /// Commands refused, per [`Rejection::code`].
     pub rejections: [u64; Rejection::ALL.len()],
 }
 
@@ -211,8 +212,7 @@ impl World {
             next_puck_id: 0,
             rng,
             stats: Stats {
-                red_share_sum: vec![0.0; config.schedule.phases().len()],
-                phase_ticks: vec![0; config.schedule.phases().len()],
+                red_shares: PhaseShares::new(&config.schedule),
                 ..Stats::default()
             },
             digest: blake3::Hasher::new(),
@@ -387,8 +387,7 @@ impl World {
 
     /// Share of robots currently foraging red.
     pub fn red_robot_share(&self) -> f64 {
-        let red = self.robots.iter().filter(|r| r.color == Color::Red).count();
-        red as f64 / self.robots.len().max(1) as f64
+        red_share(self.robots.iter().map(|r| r.color))
     }
 
     /// Takes robot `id` offline (its agent is gone) or back online.
@@ -430,11 +429,7 @@ impl World {
                 Ok(color) => self.apply(id, cmd, color, events),
                 Err(reason) => {
                     self.robots[i].rejected += 1;
-                    let slot = Rejection::ALL
-                        .iter()
-                        .position(|r| *r == reason)
-                        .unwrap_or(0);
-                    self.stats.rejections[slot] += 1;
+                    self.stats.rejections[reason.code() as usize] += 1;
                     events.event(WorldEvent::Rejected {
                         tick,
                         robot: id,
@@ -629,11 +624,12 @@ impl World {
         n
     }
 
+    /// Counts the red share of the state after the step of `tick` in its phase.
     fn account(&mut self, tick: u64) {
-        let phase = self.config.schedule.phase_of(tick);
         let share = self.red_robot_share();
-        self.stats.red_share_sum[phase] += share;
-        self.stats.phase_ticks[phase] += 1;
+        self.stats
+            .red_shares
+            .add(&self.config.schedule, tick + 1, share);
     }
 
     /// Folds the tick's state into the digest. The bytes are gathered over ticks and hashed

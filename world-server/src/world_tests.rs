@@ -1,13 +1,14 @@
 //! Unit tests of the world: placement, sensors, grasps, validation, collisions, schedule,
 //! determinism. States are placed by hand and checked against hand-computed values.
 
-use crate::events::{Rejection, WorldEvent};
+use crate::events::WorldEvent;
 use crate::geometry::Vec2;
 use crate::world::{Puck, Robot, World};
 use rand::{Rng, SeedableRng};
-use services::consts::{PUCK_WALL_MARGIN, ROBOT_RADIUS};
-use services::{Color, Config, PuckId, RobotCommand, RobotFrame, Scenario};
 use std::f64::consts::PI;
+use swarmlab_services::consts::{PUCK_WALL_MARGIN, ROBOT_RADIUS};
+use swarmlab_services::Rejection;
+use swarmlab_services::{Color, Config, PuckId, RobotCommand, RobotFrame, Scenario};
 
 fn config() -> Config {
     Config::default()
@@ -424,7 +425,7 @@ fn schedule_changes_bring_pucks_to_the_new_ratio_at_once() {
     assert_eq!(changes, vec![(10, 25, 40), (20, 15, 25)]);
     assert_eq!(w.pucks().len(), 50);
     let s = w.stats();
-    assert_eq!(s.phase_ticks, vec![10, 10, 10]);
+    assert_eq!(s.red_shares.ticks(), &[10, 10, 10]);
 }
 
 #[test]

@@ -4,8 +4,8 @@
 
 use super::queue::{ColorQueue, CountRing};
 use super::{respond, Estimate, Shot, TaskModel};
-use services::seed::SimRng;
-use services::Color;
+use swarmlab_services::seed::SimRng;
+use swarmlab_services::Color;
 
 /// Eq. (2): `S_j = count_j / N` over a queue of the last N puck colours seen. The divisor is
 /// the capacity N even while the queue is still filling, as the equation is written.
@@ -145,8 +145,8 @@ impl TaskModel for NoQueue {
 mod tests {
     use super::super::fixtures::pucks;
     use super::*;
-    use services::seed::robot_stream;
-    use services::Color::{Green as G, Red as R};
+    use swarmlab_services::seed::robot_stream;
+    use swarmlab_services::Color::{Green as G, Red as R};
 
     fn close(a: [f64; 2], b: [f64; 2]) -> bool {
         (a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12

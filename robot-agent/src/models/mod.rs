@@ -6,9 +6,9 @@ pub mod history;
 pub mod queue;
 pub mod ratio;
 
-use services::seed::SimRng;
-use services::state::ControllerState;
-use services::{Color, Model, PuckSighting, RobotFrame, RobotSighting};
+use swarmlab_services::seed::SimRng;
+use swarmlab_services::state::ControllerState;
+use swarmlab_services::{Color, Model, PuckSighting, RobotFrame, RobotSighting};
 
 pub use history::{History1, History2, NoQueue};
 pub use ratio::Ratio;
@@ -190,7 +190,7 @@ impl TaskModel for AnyModel {
 /// Sightings for model tests.
 #[cfg(test)]
 pub(crate) mod fixtures {
-    use services::{Color, PuckSighting, RobotSighting};
+    use swarmlab_services::{Color, PuckSighting, RobotSighting};
 
     /// Puck sightings of these colours, closest first (distances 1, 2, 3, ... m).
     pub fn pucks(colors: &[Color]) -> Vec<PuckSighting> {

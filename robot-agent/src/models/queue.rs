@@ -1,8 +1,8 @@
 //! The task queue: a fixed-capacity ring of observed colours with running counts, and the
 //! ring of per-shot count vectors that History2 (eq. 3) averages. Both allocate once.
 
-use services::state::{QueueState, RESUME_QUEUE_MAX};
-use services::{Color, PuckSighting, RobotSighting};
+use swarmlab_services::state::{QueueState, RESUME_QUEUE_MAX};
+use swarmlab_services::{Color, PuckSighting, RobotSighting};
 
 /// A fixed-capacity ring of colours; pushing into a full queue evicts the oldest entry.
 #[derive(Debug, Clone)]
@@ -224,7 +224,7 @@ impl CountRing {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use services::Color::{Green as G, Red as R};
+    use swarmlab_services::Color::{Green as G, Red as R};
 
     fn sighting(color: Color, distance: f32) -> PuckSighting {
         PuckSighting {

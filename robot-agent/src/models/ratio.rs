@@ -21,8 +21,8 @@
 use super::queue::ColorQueue;
 use super::{Estimate, Shot, TaskModel};
 use rand::Rng;
-use services::seed::SimRng;
-use services::Color;
+use swarmlab_services::seed::SimRng;
+use swarmlab_services::Color;
 
 /// The ratio model's two queues and its last estimate.
 #[derive(Debug, Clone)]
@@ -91,8 +91,8 @@ impl TaskModel for Ratio {
 mod tests {
     use super::super::fixtures::{pucks, robots};
     use super::*;
-    use services::seed::robot_stream;
-    use services::Color::{Green as G, Red as R};
+    use swarmlab_services::seed::robot_stream;
+    use swarmlab_services::Color::{Green as G, Red as R};
 
     fn shoot(
         m: &mut Ratio,

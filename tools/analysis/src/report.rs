@@ -1,0 +1,314 @@
+//! The one renderer of run summaries: [`render_summary`] draws the same tables as text
+//! (`swarm run`) or Markdown (`summary.md`); and `summary.json` and `summary.md` themselves:
+//! one run's summary (the keys of `swarm run --json`), or for several traces every run plus
+//! the per-model means with 95 % intervals, with the trace's health (truncation, gaps).
+
+use crate::run::RunAnalysis;
+use crate::{AnalyzeError, ModelSummary};
+use std::fmt::Write;
+use std::path::Path;
+use swarmlab_services::RunSummary;
+
+/// The JSON of `summary.json`.
+pub fn summary_json(runs: &[RunAnalysis], models: &[ModelSummary]) -> serde_json::Value {
+    if let [one] = runs {
+        serde_json::to_value(one).unwrap_or_default()
+    } else {
+        serde_json::json!({ "runs": runs, "models": models })
+    }
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.1} %", x * 100.0)
+}
+
+/// How a summary is rendered: text tables for a terminal, or Markdown for a file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Plain-text tables with aligned columns (`swarm run`).
+    Text,
+    /// Markdown tables (`summary.md`).
+    Markdown,
+}
+
+/// A table: a header and rows of cells; columns after the first are right-aligned except
+/// those named in `left`.
+struct Table {
+    header: Vec<&'static str>,
+    left: Vec<usize>,
+    rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    fn render(&self, format: Format, out: &mut String) {
+        match format {
+            Format::Markdown => {
+                let _ = writeln!(out, "| {} |", self.header.join(" | "));
+                let rule: Vec<&str> = (0..self.header.len())
+                    .map(|i| {
+                        if self.left.contains(&i) {
+                            "---"
+                        } else {
+                            "---:"
+                        }
+                    })
+                    .collect();
+                let _ = writeln!(out, "|{}|", rule.join("|"));
+                for r in &self.rows {
+                    let _ = writeln!(out, "| {} |", r.join(" | "));
+                }
+            }
+            Format::Text => {
+                let widths: Vec<usize> = (0..self.header.len())
+                    .map(|i| {
+                        self.rows
+                            .iter()
+                            .map(|r| r[i].chars().count())
+                            .chain([self.header[i].chars().count()])
+                            .max()
+                            .unwrap_or(0)
+                    })
+                    .collect();
+                let line = |cells: Vec<&str>, out: &mut String| {
+                    let text: Vec<String> = cells
+                        .iter()
+                        .enumerate()
+                        .map(|(i, c)| {
+                            let pad = widths[i].saturating_sub(c.chars().count());
+                            if self.left.contains(&i) {
+                                format!("{c}{}", " ".repeat(pad))
+                            } else {
+                                format!("{}{c}", " ".repeat(pad))
+                            }
+                        })
+                        .collect();
+                    let _ = writeln!(out, "{}", text.join("  ").trim_end());
+                };
+                line(self.header.clone(), out);
+                for r in &self.rows {
+                    line(r.iter().map(String::as_str).collect(), out);
+                }
+            }
+        }
+    }
+}
+
+/// The summary as a person reads it: the scenario in one line, pucks foraged and colour
+/// changes per colour, the red-robot share per schedule phase, the robots one by one, and
+/// the run's health (rejections, missed deadlines, speed, digest). `swarm run` prints it as
+/// text; `summary.md` holds it as Markdown (with the trace's health after it).
+pub fn render_summary(s: &RunSummary, format: Format, out: &mut String) {
+    let c = &s.config;
+    let md = format == Format::Markdown;
+    let processes = if s.engine == "in-process" {
+        "in-process engine".to_string()
+    } else {
+        format!("{} agent processes", s.agents.processes)
+    };
+    let (b, nl) = if md { ("**", "\n") } else { ("", "") };
+    let _ = writeln!(
+        out,
+        "Model {b}{}{b}, {} robots, {} pucks, seed {}, N = {}, {} ticks of {}, {}{}.{nl}",
+        c.model,
+        c.robots,
+        c.pucks,
+        c.seed,
+        c.queue_len,
+        s.ticks,
+        c.steps,
+        processes,
+        if s.aborted { " [STOPPED EARLY]" } else { "" }
+    );
+    if !md {
+        let _ = writeln!(out);
+    }
+    Table {
+        header: vec!["", "red", "green", "total"],
+        left: vec![0],
+        rows: vec![
+            vec![
+                "pucks foraged".into(),
+                s.foraged.red.to_string(),
+                s.foraged.green.to_string(),
+                (s.foraged.red + s.foraged.green).to_string(),
+            ],
+            vec![
+                "colour changes to".into(),
+                s.task_changes.to_red.to_string(),
+                s.task_changes.to_green.to_string(),
+                s.total_changes().to_string(),
+            ],
+        ],
+    }
+    .render(format, out);
+    let _ = writeln!(out);
+    Table {
+        header: vec!["phase", "from tick", "red pucks", "mean red robots"],
+        left: vec![],
+        rows: c
+            .schedule
+            .phases()
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let mean = s.red_robot_share.per_phase_mean.get(i).copied();
+                vec![
+                    (i + 1).to_string(),
+                    p.start.to_string(),
+                    pct(p.red_share),
+                    mean.map_or("–".into(), pct),
+                ]
+            })
+            .collect(),
+    }
+    .render(format, out);
+    let _ = writeln!(
+        out,
+        "\nRed robots at the end: {}.",
+        pct(s.red_robot_share.final_share)
+    );
+    let _ = writeln!(out);
+    Table {
+        header: vec![
+            "robot",
+            "θ red",
+            "final",
+            "foraged red/green",
+            "changes to red/green",
+        ],
+        left: vec![2],
+        rows: s
+            .robots
+            .iter()
+            .map(|x| {
+                vec![
+                    x.id.to_string(),
+                    format!("{:.3}", x.thresholds[0]),
+                    x.final_color.to_string(),
+                    format!("{} / {}", x.foraged_red, x.foraged_green),
+                    format!("{} / {}", x.changes_to_red, x.changes_to_green),
+                ]
+            })
+            .collect(),
+    }
+    .render(format, out);
+    let rejected: u64 = s.commands_rejected.values().sum();
+    let _ = writeln!(
+        out,
+        "\nCommands rejected: {rejected}. Missed deadlines (robot-ticks): {}. Ticks per second: {}. State digest: {}.",
+        s.commands_missed,
+        s.ticks_per_second
+            .map_or("unknown".into(), |t| format!("{t:.0}")),
+        s.state_digest.as_deref().unwrap_or("none (the run did not end normally)"),
+    );
+}
+
+/// One trace's analysis as Markdown: its summary, then what the trace says of itself.
+pub fn run_markdown(r: &RunAnalysis, out: &mut String) {
+    let c = &r.config;
+    let t = &r.recording;
+    let _ = writeln!(out, "## {}\n", t.file.display());
+    if t.truncated {
+        let _ = writeln!(out, "**TRUNCATED trace: figures cover what it holds.**\n");
+    }
+    render_summary(&r.summary, Format::Markdown, out);
+    let _ = writeln!(out, "\nWandering: {} robot-ticks.", t.wandering_robot_ticks);
+    if let Some(s) = t.first_phase_red_foraged_share {
+        let p = c.schedule.phases()[0].red_share;
+        let theory = p * p / (p * p + (1.0 - p) * (1.0 - p));
+        let _ = writeln!(
+            out,
+            "Red among pucks foraged in phase 1: {} (p²/(p²+q²) = {}).",
+            pct(s),
+            pct(theory)
+        );
+    }
+    let gaps: u64 = t.gaps.iter().map(|g| g.missing as u64).sum();
+    let _ = writeln!(
+        out,
+        "\nTrace: {} bytes ({:.1} bytes per robot-tick), ticks {}..={}, ended: {}, sequence gaps: {} ({} messages), events agree with counters: {}{}{}.\n",
+        t.bytes,
+        t.bytes_per_robot_tick,
+        t.first_tick,
+        t.last_tick,
+        t.ended.as_deref().unwrap_or("unknown (no run_end record)"),
+        t.gaps.len(),
+        gaps,
+        if t.events_match_counters { "yes" } else { "NO" },
+        t.damage
+            .as_ref()
+            .map(|d| format!(", reading stopped at: {d}"))
+            .unwrap_or_default(),
+        t.decode_error
+            .as_ref()
+            .map(|d| format!(
+                ", UNDECODABLE messages skipped: {} (the first: {d})",
+                t.undecodable
+            ))
+            .unwrap_or_default()
+    );
+}
+
+/// The per-model table as Markdown.
+pub fn models_markdown(models: &[ModelSummary], out: &mut String) {
+    let _ = writeln!(out, "## By model (mean ± 95 % CI over runs)\n");
+    let _ = writeln!(
+        out,
+        "| model | runs | foraged red | foraged green | changes to red | changes to green | red robots per phase | wandering |\n|---|---:|---:|---:|---:|---:|---|---:|"
+    );
+    for m in models {
+        let phases = m
+            .red_share_per_phase
+            .iter()
+            .map(|x| format!("{:.1} ± {:.1} %", x.mean * 100.0, x.ci95 * 100.0))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {:.0} |",
+            m.model,
+            m.runs,
+            m.foraged_red,
+            m.foraged_green,
+            m.changes_to_red,
+            m.changes_to_green,
+            phases,
+            m.wandering
+        );
+    }
+    let _ = writeln!(out);
+}
+
+/// Writes `summary.json` and `summary.md` into `dir`.
+pub fn write(
+    dir: &Path,
+    runs: &[RunAnalysis],
+    models: &[ModelSummary],
+    figures: &[std::path::PathBuf],
+) -> Result<(), AnalyzeError> {
+    let put = |name: &str, text: String| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(|source| AnalyzeError::Write { path, source })
+    };
+    let json = serde_json::to_string_pretty(&summary_json(runs, models)).unwrap_or_default();
+    put("summary.json", json + "\n")?;
+    let mut md = String::from("# swarmlab trace analysis\n\n");
+    if runs.len() > 1 {
+        models_markdown(models, &mut md);
+    }
+    if !figures.is_empty() {
+        let _ = writeln!(md, "## Figures\n");
+        for f in figures
+            .iter()
+            .filter(|f| f.extension().is_some_and(|e| e == "png"))
+        {
+            if let Some(name) = f.file_name() {
+                let _ = writeln!(md, "![{0}]({0})\n", name.to_string_lossy());
+            }
+        }
+    }
+    for r in runs {
+        run_markdown(r, &mut md);
+    }
+    put("summary.md", md)
+}

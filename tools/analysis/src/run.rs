@@ -1,0 +1,235 @@
+//! One trace's figures, recomputed from its raw messages alone: the same summary `swarm run
+//! --json` prints (the counts from the robots' cumulative counters, the red-robot shares
+//! tick by tick, rejections from the events), the time series the plots draw, and what the
+//! trace itself tells about its health (truncation, gaps, events that disagree with counters).
+
+use crate::AnalyzeError;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use swarmlab_services::summary::{fold, red_share, Agents, Faults, PhaseShares, RobotTally};
+use swarmlab_services::{Behaviour, RunSummary};
+use swarmlab_trace::messages::{EventJson, RobotJson};
+use swarmlab_trace::read::{Gap, Trace};
+
+/// Per-tick series of one run, index `k` = the state after `first_tick + k` steps.
+#[derive(Debug, Clone, Default)]
+pub struct Series {
+    /// Tick of index 0.
+    pub first_tick: u64,
+    /// Pucks foraged so far, `[red, green]`.
+    pub foraged: Vec<[u32; 2]>,
+    /// Colour changes so far, to `[red, green]`.
+    pub changes: Vec<[u32; 2]>,
+    /// Share of robots foraging red.
+    pub red_share: Vec<f64>,
+    /// Robots that wandered in the step that led here.
+    pub wandering: Vec<u32>,
+}
+
+/// What the trace says about itself (beyond `swarm run --json`'s keys).
+#[derive(Debug, Clone, Serialize)]
+pub struct TraceInfo {
+    /// The file.
+    pub file: PathBuf,
+    /// Its size.
+    pub bytes: u64,
+    /// Bytes on disk per robot and tick.
+    pub bytes_per_robot_tick: f64,
+    /// The file ends before its footer; the figures cover what it holds.
+    pub truncated: bool,
+    /// Where reading stopped, if it stopped early.
+    pub damage: Option<String>,
+    /// How the recording ended (`final`, `interrupted`, `world_died`), from `run_end`.
+    pub ended: Option<String>,
+    /// First tick in the file (0 unless the recording was resumed).
+    pub first_tick: u64,
+    /// Last tick in the file.
+    pub last_tick: u64,
+    /// Messages per topic.
+    pub messages: BTreeMap<String, u64>,
+    /// Sequence gaps (samples lost between the world and the file).
+    pub gaps: Vec<Gap>,
+    /// Samples the recorder saw lost on its inputs.
+    pub input_gaps: Option<u64>,
+    /// Messages that did not decode.
+    pub undecodable: u64,
+    /// Why the first of them did not decode (absent when all did).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decode_error: Option<String>,
+    /// The grasp and colour-change events add up to the robots' counters.
+    pub events_match_counters: bool,
+    /// Robot-ticks spent wandering (the paper's Fig. 6 "wandering count").
+    pub wandering_robot_ticks: u64,
+    /// Share of the pucks foraged in the first schedule phase that were red.
+    pub first_phase_red_foraged_share: Option<f64>,
+    /// Where the scenario in the file came from.
+    pub scenario_source: Option<String>,
+}
+
+/// The summary of one trace: the keys of `swarm run --json` (the same [`RunSummary`]),
+/// plus `recording`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunAnalysis {
+    /// The run's summary, recomputed from the trace: `state_digest` from the `run_end`
+    /// record (`null` in a trace that did not end normally), `ticks_per_second` the
+    /// engine's or as the recorder saw samples arrive, rejections by reason from the
+    /// `rejected` events, restarts and losses from agent events (kills are not in traces).
+    #[serde(flatten)]
+    pub summary: RunSummary,
+    /// The trace's own health (named apart from `swarm run --json`'s `trace`, its path).
+    pub recording: TraceInfo,
+    /// Per-tick series (for plots; not in `summary.json`).
+    #[serde(skip)]
+    pub series: Series,
+}
+
+impl std::ops::Deref for RunAnalysis {
+    type Target = RunSummary;
+
+    fn deref(&self) -> &RunSummary {
+        &self.summary
+    }
+}
+
+fn tally(r: &RobotJson) -> RobotTally {
+    RobotTally {
+        id: r.id,
+        color: r.color,
+        foraged: r.foraged,
+        changes_to: r.changes_to,
+        thresholds: r.thresholds,
+        rejected: r.rejected,
+        missed: r.missed,
+    }
+}
+
+/// Analyses a trace.
+pub fn analyse(trace: &Trace) -> Result<RunAnalysis, AnalyzeError> {
+    let config = trace.config()?;
+    let (first, last) = match (trace.robots.first(), trace.robots.last()) {
+        (Some(f), Some(l)) => (f, l),
+        _ => {
+            return Err(match &trace.decode_error {
+                Some(first) => AnalyzeError::Undecodable {
+                    path: trace.path.clone(),
+                    first: first.clone(),
+                },
+                None => AnalyzeError::NoTicks(trace.path.clone()),
+            })
+        }
+    };
+    let phases = config.schedule.phases();
+    let mut series = Series {
+        first_tick: first.tick,
+        ..Series::default()
+    };
+    let mut shares = PhaseShares::new(&config.schedule);
+    let mut wandering_total = 0u64;
+    for m in &trace.robots {
+        let mut foraged = [0u32; 2];
+        let mut changes = [0u32; 2];
+        let mut wander = 0u32;
+        for r in &m.robots {
+            foraged[0] += r.foraged[0];
+            foraged[1] += r.foraged[1];
+            changes[0] += r.changes_to[0];
+            changes[1] += r.changes_to[1];
+            wander += (r.behaviour == Behaviour::Wander) as u32;
+        }
+        // As the world counts: the state after step t-1 -> t, in the phase of tick t-1.
+        let share = red_share(m.robots.iter().map(|r| r.color));
+        shares.add(&config.schedule, m.tick, share);
+        if m.tick > 0 {
+            wandering_total += wander as u64;
+        }
+        series.foraged.push(foraged);
+        series.changes.push(changes);
+        series.red_share.push(share);
+        series.wandering.push(wander);
+    }
+    let mut summary = fold(&config, last.tick, last.robots.iter().map(tally), &shares);
+    let mut rejected: BTreeMap<String, u64> = BTreeMap::new();
+    let mut grasps = [0u64; 2];
+    let mut switches = [0u64; 2];
+    let mut faults = Faults::default();
+    for m in &trace.events {
+        for e in &m.events {
+            match e {
+                EventJson::Rejected { reason, .. } => {
+                    *rejected.entry(reason.to_string()).or_default() += 1
+                }
+                // The first message's step is already in its counters (the base).
+                EventJson::Grasp { color, .. } if m.tick > first.tick => grasps[color.index()] += 1,
+                EventJson::ColorChange { to, .. } if m.tick > first.tick => {
+                    switches[to.index()] += 1
+                }
+                EventJson::AgentJoined { .. } if m.tick > first.tick => faults.restarts += 1,
+                EventJson::AgentLeft { .. } => faults.agents_lost += 1,
+                _ => {}
+            }
+        }
+    }
+    let base = (&series.foraged[0], &series.changes[0]);
+    let (foraged, changes) = (summary.foraged, summary.task_changes);
+    let events_match = grasps[0] + base.0[0] as u64 == foraged.red
+        && grasps[1] + base.0[1] as u64 == foraged.green
+        && switches[0] + base.1[0] as u64 == changes.to_red
+        && switches[1] + base.1[1] as u64 == changes.to_green;
+    faults.commands_rejected = summary.faults.commands_rejected;
+    let first_phase_share = phases
+        .get(1)
+        .map(|p| p.start)
+        .or(Some(config.steps))
+        .and_then(|end| {
+            let k = end.checked_sub(series.first_tick)? as usize;
+            let f = series.foraged.get(k.min(series.foraged.len() - 1))?;
+            let total = f[0] + f[1];
+            (total > 0 && series.first_tick == 0).then(|| f[0] as f64 / total as f64)
+        });
+    let ticks_written = trace.robots.len() as f64 * config.robots as f64;
+    let end = trace.run_end.as_ref();
+    let engine = trace
+        .scenario
+        .get("engine")
+        .cloned()
+        .unwrap_or_else(|| "multi-process".into());
+    let processes = if engine == "in-process" {
+        0
+    } else {
+        config.agents
+    };
+    summary.engine = engine;
+    summary.state_digest = end.and_then(|e| e.get("state_digest").cloned());
+    summary.agents = Agents { processes };
+    summary.ticks_per_second = end.and_then(|e| e.get("ticks_per_second")?.parse().ok());
+    summary.commands_rejected = rejected;
+    summary.faults = faults;
+    Ok(RunAnalysis {
+        summary,
+        recording: TraceInfo {
+            file: trace.path.clone(),
+            bytes: trace.bytes,
+            bytes_per_robot_tick: if ticks_written > 0.0 {
+                trace.bytes as f64 / ticks_written
+            } else {
+                0.0
+            },
+            truncated: trace.truncated,
+            damage: trace.damage.clone(),
+            ended: end.and_then(|e| e.get("reason").cloned()),
+            first_tick: first.tick,
+            last_tick: last.tick,
+            messages: trace.messages.clone(),
+            gaps: trace.gaps.clone(),
+            input_gaps: end.and_then(|e| e.get("input_gaps")?.parse().ok()),
+            undecodable: trace.undecodable,
+            decode_error: trace.decode_error.clone(),
+            events_match_counters: events_match,
+            wandering_robot_ticks: wandering_total,
+            first_phase_red_foraged_share: first_phase_share,
+            scenario_source: trace.scenario.get("scenario_source").cloned(),
+        },
+        series,
+    })
+}

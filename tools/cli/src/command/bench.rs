@@ -1,0 +1,340 @@
+//! `swarm bench`: the runtime's speed and memory against the in-process engine and against
+//! bare IPC floors measured in the same run, as a table or as JSON rows. The hidden
+//! `swarm bench-probe` runs one measurement in a process of its own (the in-process engine,
+//! a floor's leader or one of its agents).
+
+use crate::bench::{self, floor, Plan, Row};
+use std::fmt::Write as _;
+use std::sync::atomic::AtomicBool;
+use swarmlab_services::names::RunPrefix;
+use swarmlab_world_server::flags::ScenarioFlags;
+
+/// Flags of `swarm bench`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchArgs {
+    /// A reduced set that runs in under a minute.
+    #[arg(long)]
+    pub quick: bool,
+    /// Print `{"rows": [...]}` instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Repetitions per row (at least 3).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(3..=100))]
+    pub reps: u32,
+}
+
+/// Flags of the hidden `swarm bench-probe`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ProbeArgs {
+    #[command(subcommand)]
+    pub probe: Probe,
+}
+
+/// One measurement process.
+#[derive(Debug, Clone, clap::Subcommand)]
+pub enum Probe {
+    /// The in-process engine on one scenario; prints one JSON line.
+    Inprocess(ScenarioFlags),
+    /// A floor's leader: spawns the agents, runs the lockstep; prints one JSON line.
+    Floor {
+        /// iceoryx2 or uds.
+        #[arg(long, value_enum)]
+        transport: floor::Transport,
+        /// Robots (payload: this many frames and commands per tick, split over the agents).
+        #[arg(long)]
+        robots: u32,
+        /// Agent processes.
+        #[arg(long)]
+        agents: u32,
+        /// Timed ticks.
+        #[arg(long)]
+        ticks: u64,
+    },
+    /// One agent of a floor (started by the leader).
+    FloorAgent {
+        /// iceoryx2 or uds.
+        #[arg(long, value_enum)]
+        transport: floor::Transport,
+        /// The leader's run prefix.
+        #[arg(long)]
+        run: String,
+        /// Robots in all.
+        #[arg(long)]
+        robots: u32,
+        /// Agent processes in all.
+        #[arg(long)]
+        agents: u32,
+        /// This agent's block.
+        #[arg(long)]
+        agent: u32,
+    },
+}
+
+/// Runs the benchmark and prints it. Rows measured before a Ctrl-C are still printed.
+pub fn run(args: &BenchArgs, stop: &AtomicBool) -> anyhow::Result<Vec<Row>> {
+    let mut plan = if args.quick {
+        Plan::quick()
+    } else {
+        Plan::full()
+    };
+    plan.reps = args.reps as usize;
+    if !args.json {
+        eprintln!("{}", machine_line());
+        eprintln!("{}", payload_line());
+    }
+    let rows = bench::run(&plan, stop, |r| {
+        if !args.json {
+            eprintln!("  measured {}", short(r));
+        }
+    })?;
+    if args.json {
+        let v = serde_json::json!({
+            "machine": machine_line(),
+            "payload": payload_line(),
+            "rows": rows,
+        });
+        println!("{}", serde_json::to_string(&v)?);
+    } else {
+        print!("{}", render(&rows));
+    }
+    Ok(rows)
+}
+
+/// Runs one probe.
+pub fn probe(args: &ProbeArgs) -> anyhow::Result<()> {
+    // A probe is a bare measurement process: Ctrl-C or SIGTERM end it at once (its own
+    // probes die with it through their death signal).
+    for sig in [libc::SIGINT, libc::SIGTERM] {
+        // SAFETY: restores the default disposition; no handler runs concurrently with it.
+        unsafe {
+            libc::signal(sig, libc::SIG_DFL);
+        }
+    }
+    match &args.probe {
+        Probe::Inprocess(flags) => {
+            let config = flags.resolve()?;
+            println!("{}", bench::probe_inprocess(&config)?);
+        }
+        Probe::Floor {
+            transport,
+            robots,
+            agents,
+            ticks,
+        } => {
+            let r = floor::lead(
+                *transport,
+                &floor::Shape {
+                    robots: *robots,
+                    agents: *agents,
+                    ticks: *ticks,
+                },
+            )?;
+            println!(
+                "{}",
+                serde_json::json!({
+                    "ticks_per_second": r.ticks_per_second,
+                    "leader_rss_bytes": r.leader_rss,
+                    "agent_rss_bytes": r.agent_rss,
+                })
+            );
+        }
+        Probe::FloorAgent {
+            transport,
+            run,
+            robots,
+            agents,
+            agent,
+        } => {
+            let run = RunPrefix::new(run)?;
+            match transport {
+                floor::Transport::Iceoryx2 | floor::Transport::Iceoryx2Batched => {
+                    floor::agent_iceoryx2(&run, *robots, *agents, *agent)?
+                }
+                floor::Transport::Uds => floor::agent_uds(&run, *robots, *agents, *agent)?,
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Bytes per robot of what crosses process boundaries each tick.
+pub fn payload_line() -> String {
+    use std::mem::size_of;
+    format!(
+        "per robot and tick: frame {} B, command {} B, trace robot record {} B (+ {} B per puck)",
+        size_of::<swarmlab_services::RobotFrame>(),
+        size_of::<swarmlab_services::RobotCommand>(),
+        size_of::<swarmlab_services::RobotRecord>(),
+        size_of::<swarmlab_services::PuckRecord>(),
+    )
+}
+
+/// nproc, CPU model and load average, for the record.
+pub fn machine_line() -> String {
+    let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, m)| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let load = std::fs::read_to_string("/proc/loadavg")
+        .map(|l| l.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_default();
+    format!("swarm bench: {cpus} CPUs ({model}), load average {load}")
+}
+
+fn mb(b: Option<u64>) -> String {
+    b.map_or("–".into(), |b| format!("{:.1}", b as f64 / 1e6))
+}
+
+fn rate(x: Option<f64>) -> String {
+    match x {
+        None => "–".into(),
+        Some(x) if x >= 1e6 => format!("{:.2} M", x / 1e6),
+        Some(x) if x >= 1e4 => format!("{:.1} k", x / 1e3),
+        Some(x) => format!("{x:.0}"),
+    }
+}
+
+fn short(r: &Row) -> String {
+    let what = format!(
+        "{} {} robots, {} agents{}",
+        r.kind,
+        r.robots,
+        r.agents,
+        if r.record { ", recorded" } else { "" }
+    );
+    match (&r.skipped, r.ticks_per_second, r.world_cores) {
+        (Some(why), _, _) => format!("{what}: skipped ({why})"),
+        (_, _, Some(c)) => format!("{what}: world {c:.3} cores while waiting"),
+        (_, Some(t), _) => format!("{what}: {} ticks/s", rate(Some(t))),
+        _ => what,
+    }
+}
+
+/// The rows as a text table, with each runtime row's ratio to the iceoryx2 floor of the same
+/// shape and each scale row's ratio to the in-process engine.
+pub fn render(rows: &[Row]) -> String {
+    let floor_of = |robots: u32, agents: u32| {
+        rows.iter()
+            .find(|r| r.kind == "floor-iceoryx2" && r.robots == robots && r.agents == agents)
+            .and_then(|r| r.ticks_per_second)
+    };
+    let inproc_of = |robots: u32| {
+        rows.iter()
+            .find(|r| r.kind == "inprocess" && r.robots == robots)
+            .and_then(|r| r.ticks_per_second)
+    };
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<22} {:>6} {:>6} {:>3} {:>11} {:>21} {:>12} {:>8} {:>8} {:>8} {:>9}  note",
+        "kind",
+        "robots",
+        "agents",
+        "rec",
+        "ticks/s",
+        "(min – max)",
+        "robot-st/s",
+        "RSS MB",
+        "world",
+        "agent",
+        "B/rob-tick"
+    );
+    for r in rows {
+        let mut note = String::new();
+        if let Some(why) = &r.skipped {
+            note = format!("skipped: {why}");
+        } else if let Some(c) = r.world_cores {
+            note = format!(
+                "cores while waiting on a stopped agent: world {c:.3}, other agent {:.3}",
+                r.agent_cores.unwrap_or(0.0)
+            );
+        } else if r.kind == "runtime" {
+            if let (Some(t), Some(f)) = (r.ticks_per_second, floor_of(r.robots, r.agents)) {
+                note = format!("{:.2} × floor-iceoryx2", t / f);
+            } else if let (Some(t), Some(i)) = (r.ticks_per_second, inproc_of(r.robots)) {
+                note = format!("{:.2} × in-process", t / i);
+            }
+            if let Some(rec) = r.peak_rss_recorder_bytes {
+                let _ = write!(note, "; recorder {} MB", mb(Some(rec)));
+            }
+            if let (Some(m), Some(res)) = (r.world_shm_mapped_bytes, r.world_shm_resident_bytes) {
+                let _ = write!(
+                    note,
+                    "; world shm {} MB mapped, {} resident",
+                    mb(Some(m)),
+                    mb(Some(res))
+                );
+            }
+        }
+        let _ = writeln!(
+            s,
+            "{:<22} {:>6} {:>6} {:>3} {:>11} {:>21} {:>12} {:>8} {:>8} {:>8} {:>9}  {}",
+            r.kind,
+            r.robots,
+            r.agents,
+            if r.record { "yes" } else { "no" },
+            rate(r.ticks_per_second),
+            match (r.ticks_per_second_min, r.ticks_per_second_max) {
+                (Some(a), Some(b)) => format!("({} – {})", rate(Some(a)), rate(Some(b))),
+                _ => String::new(),
+            },
+            rate(r.robot_steps_per_second),
+            mb(r.peak_rss_bytes),
+            mb(r.peak_rss_world_bytes),
+            mb(r.peak_rss_agent_bytes),
+            r.trace_bytes_per_robot_tick
+                .map_or("–".into(), |b| format!("{b:.1}")),
+            note.trim()
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_relates_runtime_rows_to_their_floor_and_engine() {
+        let mut rt = Row {
+            kind: "runtime".into(),
+            robots: 20,
+            agents: 20,
+            ticks_per_second: Some(4000.0),
+            ..Row::default()
+        };
+        let fl = Row {
+            kind: "floor-iceoryx2".into(),
+            robots: 20,
+            agents: 20,
+            ticks_per_second: Some(5000.0),
+            ..Row::default()
+        };
+        let text = render(&[rt.clone(), fl]);
+        assert!(text.contains("0.80 × floor-iceoryx2"), "{text}");
+        rt.robots = 10_000;
+        rt.agents = 2;
+        let ip = Row {
+            kind: "inprocess".into(),
+            robots: 10_000,
+            ticks_per_second: Some(100.0),
+            ..Row::default()
+        };
+        let text = render(&[rt, ip]);
+        assert!(text.contains("40.00 × in-process"), "{text}");
+    }
+
+    #[test]
+    fn scaled_scenarios_keep_the_paper_density() {
+        let (r, p, radius) = bench::scaled(10_000);
+        assert_eq!((r, p), (10_000, 25_000));
+        let density = |r: u32, radius: f64| r as f64 / (radius * radius);
+        assert!((density(r, radius) - density(20, 10.01)).abs() < 1e-9);
+    }
+}

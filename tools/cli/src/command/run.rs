@@ -1,0 +1,364 @@
+//! `swarm run`: one experiment, with a world-server process and robot-agent processes (or
+//! the in-process engine), ending with the summary.
+
+use crate::launch::Launch;
+use crate::supervise::{ChaosPlan, RestartPolicy, Supervisor};
+use anyhow::{bail, Context};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use swarmlab_analysis::report;
+use swarmlab_engine::capture::Capture;
+use swarmlab_engine::Engine;
+use swarmlab_services::ipc::{self, Side};
+use swarmlab_services::names::RunPrefix;
+use swarmlab_services::RunSummary;
+use swarmlab_services::{Config, RunState};
+use swarmlab_trace::{file, RecorderOptions, RunEnd, TraceMeta, TraceWriter};
+use swarmlab_world_server::flags::ScenarioFlags;
+
+/// Flags of `swarm run`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioFlags,
+    /// Run the in-process engine (same world and controllers, no IPC) instead of processes.
+    #[arg(long)]
+    pub in_process: bool,
+    /// Print the summary as one JSON object instead of tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Run prefix for the iceoryx2 services [default: a fresh unique one].
+    #[arg(long)]
+    pub run_prefix: Option<String>,
+    /// Trace file (MCAP) [default: runs/<model>-seed<seed>-<YYYYmmdd-HHMMSS>.mcap, UTC].
+    #[arg(long, value_name = "PATH", conflicts_with = "no_record")]
+    pub record: Option<PathBuf>,
+    /// Do not record a trace.
+    #[arg(long)]
+    pub no_record: bool,
+    /// Fault injection: kill a random agent process every TICKS ticks.
+    #[arg(long, value_name = "TICKS")]
+    pub chaos_kill_every: Option<u64>,
+    /// Signal of the chaos kills.
+    #[arg(long, default_value = "KILL", value_parser = ["KILL", "TERM"])]
+    pub chaos_signal: String,
+    /// Start a chaos-killed agent again TICKS ticks after the kill (it resumes its robots).
+    #[arg(long, value_name = "TICKS")]
+    pub chaos_restart_after: Option<u64>,
+    /// Seed of the choice of chaos victims [default: the scenario's seed].
+    #[arg(long)]
+    pub chaos_seed: Option<u64>,
+    /// What to do when an agent dies on its own: never restart it, or restart it on failure
+    /// (backoff from 100 ms, doubling, at most 5 times per agent).
+    #[arg(long, default_value = "never", value_parser = ["never", "on-failure"])]
+    pub restart: String,
+}
+
+impl RunArgs {
+    /// The chaos plan and restart policy the flags ask for.
+    fn supervision(&self, config: &Config) -> Result<(Option<ChaosPlan>, RestartPolicy), String> {
+        let plan =
+            match self.chaos_kill_every {
+                None if self.chaos_restart_after.is_some() => {
+                    return Err("--chaos-restart-after needs --chaos-kill-every".into())
+                }
+                None => None,
+                Some(0) => return Err("--chaos-kill-every must be at least 1 tick".into()),
+                Some(_) if self.in_process => return Err(
+                    "--chaos-kill-every kills agent processes; it has no meaning with --in-process"
+                        .into(),
+                ),
+                Some(every) => Some(ChaosPlan {
+                    every,
+                    signal: crate::command::kill::signal_number(&self.chaos_signal),
+                    restart_after: self.chaos_restart_after,
+                    seed: self.chaos_seed.unwrap_or(config.seed),
+                    end: config.steps,
+                }),
+            };
+        let policy = match self.restart.as_str() {
+            "on-failure" => RestartPolicy::OnFailure { max: 5 },
+            _ => RestartPolicy::Never,
+        };
+        Ok((plan, policy))
+    }
+}
+
+/// A finished run: its summary and where its trace is.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    /// The summary.
+    pub summary: RunSummary,
+    /// The trace file, when the run was recorded.
+    pub trace: Option<PathBuf>,
+}
+
+impl std::ops::Deref for RunReport {
+    type Target = RunSummary;
+    fn deref(&self) -> &RunSummary {
+        &self.summary
+    }
+}
+
+/// How a run ended.
+pub enum Outcome {
+    /// Finished, or stopped early by a signal (then `summary.aborted`).
+    Done(Box<RunReport>),
+    /// The flags or scenario were refused.
+    BadInput(String),
+    /// Stopped by a signal before the world stepped a tick.
+    Interrupted,
+}
+
+/// Runs the experiment the flags describe. `stop` is set by a signal handler.
+pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
+    let config = match args.scenario.resolve() {
+        Ok(c) => c,
+        Err(e) => return Ok(Outcome::BadInput(e.to_string())),
+    };
+    let (plan, policy) = match args.supervision(&config) {
+        Ok(x) => x,
+        Err(e) => return Ok(Outcome::BadInput(e)),
+    };
+    let mut supervisor = Supervisor::new(plan, policy, config.agents as usize);
+    let run = match &args.run_prefix {
+        Some(p) => match RunPrefix::new(p) {
+            Ok(r) => r,
+            Err(e) => return Ok(Outcome::BadInput(e.to_string())),
+        },
+        None => RunPrefix::unique("run"),
+    };
+    let trace = if args.no_record {
+        None
+    } else {
+        let wanted = match &args.record {
+            Some(p) => p.clone(),
+            None => file::default_path(Path::new("runs"), &config),
+        };
+        Some(
+            file::create_unique(&wanted)
+                .with_context(|| format!("creating the trace file {}", wanted.display()))?,
+        )
+    };
+    let bar = progress_bar(config.steps, args.json);
+    let (summary, trace) = if args.in_process {
+        let mut engine = Engine::new(&config)?;
+        match trace {
+            None => (
+                engine.run(&mut swarmlab_world_server::NoEvents, Some(&stop), |w| {
+                    bar.set_position(w.tick())
+                }),
+                None,
+            ),
+            Some((path, out)) => {
+                let summary = record_in_process(&mut engine, &config, out, &path, &stop, &bar)?;
+                (summary, Some(path))
+            }
+        }
+    } else {
+        let path = trace.map(|(path, _)| path);
+        match run_processes(run, &config, &stop, &bar, path.as_deref(), &mut supervisor) {
+            Ok(Some(s)) => (s, path),
+            Ok(None) => {
+                remove_if_empty(path.as_deref());
+                return Ok(Outcome::Interrupted);
+            }
+            Err(e) => {
+                remove_if_empty(path.as_deref());
+                return Err(e);
+            }
+        }
+    };
+    bar.finish_and_clear();
+    Ok(Outcome::Done(Box::new(RunReport { summary, trace })))
+}
+
+/// Removes a trace file the recorder never wrote to.
+fn remove_if_empty(path: Option<&Path>) {
+    if let Some(p) = path {
+        if std::fs::metadata(p).is_ok_and(|m| m.len() == 0) {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
+/// The in-process engine with the recorder core in its loop (no IPC): the same records the
+/// world-server publishes, written after every step.
+fn record_in_process(
+    engine: &mut Engine,
+    config: &Config,
+    out: std::io::BufWriter<std::fs::File>,
+    path: &Path,
+    stop: &AtomicBool,
+    bar: &ProgressBar,
+) -> anyhow::Result<RunSummary> {
+    let meta = TraceMeta {
+        config: config.clone(),
+        scenario_source: "engine".into(),
+        engine: "in-process".into(),
+        resumed: false,
+    };
+    let mut writer = TraceWriter::new(out, &meta, RecorderOptions::default())
+        .with_context(|| format!("starting the trace {}", path.display()))?;
+    let mut capture = Capture::new(engine.world());
+    let summary = engine
+        .run_observed(
+            Some(stop),
+            |w| bar.set_position(w.tick()),
+            |w, events| capture.sample(w, events, &mut writer),
+        )
+        .with_context(|| format!("writing the trace {}", path.display()))?;
+    let end = RunEnd {
+        reason: if summary.aborted {
+            "interrupted"
+        } else {
+            "final"
+        }
+        .into(),
+        state_digest: summary.state_digest.clone(),
+        ticks_per_second: summary.ticks_per_second,
+        input_gaps: 0,
+    };
+    let (_, out) = writer
+        .finish(&end)
+        .with_context(|| format!("finishing the trace {}", path.display()))?;
+    let f = out
+        .into_inner()
+        .map_err(|e| e.into_error())
+        .with_context(|| format!("closing {}", path.display()))?;
+    f.sync_all()
+        .with_context(|| format!("closing {}", path.display()))?;
+    Ok(summary)
+}
+
+/// Prints a finished run's summary (and, with `--json`, the trace path as `"trace"`).
+pub fn print(report: &RunReport, json: bool) -> anyhow::Result<()> {
+    if json {
+        let mut v = serde_json::to_value(&report.summary)?;
+        if let (Some(obj), Some(trace)) = (v.as_object_mut(), &report.trace) {
+            obj.insert(
+                "trace".into(),
+                serde_json::Value::String(trace.display().to_string()),
+            );
+        }
+        println!("{}", serde_json::to_string(&v)?);
+    } else {
+        let mut text = String::new();
+        report::render_summary(&report.summary, report::Format::Text, &mut text);
+        print!("{text}");
+        if let Some(trace) = &report.trace {
+            println!("trace: {}", trace.display());
+        }
+    }
+    Ok(())
+}
+
+fn progress_bar(steps: u64, quiet: bool) -> ProgressBar {
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(steps)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} tick {pos}/{len} [{bar:40}] {per_sec} {msg}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+fn run_processes(
+    run: RunPrefix,
+    config: &Config,
+    stop: &AtomicBool,
+    bar: &ProgressBar,
+    trace: Option<&Path>,
+    supervisor: &mut Supervisor,
+) -> anyhow::Result<Option<RunSummary>> {
+    let mut launch = Launch::start_recorded(run.clone(), config, trace)?;
+    let chaos = supervisor.active();
+    // Agents whose early exit was reported (block, pid): each exit is said once.
+    let mut reported: Vec<(usize, u32)> = Vec::new();
+    let mut tick = 0;
+    let node = ipc::node(&run.node("swarm-run"))?;
+    let mut status = None;
+    let world_status = loop {
+        if stop.load(Ordering::Relaxed) {
+            launch.stop_all(libc::SIGTERM, Duration::from_secs(3));
+        }
+        if let Some(s) = launch.world.poll() {
+            break s;
+        }
+        if status.is_none() {
+            status = ipc::status_service(&node, &run, Side::Open)
+                .ok()
+                .and_then(|s| s.subscriber_builder().history_request(1).create().ok());
+        }
+        if let Some(sub) = &status {
+            while let Ok(Some(sample)) = sub.receive() {
+                let st = *sample.payload();
+                tick = st.tick;
+                bar.set_position(st.tick);
+                if RunState::from_wire(st.state) == RunState::Waiting {
+                    bar.set_message("waiting for agents");
+                } else {
+                    bar.set_message(format!(
+                        "foraged {}/{}, agents online {}",
+                        st.foraged[0], st.foraged[1], st.agents_online
+                    ));
+                }
+            }
+        }
+        if !stop.load(Ordering::Relaxed) {
+            supervisor.on_tick(tick, &mut launch)?;
+        }
+        for (k, a) in launch.agents.iter_mut().enumerate().filter(|_| !chaos) {
+            if let Some(s) = a.poll() {
+                if !s.success() && !reported.contains(&(k, a.pid())) {
+                    bar.suspend(|| eprintln!("swarm: {} exited early ({s})", a.role()));
+                    reported.push((k, a.pid()));
+                }
+            }
+        }
+        // The world waits for its recorder before tick 0: one that failed would stall it.
+        if let Some(s) = launch.recorder.as_mut().and_then(|r| r.poll()) {
+            if !s.success() && !stop.load(Ordering::Relaxed) {
+                launch.stop_all(libc::SIGTERM, Duration::from_secs(3));
+                bail!("the recorder exited with {s} before the run ended; see its message above (or run with --no-record)");
+            }
+        }
+        // Under chaos the supervisor follows the world closely (status comes every 16 ticks).
+        std::thread::sleep(Duration::from_millis(if chaos { 2 } else { 50 }));
+    };
+    let interrupted = stop.load(Ordering::Relaxed);
+    if !world_status.success() && !interrupted {
+        launch.stop_all(libc::SIGTERM, Duration::from_secs(3));
+        bail!("the world-server exited with {world_status}; see its message above");
+    }
+    if !launch.wait_agents(Duration::from_secs(2)) {
+        eprintln!("swarm: some agents did not exit after the run ended; stopping them");
+        launch.stop_all(libc::SIGTERM, Duration::from_secs(2));
+    }
+    // The world waited for the recorder's last acknowledgement, so it is (nearly) done.
+    if let Some(s) = launch.wait_recorder(Duration::from_secs(10)) {
+        if !s.success() {
+            bar.suspend(|| {
+                eprintln!("swarm: the recorder exited with {s}; the trace may be incomplete")
+            });
+        }
+    }
+    let path = launch.summary_path();
+    if interrupted && !path.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("reading the world's summary {}", path.display()))?;
+    let mut summary: RunSummary =
+        serde_json::from_str(&text).context("parsing the world's summary")?;
+    summary.faults.kills = supervisor.kills();
+    summary.faults.log = supervisor.log.clone();
+    Ok(Some(summary))
+}

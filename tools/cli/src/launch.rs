@@ -1,0 +1,216 @@
+//! The launcher: starts a run's world-server, robot-agent and recorder processes (binaries
+//! found next to this executable, children from [`swarmlab_proc`]), watches them, and on
+//! drop stops every one still running (SIGTERM, then SIGKILL after a grace) and reaps it, so
+//! no run leaks a process.
+
+use anyhow::Context;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+use swarmlab_proc::{find_binary, Options, Proc};
+use swarmlab_services::names::RunPrefix;
+
+/// The processes of one run.
+pub struct Launch {
+    /// The run prefix they share.
+    pub run: RunPrefix,
+    /// The world-server.
+    pub world: Proc,
+    /// The agents, by block.
+    pub agents: Vec<Proc>,
+    /// The recorder (`swarm record`), when the run is recorded.
+    pub recorder: Option<Proc>,
+    agent_bin: PathBuf,
+    scratch: PathBuf,
+}
+
+/// Starts a child that dies with its parent (SIGTERM on the launcher's death), so a killed
+/// launcher never leaves orphans behind; `own_group`: out of the terminal's process group,
+/// so a Ctrl-C there does not reach it (the recorder: it must outlive the world to finish
+/// the trace).
+fn spawn(role: String, program: &Path, args: &[String], own_group: bool) -> anyhow::Result<Proc> {
+    let mut cmd = Command::new(program);
+    cmd.args(args).stdin(Stdio::null());
+    Proc::spawn(role, cmd, Options::default().own_group(own_group))
+        .with_context(|| format!("({})", program.display()))
+}
+
+impl Launch {
+    /// Starts the world-server with `config` and `agents` robot-agent processes.
+    pub fn start(run: RunPrefix, config: &swarmlab_services::Config) -> anyhow::Result<Launch> {
+        Launch::start_recorded(run, config, None)
+    }
+
+    /// [`Launch::start`], and when `trace` is given, first a recorder (`swarm record`, this
+    /// executable) writing to that file (created empty by the caller); the world then waits
+    /// for the recorder before tick 0, so no tick is lost.
+    pub fn start_recorded(
+        run: RunPrefix,
+        config: &swarmlab_services::Config,
+        trace: Option<&Path>,
+    ) -> anyhow::Result<Launch> {
+        let world_bin = find_binary("world-server")?;
+        let agent_bin = find_binary("robot-agent")?;
+        let scratch = std::env::temp_dir().join(format!("swarmlab-{run}"));
+        std::fs::create_dir_all(&scratch)
+            .with_context(|| format!("creating {}", scratch.display()))?;
+        let config_path = scratch.join("scenario.toml");
+        std::fs::write(&config_path, config.to_toml())
+            .with_context(|| format!("writing {}", config_path.display()))?;
+        let recorder = match trace {
+            Some(path) => {
+                let exe = std::env::current_exe().context("locating the swarm executable")?;
+                let swarm = if exe.file_name().is_some_and(|n| n == "swarm") {
+                    exe
+                } else {
+                    find_binary("swarm")?
+                };
+                Some(spawn(
+                    "recorder".into(),
+                    &swarm,
+                    &[
+                        "record".into(),
+                        "--run".into(),
+                        run.to_string(),
+                        "--out".into(),
+                        path.display().to_string(),
+                        "--scenario".into(),
+                        config_path.display().to_string(),
+                        "--claimed".into(),
+                        "--quiet".into(),
+                    ],
+                    true,
+                )?)
+            }
+            None => None,
+        };
+        let mut world_args = vec![
+            "--run".into(),
+            run.to_string(),
+            "--config".into(),
+            config_path.display().to_string(),
+            "--summary-out".into(),
+            scratch.join("summary.json").display().to_string(),
+        ];
+        if recorder.is_some() {
+            world_args.push("--expect-recorder".into());
+        }
+        let world = spawn("world-server".into(), &world_bin, &world_args, false)?;
+        let mut launch = Launch {
+            run,
+            world,
+            agents: Vec::new(),
+            recorder,
+            agent_bin,
+            scratch,
+        };
+        for k in 0..config.agents as usize {
+            let agent = launch.spawn_agent(k)?;
+            launch.agents.push(agent);
+        }
+        Ok(launch)
+    }
+
+    fn spawn_agent(&self, k: usize) -> anyhow::Result<Proc> {
+        spawn(
+            format!("robot-agent {k}"),
+            &self.agent_bin,
+            &[
+                "--run".into(),
+                self.run.to_string(),
+                "--agent".into(),
+                k.to_string(),
+            ],
+            false,
+        )
+    }
+
+    /// Starts agent `k` again (after it was killed or crashed); it resumes its robots.
+    pub fn respawn_agent(&mut self, k: usize) -> anyhow::Result<()> {
+        self.agents[k].kill();
+        self.agents[k] = self.spawn_agent(k)?;
+        Ok(())
+    }
+
+    /// Where the world-server writes its summary.
+    pub fn summary_path(&self) -> PathBuf {
+        self.scratch.join("summary.json")
+    }
+
+    /// Signals every process still running, waits up to `grace`, then kills the rest.
+    pub fn stop_all(&mut self, sig: i32, grace: Duration) {
+        for p in std::iter::once(&mut self.world).chain(self.agents.iter_mut()) {
+            p.signal(sig);
+        }
+        let until = Instant::now() + grace;
+        while Instant::now() < until {
+            let running = std::iter::once(&mut self.world)
+                .chain(self.agents.iter_mut())
+                .filter_map(|p| if p.poll().is_none() { Some(()) } else { None })
+                .count();
+            if running == 0 {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        for p in std::iter::once(&mut self.world).chain(self.agents.iter_mut()) {
+            p.kill();
+        }
+    }
+
+    /// Waits for the recorder to finish its file and exit (after the world ended), up to
+    /// `grace`, then stops it (SIGTERM: it still finishes the file) and, 5 s later, kills it.
+    /// Returns its exit status, `None` when there is no recorder.
+    pub fn wait_recorder(&mut self, grace: Duration) -> Option<ExitStatus> {
+        let rec = self.recorder.as_mut()?;
+        if let Some(s) = rec.wait_timeout(grace) {
+            return Some(s);
+        }
+        rec.signal(libc::SIGTERM);
+        if let Some(s) = rec.wait_timeout(Duration::from_secs(5)) {
+            return Some(s);
+        }
+        rec.kill()
+    }
+
+    /// Waits for every agent to exit on its own (after the world finished), up to `grace`.
+    pub fn wait_agents(&mut self, grace: Duration) -> bool {
+        let until = Instant::now() + grace;
+        loop {
+            if self.agents.iter_mut().all(|p| p.poll().is_some()) {
+                return true;
+            }
+            if Instant::now() >= until {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+/// The launcher's agents, as the supervisor drives them.
+impl crate::supervise::Agents for Launch {
+    fn count(&self) -> usize {
+        self.agents.len()
+    }
+    fn running(&mut self, k: usize) -> bool {
+        self.agents[k].poll().is_none()
+    }
+    fn failed(&mut self, k: usize) -> bool {
+        self.agents[k].poll().is_some_and(|s| !s.success())
+    }
+    fn signal(&mut self, k: usize, signal: i32) {
+        self.agents[k].signal(signal);
+    }
+    fn respawn(&mut self, k: usize) -> anyhow::Result<()> {
+        self.respawn_agent(k)
+    }
+}
+
+impl Drop for Launch {
+    fn drop(&mut self) {
+        self.stop_all(libc::SIGTERM, Duration::from_secs(2));
+        self.wait_recorder(Duration::from_secs(2));
+        let _ = std::fs::remove_dir_all(&self.scratch);
+    }
+}

@@ -1,0 +1,8 @@
+//! The `swarm` command's library: one module per verb in [`command`], the launcher
+//! ([`launch`]) and its supervisor ([`supervise`]), and the benchmarks ([`bench`]). The
+//! binary in `main.rs` only parses flags and dispatches to `command`.
+
+pub mod bench;
+pub mod command;
+pub mod launch;
+pub mod supervise;

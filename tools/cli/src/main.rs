@@ -1,0 +1,159 @@
+//! `swarm`: run swarm foraging experiments on the swarmlab runtime.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use swarmlab_cli::command::{self, run::Outcome};
+
+/// Zero-copy multi-robot foraging experiments: a world-server process and robot-agent
+/// processes exchanging frames and commands over iceoryx2 shared memory.
+#[derive(Debug, Parser)]
+#[command(name = "swarm", version)]
+struct Cli {
+    #[command(subcommand)]
+    command: Verb,
+}
+
+#[derive(Debug, Subcommand)]
+enum Verb {
+    /// Run one experiment (default: the paper's scenario, one agent process per robot).
+    Run(command::run::RunArgs),
+    /// Record a running world's trace to an MCAP file (swarm run starts one itself).
+    Record(command::record::RecordArgs),
+    /// Analyse traces: the paper's tables and figures from MCAP files alone.
+    Analyze(command::analyze::AnalyzeArgs),
+    /// Rerun the paper's protocol (every model, many seeds) and compare with the paper.
+    Experiment(command::experiment::ExperimentArgs),
+    /// Kill one process of a running run (fault injection by hand).
+    Kill(command::kill::KillArgs),
+    /// Measure ticks per second and memory: runtime, in-process engine, IPC floors, scale.
+    Bench(command::bench::BenchArgs),
+    /// One measurement process of `swarm bench` (started by it).
+    #[command(hide = true)]
+    BenchProbe(command::bench::ProbeArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
+    }
+    match cli.command {
+        Verb::Record(args) => record(&args, stop),
+        Verb::Experiment(args) => match command::experiment::run(&args, &stop) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("swarm experiment: {e:#}");
+                if stop.load(Ordering::Relaxed) {
+                    ExitCode::from(command::EXIT_INTERRUPTED)
+                } else {
+                    ExitCode::FAILURE
+                }
+            }
+        },
+        Verb::Analyze(args) => match command::analyze::run(&args) {
+            Ok(a) if a.failed.is_empty() => ExitCode::SUCCESS,
+            Ok(_) => ExitCode::FAILURE,
+            Err(e) => {
+                eprintln!("swarm analyze: {e:#}");
+                ExitCode::FAILURE
+            }
+        },
+        Verb::Bench(args) => match command::bench::run(&args, &stop) {
+            Ok(_) if stop.load(Ordering::Relaxed) => ExitCode::from(command::EXIT_INTERRUPTED),
+            Ok(_) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("swarm bench: {e:#}");
+                ExitCode::FAILURE
+            }
+        },
+        Verb::BenchProbe(args) => match command::bench::probe(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("swarm bench-probe: {e:#}");
+                ExitCode::FAILURE
+            }
+        },
+        Verb::Kill(args) => match command::kill::kill(&args) {
+            Ok(msg) => {
+                println!("{msg}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("swarm kill: {e:#}");
+                ExitCode::FAILURE
+            }
+        },
+        Verb::Run(args) => match command::run::run(&args, stop.clone()) {
+            Ok(Outcome::Done(summary)) => {
+                if let Err(e) = command::run::print(&summary, args.json) {
+                    eprintln!("swarm: {e:#}");
+                    return ExitCode::FAILURE;
+                }
+                if summary.aborted || stop.load(Ordering::Relaxed) {
+                    ExitCode::from(command::EXIT_INTERRUPTED)
+                } else {
+                    ExitCode::SUCCESS
+                }
+            }
+            Ok(Outcome::Interrupted) => {
+                eprintln!("swarm run: stopped before the run started");
+                ExitCode::from(command::EXIT_INTERRUPTED)
+            }
+            Ok(Outcome::BadInput(msg)) => {
+                eprintln!("swarm run: {msg}");
+                ExitCode::from(command::EXIT_BAD_INPUT)
+            }
+            Err(e) => {
+                eprintln!("swarm run: {e:#}");
+                ExitCode::FAILURE
+            }
+        },
+    }
+}
+
+fn record(args: &command::record::RecordArgs, stop: Arc<AtomicBool>) -> ExitCode {
+    use command::record::Ending;
+    match command::record::run(args, &stop) {
+        Ok(r) => {
+            let ticks = r
+                .ticks
+                .map(|(a, b)| format!("ticks {a}..={b}"))
+                .unwrap_or_else(|| "no tick".into());
+            let gaps = if r.gaps > 0 {
+                format!(", {} samples lost", r.gaps)
+            } else {
+                String::new()
+            };
+            match r.ending {
+                Ending::Final => {
+                    if !args.quiet {
+                        eprintln!("swarm record: {} ({ticks}{gaps})", r.path.display());
+                    }
+                    ExitCode::SUCCESS
+                }
+                Ending::Interrupted => {
+                    eprintln!(
+                        "swarm record: stopped; {} is finished ({ticks}{gaps})",
+                        r.path.display()
+                    );
+                    ExitCode::from(command::EXIT_INTERRUPTED)
+                }
+                Ending::WorldDied => {
+                    eprintln!(
+                        "swarm record: the world died before the end of the run; {} is finished ({ticks}{gaps})",
+                        r.path.display()
+                    );
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Err(e) => {
+            eprintln!("swarm record: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

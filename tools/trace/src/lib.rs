@@ -1,0 +1,25 @@
+//! The swarmlab trace: a run as an MCAP file. The world publishes fixed-size records
+//! (`swarmlab_services::trace`); this crate turns them into MCAP messages and back.
+//! [`messages`] are the typed messages of each topic and their column codec, [`schema`] and
+//! [`scene`] what Foxglove needs to draw them, [`writer`] encodes ticks into MCAP records
+//! with no I/O of its own, [`file`] picks and creates trace files, [`read`] reads a file back
+//! as far as it is intact, [`assemble`] lines the three per-tick streams up into ticks, and
+//! [`recorder`] attaches to a running world over iceoryx2 and writes its trace.
+//! `docs/trace-format.md` documents the format.
+
+pub mod assemble;
+pub mod file;
+pub mod messages;
+pub mod read;
+pub mod recorder;
+pub mod scene;
+pub mod schema;
+pub mod writer;
+
+pub use writer::{
+    RecordError, RecorderOptions, RunEnd, TickSample, TraceMeta, TraceStats, TraceWriter,
+    TICKS_PER_SECOND, TICK_NS, TOPICS,
+};
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,219 @@
+//! Reading a trace: every record of an MCAP file in file order, chunks unpacked, as far as
+//! the file is intact. A file cut short (a killed recorder) yields what its closed chunks
+//! hold and is flagged truncated; a file that is not MCAP is an error naming it. Sequence
+//! numbers of the per-tick topics are checked for gaps. A message that does not decode is
+//! skipped and counted; the first such error (topic, tick, column) is kept.
+
+use crate::messages::{EventsIn, RobotsIn};
+use crate::TICK_NS;
+use mcap::read::parse_record;
+use mcap::records::Record;
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use swarmlab_services::{Config, Scenario};
+
+/// Why a trace could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The file does not start with the MCAP magic.
+    #[error("{0} is not an MCAP file (no MCAP magic at its start)")]
+    NotMcap(PathBuf),
+    /// The MCAP reader refused the file at its start.
+    #[error("{0}: unreadable MCAP: {1}")]
+    Mcap(PathBuf, String),
+    /// No `scenario` metadata record: not a swarmlab trace, or cut before it.
+    #[error("{0} has no `scenario` metadata record: not a swarmlab trace (or cut before it)")]
+    NoScenario(PathBuf),
+    /// The `scenario` record does not validate.
+    #[error("{0}: the trace's scenario is invalid: {1}")]
+    BadScenario(PathBuf, String),
+}
+
+/// Samples lost on one topic: the sequence jumped from `after` to `after + missing + 1`.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct Gap {
+    /// The topic.
+    pub topic: String,
+    /// The last sequence number before the gap.
+    pub after: u32,
+    /// Sequence numbers missing.
+    pub missing: u32,
+}
+
+/// A trace as read.
+#[derive(Debug, Clone, Default)]
+pub struct Trace {
+    /// The file.
+    pub path: PathBuf,
+    /// Its size in bytes.
+    pub bytes: u64,
+    /// The `scenario` metadata record.
+    pub scenario: BTreeMap<String, String>,
+    /// The `run_end` metadata record (absent in a truncated file).
+    pub run_end: Option<BTreeMap<String, String>>,
+    /// `/robots`, in file order.
+    pub robots: Vec<RobotsIn>,
+    /// `/events`, in file order.
+    pub events: Vec<EventsIn>,
+    /// Messages per topic.
+    pub messages: BTreeMap<String, u64>,
+    /// Sequence gaps on the per-tick topics.
+    pub gaps: Vec<Gap>,
+    /// The file ends before its footer (recorder killed, disk full, file cut).
+    pub truncated: bool,
+    /// What the reader stopped at, when it stopped early.
+    pub damage: Option<String>,
+    /// Messages whose JSON did not decode (skipped).
+    pub undecodable: u64,
+    /// Why the first of them did not decode: the topic, its tick and, for `/robots`, the
+    /// column at fault.
+    pub decode_error: Option<String>,
+}
+
+impl Trace {
+    /// The validated scenario from the `scenario` record.
+    pub fn config(&self) -> Result<Config, ReadError> {
+        let toml = self
+            .scenario
+            .get("scenario_toml")
+            .ok_or_else(|| ReadError::NoScenario(self.path.clone()))?;
+        Scenario::from_toml(toml)
+            .map_err(|m| ReadError::BadScenario(self.path.clone(), m))?
+            .validate()
+            .map_err(|e| ReadError::BadScenario(self.path.clone(), e.to_string()))
+    }
+}
+
+/// Topics whose messages come one per tick, so their sequence numbers must not jump
+/// (`/events` has a message only at ticks with events).
+const PER_TICK: [&str; 1] = ["/robots"];
+
+/// Reads `path` as a trace.
+pub fn read_trace(path: &Path) -> Result<Trace, ReadError> {
+    let buf = std::fs::read(path).map_err(|source| ReadError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    read_trace_bytes(&buf, path)
+}
+
+/// Reads a trace held in memory; `path` names it in messages.
+pub fn read_trace_bytes(buf: &[u8], path: &Path) -> Result<Trace, ReadError> {
+    if buf.len() < mcap::MAGIC.len() || buf[..mcap::MAGIC.len()] != *mcap::MAGIC {
+        return Err(ReadError::NotMcap(path.to_path_buf()));
+    }
+    let mut trace = Trace {
+        path: path.to_path_buf(),
+        bytes: buf.len() as u64,
+        truncated: true,
+        ..Trace::default()
+    };
+    // Records longer than the file are refused up front (a damaged length field must not
+    // become a huge allocation or an overflow); a reader panic is caught as damage too.
+    let scan = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| scan(buf, &mut trace)));
+    if scan.is_err() {
+        trace.damage = Some("the MCAP reader failed on a damaged record".into());
+    }
+    if trace.damage.is_some() {
+        trace.truncated = true;
+    }
+    Ok(trace)
+}
+
+/// Every record of `buf`, chunks unpacked, until the end or the first damaged record.
+fn records(buf: &[u8], mut each: impl FnMut(Record<'_>)) -> Result<(), String> {
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_skip_end_magic(true)
+            .with_record_length_limit(buf.len()),
+    );
+    let mut rest = buf;
+    while let Some(event) = reader.next_event() {
+        match event.map_err(|e| e.to_string())? {
+            LinearReadEvent::ReadRequest(need) => {
+                let n = need.min(rest.len());
+                reader.insert(n).copy_from_slice(&rest[..n]);
+                reader.notify_read(n);
+                rest = &rest[n..];
+            }
+            LinearReadEvent::Record { data, opcode } => {
+                each(parse_record(opcode, data).map_err(|e| e.to_string())?)
+            }
+        }
+    }
+    Ok(())
+}
+
+fn scan(buf: &[u8], trace: &mut Trace) {
+    let mut topics: BTreeMap<u16, String> = BTreeMap::new();
+    let mut last_seq: BTreeMap<String, u32> = BTreeMap::new();
+    let result = records(buf, |record| match record {
+        Record::Channel(c) => {
+            topics.insert(c.id, c.topic);
+        }
+        Record::Metadata(m) if m.name == "scenario" => trace.scenario = m.metadata,
+        Record::Metadata(m) if m.name == "run_end" => trace.run_end = Some(m.metadata),
+        Record::Message { header, data } => {
+            let Some(topic) = topics.get(&header.channel_id) else {
+                trace.undecodable += 1;
+                return;
+            };
+            *trace.messages.entry(topic.clone()).or_default() += 1;
+            if PER_TICK.contains(&topic.as_str()) {
+                if let Some(prev) = last_seq.insert(topic.clone(), header.sequence) {
+                    let expected = prev.wrapping_add(1);
+                    if header.sequence != expected {
+                        trace.gaps.push(Gap {
+                            topic: topic.clone(),
+                            after: prev,
+                            missing: header.sequence.wrapping_sub(expected),
+                        });
+                    }
+                }
+            }
+            // Where the message sits, for an error: its log time is its tick.
+            let whence = || {
+                format!(
+                    "(sequence {}, logged at tick {})",
+                    header.sequence,
+                    header.log_time / TICK_NS
+                )
+            };
+            let failed = match topic.as_str() {
+                "/robots" => match RobotsIn::from_json(&data) {
+                    Ok(m) => {
+                        trace.robots.push(m);
+                        None
+                    }
+                    Err(e) => Some(format!("{e} {}", whence())),
+                },
+                "/events" => match serde_json::from_slice::<EventsIn>(&data) {
+                    Ok(m) => {
+                        trace.events.push(m);
+                        None
+                    }
+                    Err(e) => Some(format!("/events message: {e} {}", whence())),
+                },
+                _ => None,
+            };
+            if let Some(why) = failed {
+                trace.undecodable += 1;
+                trace.decode_error.get_or_insert(why);
+            }
+        }
+        Record::Footer(_) => trace.truncated = false,
+        _ => {}
+    });
+    if let Err(e) = result {
+        trace.damage = Some(e);
+    }
+}

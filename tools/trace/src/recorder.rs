@@ -1,0 +1,577 @@
+//! The recorder: attaches to a running world over iceoryx2 and writes its trace to an MCAP
+//! file. The world is paced by this recorder's acknowledgements, so nothing is lost; the
+//! file is finished on the world's final sample, on a stop (SIGINT/SIGTERM), and when the
+//! world dies.
+//!
+//! The loop waits on the world's `trace/wake` event (with a timeout that bounds a lost
+//! wake-up), drains the three trace subscribers, lines their samples up into ticks
+//! ([`crate::assemble`]), writes them and acknowledges how far it has written. The world
+//! wakes the recorder every quarter window and whenever it waits on it.
+
+use crate::assemble::{Action, Assembler, Head};
+use crate::{file, RecordError, RecorderOptions, RunEnd, TickSample, TraceMeta, TraceWriter};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::Node;
+use iceoryx2::sample::Sample;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
+use swarmlab_services::names::RunPrefix;
+use swarmlab_services::trace::{ACK_HELLO, TRACE_FINAL};
+use swarmlab_services::{
+    Config, Model, PuckRecord, RecorderAck, RobotRecord, RunInfo, Scenario, TraceEvent,
+    TraceHeader, WorldStatus,
+};
+
+/// Longest wait for the world's wake-up after a round that found nothing (the world wakes
+/// the recorder every few ticks; the timeout bounds a lost wake-up and paces the hello and
+/// liveness checks while the world is quiet).
+const IDLE_WAIT: Duration = Duration::from_millis(20);
+/// Acknowledge at least every this many ticks (the world requires at least every 16).
+const ACK_EVERY: u64 = 8;
+/// Close a chunk at least this often in wall-clock time, whatever the tick rate.
+const FLUSH_WALL: Duration = Duration::from_secs(1);
+/// How often the world's liveness is checked while idle.
+const LIVENESS_EVERY: Duration = Duration::from_millis(100);
+
+/// What to record and how.
+pub struct Recording<'a> {
+    /// The run to attach to.
+    pub run: RunPrefix,
+    /// The trace file [default: `runs/<model>-seed<seed>-<time>.mcap`].
+    pub out: Option<PathBuf>,
+    /// The run's scenario file; without it the scenario comes from the world.
+    pub scenario: Option<PathBuf>,
+    /// Attach to a run already going and start the file at its current tick.
+    pub resume: bool,
+    /// How long to wait for the world's services.
+    pub connect_timeout: Duration,
+    /// Write the `/scene` (Foxglove) topic.
+    pub scene: bool,
+    /// `out` was created (empty) by the launcher for this recorder: write it as it is.
+    pub claimed: bool,
+    /// Called once the file is open, with its path.
+    pub started: &'a dyn Fn(&Path),
+}
+
+/// Why a recording failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RecorderError {
+    /// An iceoryx2 operation failed.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// The scenario could not be had or does not validate.
+    #[error("{0}")]
+    Scenario(String),
+    /// No world of the run prefix appeared in time.
+    #[error("no world with run prefix '{run}' {what} in time{detail}")]
+    NoWorld {
+        /// The run prefix.
+        run: String,
+        /// What did not happen.
+        what: &'static str,
+        /// The last error, if any.
+        detail: String,
+    },
+    /// A stop (signal) came before the recording started.
+    #[error("stopped {0}")]
+    Stopped(&'static str),
+    /// The trace file could not be opened, created or closed.
+    #[error("{what} {path}: {source}")]
+    Io {
+        /// What was attempted.
+        what: &'static str,
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Encoding or writing the trace failed.
+    #[error("writing the trace {path}: {source}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The writer's error.
+        source: RecordError,
+    },
+}
+
+/// How a recording ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ending {
+    /// The world sent its final sample.
+    Final,
+    /// A signal stopped the recorder.
+    Interrupted,
+    /// The world's process is gone without a final sample.
+    WorldDied,
+}
+
+impl Ending {
+    /// As the `run_end` record spells it.
+    pub fn reason(self) -> &'static str {
+        match self {
+            Ending::Final => "final",
+            Ending::Interrupted => "interrupted",
+            Ending::WorldDied => "world_died",
+        }
+    }
+}
+
+/// A finished recording.
+#[derive(Debug, Clone)]
+pub struct Recorded {
+    /// The trace file.
+    pub path: PathBuf,
+    /// How it ended.
+    pub ending: Ending,
+    /// First and last tick written.
+    pub ticks: Option<(u64, u64)>,
+    /// Sequence gaps seen on the inputs.
+    pub gaps: u64,
+}
+
+type TraceSub<T> = Subscriber<Ipc, [T], TraceHeader>;
+type TraceSample<T> = Sample<Ipc, [T], TraceHeader>;
+
+struct Ports {
+    robots: TraceSub<RobotRecord>,
+    pucks: TraceSub<PuckRecord>,
+    events: TraceSub<TraceEvent>,
+    robots_service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+        Ipc,
+        [RobotRecord],
+        TraceHeader,
+    >,
+    acks: Publisher<Ipc, RecorderAck, ()>,
+    wake: Notifier<Ipc>,
+    /// The world's wake-ups: trace samples are waiting.
+    samples: Listener<Ipc>,
+    /// How far the world runs ahead of the last acknowledgement before it waits.
+    window: u64,
+}
+
+impl Ports {
+    /// Acknowledges `next_tick`. `wake`: also notify the world, which may be waiting for
+    /// it (an acknowledgement it is not waiting for is read at its next tick, without a
+    /// wake-up in the middle of its lockstep).
+    fn ack(&self, next_tick: u64, flags: u32, wake: bool) {
+        let _ = self.acks.send_copy(RecorderAck {
+            next_tick,
+            flags,
+            pad: 0,
+        });
+        if wake {
+            let _ = self.wake.notify();
+        }
+    }
+}
+
+/// Records the run `opts.run` until it ends, `stop` is set (a signal), or the world dies.
+pub fn record(opts: &Recording, stop: &AtomicBool) -> Result<Recorded, RecorderError> {
+    let run = &opts.run;
+    let until = Instant::now() + opts.connect_timeout;
+    let node = ipc::node(&run.node("recorder"))?;
+    let (config, source) = match &opts.scenario {
+        Some(path) => (
+            Scenario::from_file(path)
+                .and_then(|s| s.validate())
+                .map_err(|e| {
+                    RecorderError::Scenario(format!("the scenario file {}: {e}", path.display()))
+                })?,
+            "file".to_string(),
+        ),
+        None => scenario_from_world(&node, run, until, stop)?,
+    };
+    let ports = open_ports(&node, run, &config, until, stop)?;
+    let first_tick = if opts.resume {
+        current_tick(&node, run, stop).unwrap_or(0)
+    } else {
+        0
+    };
+    let target = match &opts.out {
+        Some(p) => p.clone(),
+        None => file::default_path(Path::new("runs"), &config),
+    };
+    let io = |what: &'static str, path: &Path| {
+        let path = path.to_path_buf();
+        move |source| RecorderError::Io { what, path, source }
+    };
+    let (path, out) = if opts.claimed {
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .truncate(true)
+            .open(&target)
+            .map_err(io("opening", &target))?;
+        (target, BufWriter::with_capacity(256 * 1024, f))
+    } else {
+        file::create_unique(&target).map_err(io("creating", &target))?
+    };
+    let meta = TraceMeta {
+        config,
+        scenario_source: source,
+        engine: "multi-process".into(),
+        resumed: opts.resume,
+    };
+    let options = RecorderOptions {
+        scene: opts.scene,
+        ..RecorderOptions::default()
+    };
+    let mut writer =
+        TraceWriter::new(out, &meta, options).map_err(|source| RecorderError::Write {
+            path: path.clone(),
+            source,
+        })?;
+    (opts.started)(&path);
+    ports.ack(first_tick, ACK_HELLO, true);
+    let mut digest = None;
+    let (ending, gaps, tps) = pump(&node, &ports, &mut writer, first_tick, stop, &mut digest)
+        .map_err(|source| RecorderError::Write {
+            path: path.clone(),
+            source,
+        })?;
+    let stats = writer.stats();
+    let end = RunEnd {
+        reason: ending.reason().into(),
+        state_digest: digest,
+        ticks_per_second: tps,
+        input_gaps: gaps,
+    };
+    let (_, out) = writer.finish(&end).map_err(|source| RecorderError::Write {
+        path: path.clone(),
+        source,
+    })?;
+    finish_file(out).map_err(io("closing", &path))?;
+    // The world waits (bounded) for this before it exits.
+    ports.ack(u64::MAX, 0, true);
+    Ok(Recorded {
+        path,
+        ending,
+        ticks: stats.first_tick.zip(stats.last_tick),
+        gaps,
+    })
+}
+
+fn finish_file(out: BufWriter<File>) -> std::io::Result<()> {
+    let f = out.into_inner().map_err(|e| e.into_error())?;
+    f.sync_all()
+}
+
+/// The scenario as the world publishes it: the TOML of the `scenario` service if its history
+/// reaches us, else the run information (its other fields then take their defaults).
+fn scenario_from_world(
+    node: &Node<Ipc>,
+    run: &RunPrefix,
+    until: Instant,
+    stop: &AtomicBool,
+) -> Result<(Config, String), RecorderError> {
+    let mut scenario_sub = None;
+    let mut info_sub = None;
+    let mut info_seen: Option<(RunInfo, Instant)> = None;
+    loop {
+        if stop.load(Ordering::Relaxed) {
+            return Err(RecorderError::Stopped(
+                "before the world's scenario arrived",
+            ));
+        }
+        if scenario_sub.is_none() {
+            scenario_sub = ipc::scenario_service(node, run, Side::Open)
+                .ok()
+                .and_then(|s| s.subscriber_builder().history_request(1).create().ok());
+        }
+        if info_sub.is_none() {
+            info_sub = ipc::info_service(node, run, 1, Side::Open)
+                .ok()
+                .and_then(|s| s.subscriber_builder().history_request(1).create().ok());
+        }
+        if let Some(sub) = &scenario_sub {
+            if let Ok(Some(sample)) = sub.receive() {
+                let text = sample.payload().as_str().to_string();
+                let config = Scenario::from_toml(&text)
+                    .and_then(|s| s.validate().map_err(|e| e.to_string()))
+                    .map_err(|e| RecorderError::Scenario(format!("the world's scenario: {e}")))?;
+                return Ok((config, "scenario service".into()));
+            }
+        }
+        if let Some(sub) = &info_sub {
+            if let Ok(Some(sample)) = sub.receive() {
+                info_seen.get_or_insert((*sample.payload(), Instant::now()));
+            }
+        }
+        // The scenario's history reaches a late subscriber only if the world updates its
+        // connections; give it a moment after the run information came, then make do.
+        if let Some((info, at)) = info_seen {
+            if at.elapsed() > Duration::from_millis(250) {
+                let model = Model::from_wire(info.model).unwrap_or(Model::History2);
+                let config = Scenario {
+                    robots: Some(info.robots as i64),
+                    agents: Some(info.agents as i64),
+                    steps: Some(info.steps as i64),
+                    queue_len: Some(info.queue_len as i64),
+                    seed: Some(info.seed),
+                    model: Some(model.name().into()),
+                    ..Scenario::default()
+                }
+                .validate()
+                .map_err(|e| {
+                    RecorderError::Scenario(format!("the world's run information: {e}"))
+                })?;
+                return Ok((
+                    config,
+                    "run info (pucks, schedule, deadline and arena radius are defaults; pass --scenario)".into(),
+                ));
+            }
+        }
+        if Instant::now() >= until {
+            return Err(RecorderError::NoWorld {
+                run: run.to_string(),
+                what: "published its scenario",
+                detail: String::new(),
+            });
+        }
+        let _ = node.wait(Duration::from_millis(10));
+    }
+}
+
+/// Opens the trace services (waiting for the world to create them), subscribes, and opens
+/// the acknowledgement publisher and the world's wake-up notifier.
+fn open_ports(
+    node: &Node<Ipc>,
+    run: &RunPrefix,
+    config: &Config,
+    until: Instant,
+    stop: &AtomicBool,
+) -> Result<Ports, RecorderError> {
+    let robots_service = loop {
+        match ipc::trace_robots_service(node, run, config.robots, Side::Open) {
+            Ok(s) => match ipc::recorder_ack_service(node, run, Side::Open) {
+                Ok(_) => break s,
+                Err(e) if Instant::now() >= until => return Err(e.into()),
+                Err(_) => {}
+            },
+            Err(e) if Instant::now() >= until => {
+                return Err(RecorderError::NoWorld {
+                    run: run.to_string(),
+                    what: "came up",
+                    detail: format!(": {e}"),
+                })
+            }
+            Err(_) => {}
+        }
+        if stop.load(Ordering::Relaxed) {
+            return Err(RecorderError::Stopped("before the world came up"));
+        }
+        let _ = node.wait(Duration::from_millis(10));
+    };
+    let sub_err = |name: String| move |e| ipc::IpcError::new("cannot subscribe to", &name, e);
+    let robots = robots_service
+        .subscriber_builder()
+        .create()
+        .map_err(sub_err(run.trace_robots()))?;
+    let pucks = ipc::trace_pucks_service(node, run, config.robots, Side::Open)?
+        .subscriber_builder()
+        .create()
+        .map_err(sub_err(run.trace_pucks()))?;
+    let events = ipc::trace_events_service(node, run, config.robots, Side::Open)?
+        .subscriber_builder()
+        .create()
+        .map_err(sub_err(run.trace_events()))?;
+    let acks = ipc::recorder_ack_service(node, run, Side::Open)?
+        .publisher_builder()
+        .create()
+        .map_err(|e| ipc::IpcError::new("cannot create publisher on", &run.recorder_ack(), e))?;
+    let wake = ipc::world_wake_service(node, run, 1, Side::Open)?
+        .notifier_builder()
+        .default_event_id(ipc::EVENT_COMMANDS)
+        .create()
+        .map_err(|e| ipc::IpcError::new("cannot create notifier on", &run.world_wake(), e))?;
+    let samples = ipc::trace_wake_service(node, run, Side::Open)?
+        .listener_builder()
+        .create()
+        .map_err(|e| ipc::IpcError::new("cannot listen on", &run.trace_wake(), e))?;
+    Ok(Ports {
+        robots,
+        pucks,
+        events,
+        robots_service,
+        acks,
+        wake,
+        samples,
+        window: swarmlab_services::trace::trace_window(config.robots),
+    })
+}
+
+/// The world's current tick from its status (published every 16 ticks), for `--resume`.
+fn current_tick(node: &Node<Ipc>, run: &RunPrefix, stop: &AtomicBool) -> Option<u64> {
+    let sub = ipc::status_service(node, run, Side::Open)
+        .ok()?
+        .subscriber_builder()
+        .history_request(1)
+        .create()
+        .ok()?;
+    let until = Instant::now() + Duration::from_secs(2);
+    while Instant::now() < until && !stop.load(Ordering::Relaxed) {
+        let mut last: Option<WorldStatus> = None;
+        while let Ok(Some(s)) = sub.receive() {
+            last = Some(*s.payload());
+        }
+        if let Some(s) = last {
+            return Some(s.tick);
+        }
+        let _ = node.wait(Duration::from_millis(5));
+    }
+    None
+}
+
+/// The receive-write-acknowledge loop. Returns how it ended, the input gaps and the tick rate
+/// seen.
+fn pump(
+    node: &Node<Ipc>,
+    ports: &Ports,
+    writer: &mut TraceWriter<BufWriter<File>>,
+    first_tick: u64,
+    stop: &AtomicBool,
+    digest: &mut Option<String>,
+) -> Result<(Ending, u64, Option<f64>), RecordError> {
+    let mut robots: Option<TraceSample<RobotRecord>> = None;
+    let mut pucks: Option<TraceSample<PuckRecord>> = None;
+    let mut events: Option<TraceSample<TraceEvent>> = None;
+    let mut assembly = Assembler::new();
+    let mut acked = first_tick;
+    // The world notified `trace/wake` since the last acknowledgement that woke it: it does
+    // so every half window and whenever it waits on the recorder.
+    let mut world_called = false;
+    let mut got_any = false;
+    let mut last_hello = Instant::now();
+    let mut last_flush = Instant::now();
+    let mut last_liveness = Instant::now();
+    let mut first_at: Option<(Instant, u64)> = None;
+    let mut last_at: Option<(Instant, u64)> = None;
+    let mut world_gone = false;
+    let ending = loop {
+        let mut progressed = false;
+        if robots.is_none() {
+            robots = ports.robots.receive().ok().flatten();
+        }
+        if pucks.is_none() {
+            pucks = ports.pucks.receive().ok().flatten();
+        }
+        if events.is_none() {
+            events = ports.events.receive().ok().flatten();
+        }
+        if let Some(r) = &robots {
+            got_any = true;
+            let h = *r.user_header();
+            let head = |h: &TraceHeader| Head {
+                seq: h.seq,
+                tick: h.tick,
+            };
+            let plan = assembly.plan(
+                head(&h),
+                h.flags & TRACE_FINAL != 0,
+                pucks.as_ref().map(|p| head(p.user_header())),
+                events.as_ref().map(|e| head(e.user_header())),
+                world_gone,
+            );
+            if plan.drop_pucks {
+                pucks = None;
+                progressed = true;
+            }
+            if plan.drop_events {
+                events = None;
+                progressed = true;
+            }
+            match plan.action {
+                Action::Final => {
+                    *digest = h.digest().map(str::to_string);
+                    break Ending::Final;
+                }
+                Action::Wait => {}
+                Action::SkipRobots => {
+                    robots = None;
+                    continue;
+                }
+                Action::Write {
+                    pucks: with_pucks,
+                    events: with_events,
+                } => {
+                    writer.write_tick(&TickSample {
+                        seq: h.seq,
+                        tick: h.tick,
+                        robots: r.payload(),
+                        pucks: pucks.as_ref().filter(|_| with_pucks).map(|p| p.payload()),
+                        events: events.as_ref().filter(|_| with_events).map(|e| e.payload()),
+                    })?;
+                    let now = Instant::now();
+                    first_at.get_or_insert((now, h.tick));
+                    last_at = Some((now, h.tick));
+                    if with_pucks {
+                        pucks = None;
+                    }
+                    if with_events {
+                        events = None;
+                    }
+                    robots = None;
+                    progressed = true;
+                }
+            }
+        }
+        if let Some(t) = assembly.written_to() {
+            if t + 1 >= acked + ACK_EVERY || (!progressed && t + 1 > acked) {
+                // Wake the world only when it may be waiting: it called (it calls when it
+                // blocks on the recorder, and every half window), or this acknowledgement
+                // moves half a window at once.
+                let _ = ports.samples.try_wait(|_| world_called = true);
+                let wake = world_called || t + 1 >= acked + ports.window / 2;
+                acked = t + 1;
+                ports.ack(acked, 0, wake);
+                if wake {
+                    world_called = false;
+                }
+            }
+        }
+        if last_flush.elapsed() >= FLUSH_WALL {
+            writer.flush()?;
+            last_flush = Instant::now();
+        }
+        // Checked every round: a recorder that keeps up is never idle.
+        if stop.load(Ordering::Relaxed) {
+            break Ending::Interrupted;
+        }
+        if progressed {
+            continue;
+        }
+        if world_gone {
+            break Ending::WorldDied;
+        }
+        if !got_any && last_hello.elapsed() >= Duration::from_millis(100) {
+            // The world's acknowledgement subscriber may not have been connected yet.
+            ports.ack(first_tick, ACK_HELLO, true);
+            last_hello = Instant::now();
+        }
+        if last_liveness.elapsed() >= LIVENESS_EVERY {
+            last_liveness = Instant::now();
+            if !ipc::publisher_alive(node, &ports.robots_service) {
+                // Drain what it sent before it died, then stop.
+                world_gone = true;
+                continue;
+            }
+        }
+        let _ = ports.samples.timed_wait(|_| world_called = true, IDLE_WAIT);
+    };
+    let gaps = assembly.gaps();
+    let tps = match (first_at, last_at) {
+        (Some((t0, k0)), Some((t1, k1))) if k1 > k0 => {
+            let dt = (t1 - t0).as_secs_f64();
+            (dt > 0.0).then(|| (k1 - k0) as f64 / dt)
+        }
+        _ => None,
+    };
+    Ok((ending, gaps, tps))
+}

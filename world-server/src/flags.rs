@@ -1,0 +1,67 @@
+//! The scenario flags every command that starts a world shares (`world-server`, `swarm run`,
+//! `swarm bench`): clap's side of the scenario, which the protocol crate keeps free of.
+
+use std::path::PathBuf;
+use swarmlab_services::{Config, Scenario, ScenarioError};
+
+/// The scenario flags every command shares (`swarm run`, `world-server`, ...). Each set
+/// flag overrides the scenario file.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ScenarioFlags {
+    /// Scenario file (TOML); flags override its fields.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Number of robots [default: 20].
+    #[arg(long, allow_negative_numbers = true)]
+    pub robots: Option<i64>,
+    /// Number of pucks [default: 50].
+    #[arg(long, allow_negative_numbers = true)]
+    pub pucks: Option<i64>,
+    /// Number of ticks [default: 3000].
+    #[arg(long, allow_negative_numbers = true)]
+    pub steps: Option<i64>,
+    /// Number of agent processes the robots are split over [default: one per robot].
+    #[arg(long, allow_negative_numbers = true)]
+    pub agents: Option<i64>,
+    /// Task-allocation model: ratio, history1, history2, noqueue [default: history2].
+    #[arg(long)]
+    pub model: Option<String>,
+    /// Task queue length N [default: 20].
+    #[arg(long, allow_negative_numbers = true)]
+    pub queue_len: Option<i64>,
+    /// Seed of every random draw [default: 1].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Puck-colour schedule, start:red_share,... [default: 0:0.3,1000:0.8,2000:0.5].
+    #[arg(long)]
+    pub schedule: Option<String>,
+    /// Per-tick deadline for an agent's commands, in ms [default: 1000].
+    #[arg(long, allow_negative_numbers = true)]
+    pub deadline_ms: Option<i64>,
+    /// Arena radius in metres [default: 10.01].
+    #[arg(long, allow_negative_numbers = true)]
+    pub arena_radius: Option<f64>,
+}
+
+impl ScenarioFlags {
+    /// The file (if any) overridden by the flags, validated.
+    pub fn resolve(&self) -> Result<Config, ScenarioError> {
+        let base = match &self.config {
+            Some(path) => Scenario::from_file(path)?,
+            None => Scenario::default(),
+        };
+        let flags = Scenario {
+            robots: self.robots,
+            pucks: self.pucks,
+            steps: self.steps,
+            agents: self.agents,
+            model: self.model.clone(),
+            queue_len: self.queue_len,
+            seed: self.seed,
+            schedule: self.schedule.clone(),
+            deadline_ms: self.deadline_ms,
+            arena_radius: self.arena_radius,
+        };
+        base.overridden_by(&flags).validate()
+    }
+}
