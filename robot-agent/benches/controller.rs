@@ -2,7 +2,7 @@
 //! varied synthetic frames (pucks of both colours at changing distances, obstacles now and
 //! then, odometry growing so camera shots happen).
 //!
-//! `cargo bench -p robot-agent`.
+//! `cargo bench -p swarmlab-robot-agent`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;

@@ -34,8 +34,7 @@ pub struct Controller {
     next_shot_at: f64,
     shots: u32,
     /// The model's part of the exported state (estimate and queues) and whether it is
-    /// resumable, refreshed only when the model changes (at a shot): exporting the queues
-    /// every tick was a seventh of the in-process tick.
+    /// resumable, refreshed only when the model changes (at a shot), not every tick.
     model_state: ControllerState,
     model_state_valid: bool,
 }

@@ -74,7 +74,7 @@ fn a_killed_agent_goes_offline_and_a_restarted_one_resumes() {
     assert!(s["ticks"].as_u64().unwrap() > 0, "the world kept ticking");
     assert_eq!(s["faults"]["agents_lost"], 1);
     assert_eq!(s["faults"]["restarts"], 1);
-    let missed = s["faults"]["ticks_missed"].as_u64().unwrap();
+    let missed = s["commands_missed"].as_u64().unwrap();
     assert!(
         missed > 0 && missed.is_multiple_of(10),
         "whole block-ticks missed: {missed}"

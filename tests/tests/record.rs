@@ -331,6 +331,7 @@ fn a_killed_recorder_leaves_a_trace_that_still_analyses() {
     rec.kill().unwrap();
     rec.wait().unwrap();
     // The world goes on without the recorder; stop it.
+    // SAFETY: kill(2) on a child this test started and has not reaped.
     unsafe {
         libc::kill(world.id() as i32, libc::SIGINT);
     }
@@ -405,6 +406,7 @@ fn a_stopped_recorder_finishes_its_file_and_a_resumed_one_continues() {
     };
     let mut a = record(&first, false);
     wait_for_size(&first, 100_000);
+    // SAFETY: kill(2) on a child this test started and has not reaped.
     unsafe {
         libc::kill(a.id() as i32, libc::SIGTERM);
     }
@@ -412,6 +414,7 @@ fn a_stopped_recorder_finishes_its_file_and_a_resumed_one_continues() {
     let mut b = record(&second, true);
     wait_for_size(&second, 100_000);
     // The world ends the run: the resumed recorder gets the final sample and exits 0.
+    // SAFETY: kill(2) on a child this test started and has not reaped.
     unsafe {
         libc::kill(world.id() as i32, libc::SIGINT);
     }

@@ -291,7 +291,7 @@ impl World {
         self.pucks_changed = false;
     }
 
-    /// Makes every neighbour search scan all robots and pucks, as before the grids: the
+    /// Makes every neighbour search scan all robots and pucks instead of the grids: the
     /// O(robots × (robots + pucks)) reference that tests and benchmarks compare against. The
     /// state it produces is bit-identical to the grid's.
     pub fn set_brute_force(&mut self, on: bool) {

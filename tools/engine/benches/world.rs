@@ -2,7 +2,7 @@
 //! reference) and one `World::step`, at the paper's scale and at 2,000 and 10,000 robots
 //! (the paper's density: 2.5 pucks per robot, radius 10.01 × √(robots / 20)).
 //!
-//! `cargo bench -p world-server`; the figures `swarm bench` reports come from whole runs.
+//! `cargo bench -p swarmlab-engine`; the figures `swarm bench` reports come from whole runs.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;
