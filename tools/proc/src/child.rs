@@ -261,3 +261,45 @@ impl Children {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::procfs::alive;
+
+    fn sleeper() -> Command {
+        let mut c = Command::new("sleep");
+        c.arg("30");
+        c
+    }
+
+    #[test]
+    fn a_dropped_proc_is_killed_and_reaped() {
+        let p = Proc::spawn("sleeper", sleeper(), Options::default()).unwrap();
+        let pid = p.pid();
+        assert!(alive(pid));
+        drop(p);
+        assert!(!alive(pid), "killed and reaped, not a zombie");
+    }
+
+    #[test]
+    fn a_proc_past_its_time_is_killed_and_the_error_names_it() {
+        let mut c = sleeper();
+        c.stdout(Stdio::piped());
+        let mut p = Proc::spawn("sleeper", c, Options::default()).unwrap();
+        let err = p.wait_output(Duration::from_millis(50)).unwrap_err();
+        assert!(err.to_string().contains("sleeper"), "{err}");
+        assert!(!p.running());
+    }
+
+    #[test]
+    fn children_are_all_reaped_on_drop() {
+        let mut kids = Children::default();
+        for _ in 0..3 {
+            kids.spawn("sleeper", sleeper()).unwrap();
+        }
+        let pids = kids.pids();
+        drop(kids);
+        assert!(pids.iter().all(|&p| !alive(p)));
+    }
+}

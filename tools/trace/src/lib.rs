@@ -10,6 +10,7 @@
 pub mod assemble;
 pub mod file;
 pub mod messages;
+pub mod numbers;
 pub mod read;
 pub mod recorder;
 pub mod scene;

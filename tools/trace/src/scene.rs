@@ -122,7 +122,7 @@ struct RobotsEntity<'a> {
 
 /// `v` metres rounded to the centimetre: a drawing needs no finer.
 fn round_cm(v: f64) -> f32 {
-    (super::messages::round(v * 100.0) / 100.0) as f32
+    (crate::numbers::round(v * 100.0) / 100.0) as f32
 }
 
 fn color_rgb(color: u8, online: bool, puck: bool) -> Rgb {

@@ -473,7 +473,7 @@ fn t_gapless(bytes: &[u8]) -> bool {
 /// The trace formatter writes exactly what serde_json writes, fast path or not.
 #[test]
 fn the_fast_number_path_spells_numbers_as_serde_json_does() {
-    use super::messages::{quantize, TraceFormatter};
+    use crate::numbers::{quantize, TraceFormatter};
     use serde::Serialize;
     let fast = |v: f32| {
         let mut out = Vec::new();
@@ -525,7 +525,7 @@ fn the_fast_number_path_spells_numbers_as_serde_json_does() {
 /// The inline rounding is `f64::round`, bit for bit (signed zeros, halves, huge, NaN).
 #[test]
 fn the_inline_round_is_f64_round() {
-    use super::messages::round;
+    use crate::numbers::round;
     let mut xs = vec![
         0.0,
         -0.0,

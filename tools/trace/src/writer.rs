@@ -4,9 +4,10 @@
 //! `scenario` metadata record goes first (a truncated file still has it); a `run_end`
 //! record goes last, before the summary.
 
-use super::messages::{EventJson, EventsOut, MapSeq, PuckJson, RobotsOut, TraceFormatter};
 use super::scene::{Arena, SceneOut};
 use super::schema;
+use crate::messages::{EventJson, EventsOut, MapSeq, PuckJson, RobotsOut};
+use crate::numbers::TraceFormatter;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
 use std::collections::BTreeMap;
