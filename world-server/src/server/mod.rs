@@ -1,0 +1,311 @@
+//! The world-server loop: publishes each tick's frames to every agent block over iceoryx2,
+//! waits (event-driven, with a deadline) for their commands, steps the [`World`]. It only
+//! moves data in and out; all simulation is in `World::step` and `World::sense`.
+//!
+//! This module owns the loop itself ([`serve`], its set-up and tear-down, the tick round);
+//! the agent lifecycle is in `agents`, trace output and recorder pacing in `trace_out`, the
+//! run's info, scenario and status ports in `run_ports`, and the pure merging of received
+//! commands into the world's command array in `merge`.
+
+mod agents;
+mod merge;
+mod run_ports;
+mod trace_out;
+
+use crate::events::WorldEvent;
+use crate::summary::summarise;
+use crate::world::{World, WorldError};
+use agents::{AgentFaults, AgentPorts};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::Node;
+use run_ports::RunPorts;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use swarmlab_services::command::COMMAND_HELLO;
+use swarmlab_services::frame::FRAME_SPIN;
+use swarmlab_services::ipc::{self, Ipc, IpcError};
+use swarmlab_services::names::RunPrefix;
+use swarmlab_services::spin::{Spin, SpinMode};
+use swarmlab_services::RunSummary;
+use swarmlab_services::{Config, RobotCommand, RunState, TraceEventKind};
+use trace_out::TracePorts;
+
+/// Longest single wait on the wake-up listener: a lost wake-up costs at most this.
+const WAIT_SLICE: Duration = Duration::from_millis(20);
+/// While commands are late, the world checks this often whether their agents still live.
+const LIVENESS_CHECK: Duration = Duration::from_millis(50);
+/// The longest interval between two liveness checks of one wait.
+const LIVENESS_CHECK_MAX: Duration = Duration::from_millis(400);
+/// Status (progress) is published every this many ticks.
+const STATUS_EVERY: u64 = 16;
+
+/// How to serve a run.
+#[derive(Debug, Clone)]
+pub struct ServerOptions {
+    /// The run prefix every service name carries.
+    pub run: RunPrefix,
+    /// The validated scenario.
+    pub config: Config,
+    /// How long to wait for every agent block to connect before tick 0.
+    pub connect_timeout: Duration,
+    /// Set from outside (a signal handler) to stop at the next tick boundary: a tick whose
+    /// commands are still awaited is abandoned, not stepped.
+    pub stop: Arc<AtomicBool>,
+    /// Wait for a recorder to attach before tick 0 (as `swarm run` does when recording).
+    pub expect_recorder: bool,
+}
+
+/// Why serving a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ServerError {
+    /// iceoryx2 set-up or transport failed.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// The world could not be built.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// Some agent blocks never connected.
+    #[error("no agent connected for robots {missing} within {timeout:?} (start robot-agent --run {run} --robots <range> for each)")]
+    AgentsMissing {
+        /// The blocks, as robot ranges.
+        missing: String,
+        /// The wait.
+        timeout: Duration,
+        /// The run prefix.
+        run: String,
+    },
+    /// The recorder it was told to expect never attached.
+    #[error("no recorder attached within {timeout:?}")]
+    RecorderMissing {
+        /// The wait.
+        timeout: Duration,
+    },
+    /// Stopped by a signal before every agent connected.
+    #[error("stopped before the run started")]
+    StoppedBeforeStart,
+    /// The scenario does not fit the scenario service.
+    #[error("the scenario's TOML form is longer than 4096 bytes")]
+    ScenarioTooLong,
+}
+
+/// Serves one run to completion (or until `stop`), returning its summary.
+pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
+    let cfg = &opts.config;
+    let run = &opts.run;
+    let mut world = World::new(cfg)?;
+    let node = ipc::node(&run.node("world"))?;
+    let agents = cfg.agents as usize;
+    let run_ports = RunPorts::open(&node, run, cfg)?;
+    let mut tracer = TracePorts::open(&node, run, cfg)?;
+    let mut ports = agents::open_ports(&node, run, cfg)?;
+    run_ports.announce(run, cfg)?;
+    run_ports.publish_status(&world, RunState::Waiting, 0);
+
+    // The commands the next step applies; each keeps the controller state of its robot's
+    // last well-formed command (see `merge::take_commands`), which a restarted agent
+    // resumes from.
+    let mut commands = vec![RobotCommand::default(); cfg.robots as usize];
+    let mut faults = AgentFaults::default();
+    start(
+        &node,
+        &run_ports,
+        &world,
+        &mut ports,
+        &mut tracer,
+        &commands,
+        opts,
+    )?;
+    let mut events: Vec<WorldEvent> = Vec::with_capacity(64);
+
+    let listener = &run_ports.listener;
+    let deadline = Duration::from_millis(cfg.deadline_ms as u64);
+    // The world and every agent wait on each other in turn; a recorder needs a core too.
+    let recorder = tracer.recorder_next.is_some() as usize;
+    let mut spin = Spin::new(agents + 1 + recorder, SpinMode::from_env());
+    let started = Instant::now();
+    while !world.finished() && !opts.stop.load(Ordering::Relaxed) {
+        let tick = world.tick();
+        // Agents spin only when the world does: only the world knows the whole lockstep.
+        let frame_flags = if spin.enabled() { FRAME_SPIN } else { 0 };
+        agents::rejoin_returning(&mut world, &mut ports, &commands, &mut tracer, &mut faults);
+        agents::send_frames(&mut world, &mut ports, tick, frame_flags, run)?;
+        let mut round = Round {
+            world: &mut world,
+            commands: &mut commands,
+            tracer: &mut tracer,
+            faults: &mut faults,
+            run,
+            spin: &mut spin,
+            frame_flags,
+        };
+        if !round.collect(&node, &mut ports, listener, tick, deadline, &opts.stop)? {
+            // Stopped while commands were due: the agents are being stopped too, so the
+            // tick is not stepped and no agent that exits now counts as lost.
+            break;
+        }
+        agents::settle_unanswered(
+            &node,
+            &mut world,
+            &mut ports,
+            &mut tracer,
+            &mut faults,
+            tick,
+        );
+        // Robots without a command this tick stand still.
+        for p in ports.iter().filter(|p| !p.fresh) {
+            merge::stand_still(&world, &p.block, &mut commands, tick);
+        }
+        events.clear();
+        world.step(&commands, &mut events);
+        tracer.publish(&node, listener, &world, &events)?;
+        if world.tick().is_multiple_of(STATUS_EVERY) {
+            run_ports.update_connections();
+            let online = ports.iter().filter(|p| p.online).count() as u32;
+            run_ports.publish_status(&world, RunState::Running, online);
+        }
+    }
+    let elapsed = started.elapsed().as_secs_f64();
+    agents::send_final_frames(&mut world, &mut ports, run);
+    tracer.finish(&node, listener, &world);
+    Ok(sum_up(
+        &run_ports, &world, &ports, faults, elapsed, cfg.agents,
+    ))
+}
+
+/// Set-up before tick 0: waits for every agent's hello (and the recorder, if expected),
+/// then records the agents joining in trace sample 0 (a sample without world events).
+fn start(
+    node: &Node<Ipc>,
+    run_ports: &RunPorts,
+    world: &World,
+    ports: &mut [AgentPorts],
+    tracer: &mut TracePorts,
+    commands: &[RobotCommand],
+    opts: &ServerOptions,
+) -> Result<(), ServerError> {
+    agents::await_hellos(ports, run_ports, tracer, commands, opts)?;
+    for (k, p) in ports.iter().enumerate() {
+        tracer.pending.push(p.event(TraceEventKind::AgentJoined, k));
+    }
+    tracer.publish(node, &run_ports.listener, world, &[])?;
+    Ok(())
+}
+
+/// Tear-down, once the agents have their final frames and the recorder its file: publishes
+/// the final status and sums the run up; `elapsed` is the loop's time in seconds.
+fn sum_up(
+    run_ports: &RunPorts,
+    world: &World,
+    ports: &[AgentPorts],
+    faults: AgentFaults,
+    elapsed: f64,
+    agents: u32,
+) -> RunSummary {
+    let tps = if elapsed > 0.0 {
+        world.tick() as f64 / elapsed
+    } else {
+        0.0
+    };
+    let online = ports.iter().filter(|p| p.online).count() as u32;
+    let state = if world.finished() {
+        RunState::Finished
+    } else {
+        RunState::Aborted
+    };
+    run_ports.publish_status(world, state, online);
+    let mut summary = summarise(world, "multi-process", agents, tps);
+    summary.faults.agents_lost = faults.lost;
+    summary.faults.restarts = faults.rejoined;
+    summary
+}
+
+/// One tick's collection of commands, with what it updates.
+struct Round<'a> {
+    world: &'a mut World,
+    commands: &'a mut [RobotCommand],
+    tracer: &'a mut TracePorts,
+    faults: &'a mut AgentFaults,
+    run: &'a RunPrefix,
+    spin: &'a mut Spin,
+    /// The flags of this tick's frames.
+    frame_flags: u32,
+}
+
+impl Round<'_> {
+    /// Drains commands until every online block answered `tick` or the deadline passed
+    /// (`true`), or until `stop` is set (`false`: the tick is abandoned).
+    /// Waits on the listener between drains, never longer than [`WAIT_SLICE`], so a lost
+    /// wake-up costs little. A hello from a block means its agent was replaced: the new one
+    /// gets the controller states and this tick's frames again.
+    fn collect(
+        &mut self,
+        node: &Node<Ipc>,
+        ports: &mut [AgentPorts],
+        listener: &Listener<Ipc>,
+        tick: u64,
+        deadline: Duration,
+        stop: &AtomicBool,
+    ) -> Result<bool, IpcError> {
+        let started = Instant::now();
+        let until = started + deadline;
+        let mut check_every = LIVENESS_CHECK;
+        let mut next_check = started + check_every;
+        loop {
+            for (k, p) in ports.iter_mut().enumerate().filter(|(_, p)| !p.answered) {
+                let mut hello = false;
+                while let Ok(Some(sample)) = p.commands.receive() {
+                    let header = sample.user_header();
+                    if header.flags & COMMAND_HELLO != 0 {
+                        hello = true;
+                        continue;
+                    }
+                    if header.tick != tick {
+                        continue;
+                    }
+                    merge::take_commands(
+                        self.world,
+                        &p.block,
+                        sample.payload(),
+                        self.commands,
+                        tick,
+                    );
+                    p.answered = true;
+                    p.fresh = true;
+                }
+                if hello && !p.answered {
+                    agents::rejoin(self.world, p, k, self.commands, self.tracer, self.faults);
+                    let flags = FRAME_SPIN & self.frame_flags;
+                    agents::publish_frames(self.world, p, tick, flags, self.run)?;
+                }
+            }
+            if ports.iter().all(|p| p.answered) {
+                return Ok(true);
+            }
+            if stop.load(Ordering::Relaxed) {
+                return Ok(false);
+            }
+            let now = Instant::now();
+            if now >= until {
+                return Ok(true);
+            }
+            if now >= next_check {
+                // A killed agent never answers: find out now rather than at the deadline. The
+                // check lists the run's nodes; a long wait (a stalled agent, a long deadline)
+                // checks ever less often, so waiting costs next to no CPU.
+                check_every = (check_every * 2).min(LIVENESS_CHECK_MAX);
+                next_check = now + check_every;
+                agents::mark_dead(node, ports);
+                continue;
+            }
+            let pending = |p: &AgentPorts| !p.answered && p.commands.has_samples().unwrap_or(false);
+            if self.spin.until(|| ports.iter().any(pending)) {
+                // Commands are here; take the wake-ups that came with them, without blocking.
+                let _ = listener.try_wait(|_| {});
+                continue;
+            }
+            let _ =
+                listener.timed_wait(|_| {}, (until - now).min(WAIT_SLICE).min(next_check - now));
+        }
+    }
+}
