@@ -131,14 +131,7 @@ impl Setup {
     /// Waits until the world of the test's run reports a tick of at least `tick` on its
     /// status service (so a process is known to be running its lockstep), up to `timeout`.
     pub fn wait_for_tick(&self, tick: u64, timeout: Duration) -> bool {
-        let until = Instant::now() + timeout;
-        while Instant::now() < until {
-            if world_tick(&self.prefix).is_some_and(|t| t >= tick) {
-                return true;
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        false
+        wait_for_tick(&self.prefix, tick, timeout)
     }
 }
 
@@ -147,6 +140,19 @@ impl Drop for Setup {
         self.procs.kill_all();
         let _ = std::fs::remove_dir_all(&self.dir);
     }
+}
+
+/// Waits until the world of run `prefix` reports a tick of at least `tick` on its status
+/// service, up to `timeout`; whether it did.
+pub fn wait_for_tick(prefix: &str, tick: u64, timeout: Duration) -> bool {
+    let until = Instant::now() + timeout;
+    while Instant::now() < until {
+        if world_tick(prefix).is_some_and(|t| t >= tick) {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    false
 }
 
 /// The tick the world of run `prefix` last published on its status service, if a world of
