@@ -261,7 +261,6 @@ pub fn fold(
     let mut foraged = PerColor::default();
     let mut changes = TaskChanges::default();
     let mut robots = Vec::with_capacity(config.robots as usize);
-    let mut colors = Vec::with_capacity(config.robots as usize);
     let (mut missed, mut rejected) = (0u64, 0u64);
     for r in last {
         foraged.red += r.foraged[0] as u64;
@@ -270,7 +269,6 @@ pub fn fold(
         changes.to_green += r.changes_to[1] as u64;
         missed += r.missed as u64;
         rejected += r.rejected as u64;
-        colors.push(r.color);
         robots.push(RobotSummary {
             id: r.id,
             foraged_red: r.foraged[0],
@@ -298,7 +296,7 @@ pub fn fold(
                 .iter()
                 .map(|p| p.red_share)
                 .collect(),
-            final_share: red_share(colors),
+            final_share: red_share(robots.iter().map(|r| r.final_color)),
         },
         robots,
         state_digest: None,

@@ -2,23 +2,25 @@
 //! stepping, through the protocol's one fold ([`swarmlab_services::summary`]), so every
 //! engine and the trace analysis report the same way.
 
-use crate::trace::write_robot;
 use crate::world::World;
 use swarmlab_services::summary::{fold, rejections_by_name, Agents, RobotTally};
-use swarmlab_services::{RobotRecord, RunSummary};
+use swarmlab_services::RunSummary;
 
 /// Summarises `world` as it stands: `engine` is `multi-process` or `in-process`,
 /// `processes` the agent processes that ran (0 in-process).
 pub fn summarise(world: &World, engine: &str, processes: u32, ticks_per_second: f64) -> RunSummary {
     let stats = world.stats();
-    let tallies = world.robots().iter().enumerate().map(|(i, r)| {
-        let mut rec = RobotRecord::default();
-        write_robot(i as u32, r, &mut rec);
-        RobotTally::from(&rec)
+    let tallies = world.robots().iter().enumerate().map(|(i, r)| RobotTally {
+        id: i as u32,
+        color: r.color,
+        foraged: r.foraged,
+        changes_to: r.changes_to,
+        thresholds: r.report.thresholds,
+        rejected: r.rejected,
+        missed: r.missed,
     });
     let mut s = fold(world.config(), world.tick(), tallies, &stats.red_shares);
     s.engine = engine.to_string();
-    s.aborted = !world.finished();
     s.state_digest = Some(world.digest_hex());
     s.agents = Agents { processes };
     s.ticks_per_second = Some(ticks_per_second);

@@ -7,7 +7,7 @@ use crate::AnalyzeError;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use swarmlab_services::summary::{fold, red_share, Agents, Faults, PhaseShares, RobotTally};
+use swarmlab_services::summary::{fold, red_share, Agents, PhaseShares, RobotTally};
 use swarmlab_services::{Behaviour, RunSummary};
 use swarmlab_trace::messages::{EventJson, RobotJson};
 use swarmlab_trace::read::{Gap, Trace};
@@ -152,7 +152,7 @@ pub fn analyse(trace: &Trace) -> Result<RunAnalysis, AnalyzeError> {
     let mut rejected: BTreeMap<String, u64> = BTreeMap::new();
     let mut grasps = [0u64; 2];
     let mut switches = [0u64; 2];
-    let mut faults = Faults::default();
+    let faults = &mut summary.faults;
     for m in &trace.events {
         for e in &m.events {
             match e {
@@ -176,7 +176,6 @@ pub fn analyse(trace: &Trace) -> Result<RunAnalysis, AnalyzeError> {
         && grasps[1] + base.0[1] as u64 == foraged.green
         && switches[0] + base.1[0] as u64 == changes.to_red
         && switches[1] + base.1[1] as u64 == changes.to_green;
-    faults.commands_rejected = summary.faults.commands_rejected;
     let first_phase_share = phases
         .get(1)
         .map(|p| p.start)
@@ -204,7 +203,6 @@ pub fn analyse(trace: &Trace) -> Result<RunAnalysis, AnalyzeError> {
     summary.agents = Agents { processes };
     summary.ticks_per_second = end.and_then(|e| e.get("ticks_per_second")?.parse().ok());
     summary.commands_rejected = rejected;
-    summary.faults = faults;
     Ok(RunAnalysis {
         summary,
         recording: TraceInfo {

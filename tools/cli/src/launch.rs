@@ -31,8 +31,11 @@ pub struct Launch {
 fn spawn(role: String, program: &Path, args: &[String], own_group: bool) -> anyhow::Result<Proc> {
     let mut cmd = Command::new(program);
     cmd.args(args).stdin(Stdio::null());
-    Proc::spawn(role, cmd, Options::default().own_group(own_group))
-        .with_context(|| format!("({})", program.display()))
+    Ok(Proc::spawn(
+        role,
+        cmd,
+        Options::default().own_group(own_group),
+    )?)
 }
 
 impl Launch {

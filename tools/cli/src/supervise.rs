@@ -68,6 +68,15 @@ pub struct Supervisor {
 }
 
 impl Supervisor {
+    /// Logs one action on agent block `k` at `tick`.
+    fn note(&mut self, tick: u64, action: &str, k: usize) {
+        self.log.push(FaultLog {
+            tick,
+            action: action.into(),
+            agent: k as u32,
+        });
+    }
+
     /// A supervisor for `agents` blocks.
     pub fn new(plan: Option<ChaosPlan>, policy: RestartPolicy, agents: usize) -> Supervisor {
         Supervisor {
@@ -108,11 +117,7 @@ impl Supervisor {
                 if let Some(&k) = running.get(self.rng.random_range(0..running.len().max(1))) {
                     agents.signal(k, plan.signal);
                     self.killed[k] = true;
-                    self.log.push(FaultLog {
-                        tick,
-                        action: "kill".into(),
-                        agent: k as u32,
-                    });
+                    self.note(tick, "kill", k);
                     if let Some(after) = plan.restart_after {
                         self.due_at_tick.push((tick + after, k));
                     }
@@ -127,11 +132,7 @@ impl Supervisor {
                 self.due_at_tick.swap_remove(i);
                 self.killed[k] = false;
                 agents.respawn(k)?;
-                self.log.push(FaultLog {
-                    tick,
-                    action: "restart".into(),
-                    agent: k as u32,
-                });
+                self.note(tick, "restart", k);
             } else {
                 i += 1;
             }
@@ -143,11 +144,7 @@ impl Supervisor {
             if self.killed[k] || pending || agents.running(k) || !agents.failed(k) {
                 continue;
             }
-            self.log.push(FaultLog {
-                tick,
-                action: "crash".into(),
-                agent: k as u32,
-            });
+            self.note(tick, "crash", k);
             if let RestartPolicy::OnFailure { max } = self.policy {
                 if self.crashes[k] < max {
                     let backoff = Duration::from_millis(100 << self.crashes[k].min(6))
@@ -166,11 +163,7 @@ impl Supervisor {
             if now >= at {
                 self.due_at_time.swap_remove(i);
                 agents.respawn(k)?;
-                self.log.push(FaultLog {
-                    tick,
-                    action: "restart".into(),
-                    agent: k as u32,
-                });
+                self.note(tick, "restart", k);
             } else {
                 i += 1;
             }

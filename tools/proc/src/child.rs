@@ -101,7 +101,7 @@ impl Proc {
             });
         }
         let child = cmd.spawn().map_err(|source| ProcError::Io {
-            what: format!("starting {role}"),
+            what: format!("starting {role} ({})", cmd.get_program().to_string_lossy()),
             source,
         })?;
         Ok(Proc {

@@ -27,9 +27,6 @@ pub enum ReadError {
     /// The file does not start with the MCAP magic.
     #[error("{0} is not an MCAP file (no MCAP magic at its start)")]
     NotMcap(PathBuf),
-    /// The MCAP reader refused the file at its start.
-    #[error("{0}: unreadable MCAP: {1}")]
-    Mcap(PathBuf, String),
     /// No `scenario` metadata record: not a swarmlab trace, or cut before it.
     #[error("{0} has no `scenario` metadata record: not a swarmlab trace (or cut before it)")]
     NoScenario(PathBuf),

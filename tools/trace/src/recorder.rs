@@ -6,7 +6,7 @@
 //! The loop waits on the world's `trace/wake` event (with a timeout that bounds a lost
 //! wake-up), drains the three trace subscribers, lines their samples up into ticks
 //! ([`crate::assemble`]), writes them and acknowledges how far it has written. The world
-//! wakes the recorder every quarter window and whenever it waits on it.
+//! wakes the recorder every half window and whenever it waits on it.
 
 use crate::assemble::{Action, Assembler, Head};
 use crate::{file, RecordError, RecorderOptions, RunEnd, TickSample, TraceMeta, TraceWriter};

@@ -40,13 +40,7 @@ pub(super) fn stand_still(
     commands: &mut [RobotCommand],
     tick: u64,
 ) {
-    for id in block.clone() {
-        let color = world.robots()[id as usize].color.to_wire();
-        set_motion(
-            &mut commands[id as usize],
-            &RobotCommand::null(tick, id, color),
-        );
-    }
+    take_commands(world, block, &[], commands, tick);
 }
 
 /// Copies every field of `cmd` but the controller state into `slot` (no copy of the state:
