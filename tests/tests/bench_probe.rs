@@ -2,12 +2,11 @@
 //! reaps them; agents die with a killed leader; the in-process probe reports the same digest
 //! as `swarm run --in-process`.
 
-use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+use swarmlab_tests::{alive, children_of, setup};
 
-fn swarm() -> Command {
-    Command::new(&swarmlab_tests::bins().swarm)
-}
+/// Longest a probe may take before it is killed (a hang, not a speed limit).
+const LIMIT: Duration = Duration::from_secs(300);
 
 fn json_line(out: &std::process::Output) -> serde_json::Value {
     assert!(
@@ -20,17 +19,14 @@ fn json_line(out: &std::process::Output) -> serde_json::Value {
     serde_json::from_str(text.lines().last().expect("one JSON line")).expect("JSON")
 }
 
-use swarmlab_tests::children_of as children;
-
 #[test]
 fn floors_run_their_lockstep_and_reap_their_agents() {
+    let mut t = setup("floors");
     for transport in ["iceoryx2", "iceoryx2-batched", "uds"] {
-        let out = swarm()
-            .args(["bench-probe", "floor", "--transport", transport])
-            .args(["--robots", "6", "--agents", "3", "--ticks", "300"])
-            .output()
-            .unwrap();
-        let v = json_line(&out);
+        let mut cmd = t.swarm();
+        cmd.args(["bench-probe", "floor", "--transport", transport])
+            .args(["--robots", "6", "--agents", "3", "--ticks", "300"]);
+        let v = json_line(&t.output(cmd, LIMIT));
         let tps = v["ticks_per_second"].as_f64().unwrap();
         assert!(tps > 0.0, "{transport}: {v}");
         assert!(
@@ -44,16 +40,18 @@ fn floors_run_their_lockstep_and_reap_their_agents() {
 fn floor_agents_die_with_a_killed_leader() {
     // iceoryx2 agents would wait 30 s for frames that never come; only the death signal
     // ends them sooner.
-    let mut leader = swarm()
-        .args(["bench-probe", "floor", "--transport", "iceoryx2"])
-        .args(["--robots", "4", "--agents", "2", "--ticks", "100000000"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut t = setup("floorkill");
+    let mut cmd = t.swarm();
+    cmd.args(["bench-probe", "floor", "--transport", "iceoryx2"])
+        .args(["--robots", "4", "--agents", "2", "--ticks", "100000000"]);
+    let leader = t.spawn(cmd);
+    let leader_pid = t.procs.pids()[leader];
     let until = Instant::now() + Duration::from_secs(20);
     let agents = loop {
-        let c = children(leader.id());
+        let c: Vec<u32> = children_of(leader_pid)
+            .into_iter()
+            .filter(|&p| alive(p))
+            .collect();
         if c.len() == 2 {
             break c;
         }
@@ -62,13 +60,10 @@ fn floor_agents_die_with_a_killed_leader() {
     };
     // Past the connection phase (an agent that cannot connect exits by itself).
     std::thread::sleep(Duration::from_millis(800));
-    leader.kill().unwrap();
-    leader.wait().unwrap();
+    t.procs.signal(leader, libc::SIGKILL);
+    t.procs.wait(leader, LIMIT);
     let until = Instant::now() + Duration::from_secs(5);
-    while agents
-        .iter()
-        .any(|p| std::path::Path::new(&format!("/proc/{p}")).exists() && is_running(*p))
-    {
+    while agents.iter().any(|&p| alive(p)) {
         assert!(
             Instant::now() < until,
             "floor agents {agents:?} outlived their leader"
@@ -77,35 +72,19 @@ fn floor_agents_die_with_a_killed_leader() {
     }
 }
 
-fn is_running(pid: u32) -> bool {
-    std::fs::read_to_string(format!("/proc/{pid}/stat"))
-        .ok()
-        .and_then(|s| {
-            let close = s.rfind(')')?;
-            s[close + 2..].split_whitespace().next().map(|st| st != "Z")
-        })
-        .unwrap_or(false)
-}
-
 #[test]
 fn the_inprocess_probe_runs_the_engine() {
     let args = [
         "--robots", "12", "--pucks", "30", "--steps", "200", "--seed", "3",
     ];
-    let probe = json_line(
-        &swarm()
-            .args(["bench-probe", "inprocess"])
-            .args(args)
-            .output()
-            .unwrap(),
-    );
-    let run = json_line(
-        &swarm()
-            .args(["run", "--in-process", "--no-record", "--json"])
-            .args(args)
-            .output()
-            .unwrap(),
-    );
+    let mut t = setup("probe-inprocess");
+    let mut cmd = t.swarm();
+    cmd.args(["bench-probe", "inprocess"]).args(args);
+    let probe = json_line(&t.output(cmd, LIMIT));
+    let mut cmd = t.swarm();
+    cmd.args(["run", "--in-process", "--no-record", "--json"])
+        .args(args);
+    let run = json_line(&t.output(cmd, LIMIT));
     assert_eq!(probe["state_digest"], run["state_digest"]);
     assert_eq!(probe["ticks"], 200);
     assert!(probe["peak_rss_bytes"].as_u64().unwrap() > 0);

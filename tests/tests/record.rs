@@ -4,23 +4,15 @@
 //! analyses, flagged truncated.
 
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 use std::time::{Duration, Instant};
 
-/// The `swarm` binary of this test's profile, built (with its siblings) once.
-fn swarm() -> &'static PathBuf {
-    &swarmlab_tests::bins().swarm
-}
+use swarmlab_tests::{prefix, setup, Setup};
 
-fn scratch(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("swarm-it-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-use swarmlab_tests::prefix;
+/// Longest a `swarm` command of these tests may take before it is killed (a hang, not a
+/// speed limit).
+const LIMIT: Duration = Duration::from_secs(300);
 
 fn ok(out: &Output) -> String {
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
@@ -28,34 +20,36 @@ fn ok(out: &Output) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
-fn run_json(dir: &Path, extra: &[&str], test: &str) -> Value {
-    let out = Command::new(swarm())
-        .args([
-            "run",
-            "--json",
-            "--steps",
-            "300",
-            "--schedule",
-            "0:0.3,150:0.8",
-        ])
-        .args(["--run-prefix", &prefix(test)])
-        .args(extra)
-        .current_dir(dir)
-        .output()
-        .unwrap();
+fn run_json(t: &mut Setup, dir: &Path, extra: &[&str], test: &str) -> Value {
+    let mut cmd = t.swarm();
+    cmd.args([
+        "run",
+        "--json",
+        "--steps",
+        "300",
+        "--schedule",
+        "0:0.3,150:0.8",
+    ])
+    .args(["--run-prefix", &prefix(test)])
+    .args(extra)
+    .current_dir(dir);
+    let out = t.output(cmd, LIMIT);
     serde_json::from_str(ok(&out).trim()).unwrap()
 }
 
-fn analyze(dir: &Path, trace: &Path) -> Value {
-    let out = Command::new(swarm())
-        .arg("analyze")
+/// `swarm analyze TRACE --out DIR/OUT`, its output.
+fn analyze_into(t: &mut Setup, trace: &Path, out: &str) -> Output {
+    let mut cmd = t.swarm();
+    cmd.arg("analyze")
         .arg(trace)
         .arg("--out")
-        .arg(dir.join("analysis"))
-        .output()
-        .unwrap();
-    ok(&out);
-    let text = std::fs::read_to_string(dir.join("analysis/summary.json")).unwrap();
+        .arg(t.dir.join(out));
+    t.output(cmd, LIMIT)
+}
+
+fn analyze(t: &mut Setup, trace: &Path) -> Value {
+    ok(&analyze_into(t, trace, "analysis"));
+    let text = std::fs::read_to_string(t.dir.join("analysis/summary.json")).unwrap();
     serde_json::from_str(&text).unwrap()
 }
 
@@ -76,12 +70,13 @@ const SAME: [&str; 12] = [
 
 #[test]
 fn a_recorded_multi_process_run_analyses_to_its_own_summary() {
-    let dir = scratch("mp");
-    let run = run_json(&dir, &["--agents", "4"], "mp");
+    let mut t = setup("mp");
+    let dir = t.dir.clone();
+    let run = run_json(&mut t, &dir, &["--agents", "4"], "mp");
     // Recorded by default, under runs/ of the working folder.
     let trace = dir.join(run["trace"].as_str().expect("the summary names its trace"));
     assert!(trace.starts_with(dir.join("runs")), "{}", trace.display());
-    let a = analyze(&dir, &trace);
+    let a = analyze(&mut t, &trace);
     for key in SAME {
         if key == "faults" {
             // Kills are counted by the launcher, not in traces.
@@ -108,20 +103,21 @@ fn a_recorded_multi_process_run_analyses_to_its_own_summary() {
     for fig in ["fig2-foraged.png", "fig5-red-robot-share.svg", "summary.md"] {
         assert!(dir.join("analysis").join(fig).is_file(), "{fig}");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn an_in_process_recording_carries_the_digest() {
-    let dir = scratch("inproc");
+    let mut t = setup("inproc");
+    let dir = t.dir.clone();
     let trace = dir.join("t.mcap");
     let run = run_json(
+        &mut t,
         &dir,
         &["--in-process", "--record", trace.to_str().unwrap()],
         "inproc",
     );
     assert_eq!(run["trace"].as_str().unwrap(), trace.to_str().unwrap());
-    let a = analyze(&dir, &trace);
+    let a = analyze(&mut t, &trace);
     for key in SAME {
         assert_eq!(a[key], run[key], "{key}");
     }
@@ -130,10 +126,9 @@ fn an_in_process_recording_carries_the_digest() {
     // --no-record writes nothing.
     let none = dir.join("none");
     std::fs::create_dir_all(&none).unwrap();
-    let run = run_json(&none, &["--in-process", "--no-record"], "norec");
+    let run = run_json(&mut t, &none, &["--in-process", "--no-record"], "norec");
     assert!(run.get("trace").is_none());
     assert!(!none.join("runs").exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Every `/robots` message of `trace`, read as plain JSON (as a reader without this
@@ -251,7 +246,8 @@ fn robots_json(tick: u64, xs: &str) -> String {
 
 #[test]
 fn analyze_names_the_column_of_a_ragged_robots_message() {
-    let dir = scratch("ragged");
+    let mut t = setup("ragged");
+    let dir = t.dir.clone();
     // One ragged message among good ones: analysed without it, and the summary says why.
     let some = dir.join("some.mcap");
     handmade_trace(
@@ -262,7 +258,7 @@ fn analyze_names_the_column_of_a_ragged_robots_message() {
             (2, robots_json(2, "1.5,2.5")),
         ],
     );
-    let a = analyze(&dir, &some);
+    let a = analyze(&mut t, &some);
     let rec = &a["recording"];
     assert_eq!(rec["undecodable"], 1);
     let why = rec["decode_error"].as_str().unwrap();
@@ -275,13 +271,7 @@ fn analyze_names_the_column_of_a_ragged_robots_message() {
     // Nothing decodable: the file is refused with the reason.
     let none = dir.join("none.mcap");
     handmade_trace(&none, &[(0, robots_json(0, "1.0,2.0,3.0"))]);
-    let out = Command::new(swarm())
-        .arg("analyze")
-        .arg(&none)
-        .arg("--out")
-        .arg(dir.join("b"))
-        .output()
-        .unwrap();
+    let out = analyze_into(&mut t, &none, "b");
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -290,85 +280,52 @@ fn analyze_names_the_column_of_a_ragged_robots_message() {
             && err.contains("column `x` has 3 entries"),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn a_killed_recorder_leaves_a_trace_that_still_analyses() {
-    let dir = scratch("kill");
-    let run = prefix("kill");
-    let trace = dir.join("k.mcap");
-    let mut world = Command::new(swarm().with_file_name("world-server"))
-        .args([
-            "--run",
-            &run,
-            "--agents",
-            "1",
-            "--steps",
-            "100000",
-            "--expect-recorder",
-        ])
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut agent = Command::new(swarm().with_file_name("robot-agent"))
-        .args(["--run", &run, "--agent", "0"])
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut rec = Command::new(swarm())
-        .args(["record", "--run", &run, "--quiet", "--out"])
-        .arg(&trace)
-        .spawn()
-        .unwrap();
+    let mut t = setup("kill");
+    let trace = t.dir.join("k.mcap");
+    let mut world = t.world();
+    world.args(["--agents", "1", "--steps", "100000", "--expect-recorder"]);
+    let world = t.spawn(world);
+    let agent = t.agent(0);
+    let agent = t.spawn(agent);
+    let mut rec = t.swarm();
+    rec.args(["record", "--run", &t.prefix, "--quiet", "--out"])
+        .arg(&trace);
+    let rec = t.spawn(rec);
     // Let it record a few simulated seconds (chunks close every 100 ticks and every second).
-    let until = Instant::now() + Duration::from_secs(30);
-    while std::fs::metadata(&trace).map(|m| m.len()).unwrap_or(0) < 200_000 {
-        assert!(Instant::now() < until, "the recorder wrote nothing");
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    wait_for_size(&trace, 200_000);
     std::thread::sleep(Duration::from_millis(300));
-    rec.kill().unwrap();
-    rec.wait().unwrap();
+    t.procs.signal(rec, libc::SIGKILL);
+    t.procs.wait(rec, LIMIT);
     // The world goes on without the recorder; stop it.
-    // SAFETY: kill(2) on a child this test started and has not reaped.
-    unsafe {
-        libc::kill(world.id() as i32, libc::SIGINT);
-    }
-    let _ = world.wait();
-    let _ = agent.wait();
-    let a = analyze(&dir, &trace);
+    t.procs.signal(world, libc::SIGINT);
+    t.procs.wait(world, LIMIT);
+    t.procs.wait(agent, LIMIT);
+    let a = analyze(&mut t, &trace);
     let rec = &a["recording"];
     assert_eq!(rec["truncated"], true);
     assert!(rec["ended"].is_null());
     assert!(a["ticks"].as_u64().unwrap() >= 100, "{}", a["ticks"]);
     assert_eq!(rec["gaps"].as_array().unwrap().len(), 0);
-    let md = std::fs::read_to_string(dir.join("analysis/summary.md")).unwrap();
+    let md = std::fs::read_to_string(t.dir.join("analysis/summary.md")).unwrap();
     assert!(md.contains("TRUNCATED"), "{md}");
-    let _ = agent.kill();
-    let _ = world.kill();
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn analyze_refuses_a_file_that_is_not_a_trace_by_name() {
-    let dir = scratch("garbage");
-    let junk = dir.join("junk.mcap");
+    let mut t = setup("garbage");
+    let junk = t.dir.join("junk.mcap");
     std::fs::write(&junk, b"not an mcap file").unwrap();
-    let out = Command::new(swarm())
-        .arg("analyze")
-        .arg(&junk)
-        .arg("--out")
-        .arg(dir.join("a"))
-        .output()
-        .unwrap();
+    let out = analyze_into(&mut t, &junk, "a");
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("junk.mcap") && err.contains("not an MCAP file"),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 fn wait_for_size(path: &Path, bytes: u64) {
@@ -381,54 +338,41 @@ fn wait_for_size(path: &Path, bytes: u64) {
 
 #[test]
 fn a_stopped_recorder_finishes_its_file_and_a_resumed_one_continues() {
-    let dir = scratch("resume");
-    let run = prefix("resume");
-    let (first, second) = (dir.join("first.mcap"), dir.join("second.mcap"));
-    let mut world = Command::new(swarm().with_file_name("world-server"))
-        .args(["--run", &run, "--agents", "1", "--steps", "10000000"])
-        .arg("--expect-recorder")
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut agent = Command::new(swarm().with_file_name("robot-agent"))
-        .args(["--run", &run, "--agent", "0"])
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let record = |out: &Path, resume: bool| {
-        let mut cmd = Command::new(swarm());
-        cmd.args(["record", "--run", &run, "--quiet", "--out"])
+    let mut t = setup("resume");
+    let (first, second) = (t.dir.join("first.mcap"), t.dir.join("second.mcap"));
+    let mut world = t.world();
+    world.args(["--agents", "1", "--steps", "10000000", "--expect-recorder"]);
+    let world = t.spawn(world);
+    let agent = t.agent(0);
+    let agent = t.spawn(agent);
+    let record = |t: &mut Setup, out: &Path, resume: bool| {
+        let mut cmd = t.swarm();
+        cmd.args(["record", "--run", &t.prefix, "--quiet", "--out"])
             .arg(out);
         if resume {
             cmd.arg("--resume");
         }
-        cmd.stderr(std::process::Stdio::null()).spawn().unwrap()
+        t.spawn(cmd)
     };
-    let mut a = record(&first, false);
+    let a = record(&mut t, &first, false);
     wait_for_size(&first, 100_000);
-    // SAFETY: kill(2) on a child this test started and has not reaped.
-    unsafe {
-        libc::kill(a.id() as i32, libc::SIGTERM);
-    }
-    assert_eq!(a.wait().unwrap().code(), Some(130), "stopped by a signal");
-    let mut b = record(&second, true);
+    t.procs.signal(a, libc::SIGTERM);
+    let out = t.procs.wait(a, LIMIT);
+    assert_eq!(out.status.code(), Some(130), "stopped by a signal");
+    let b = record(&mut t, &second, true);
     wait_for_size(&second, 100_000);
     // The world ends the run: the resumed recorder gets the final sample and exits 0.
-    // SAFETY: kill(2) on a child this test started and has not reaped.
-    unsafe {
-        libc::kill(world.id() as i32, libc::SIGINT);
-    }
-    assert!(b.wait().unwrap().success());
-    let _ = world.wait();
-    let _ = agent.wait();
-    let a1 = analyze(&dir, &first);
+    t.procs.signal(world, libc::SIGINT);
+    assert!(t.procs.wait(b, LIMIT).status.success());
+    t.procs.wait(world, LIMIT);
+    t.procs.wait(agent, LIMIT);
+    let a1 = analyze(&mut t, &first);
     assert_eq!(a1["recording"]["ended"], "interrupted");
     assert_eq!(a1["recording"]["truncated"], false);
-    let a2 = analyze(&dir, &second);
+    let a2 = analyze(&mut t, &second);
     let rec = &a2["recording"];
     assert_eq!(rec["ended"], "final");
     assert!(rec["first_tick"].as_u64().unwrap() > a1["ticks"].as_u64().unwrap());
     assert_eq!(rec["gaps"].as_array().unwrap().len(), 0);
     assert_eq!(rec["events_match_counters"], true);
-    let _ = std::fs::remove_dir_all(&dir);
 }
