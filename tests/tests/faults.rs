@@ -60,7 +60,10 @@ fn a_killed_agent_goes_offline_and_a_restarted_one_resumes() {
     let w = world(&mut procs, &run, &["--agents", "2", "--steps", "100000000"]);
     let a0 = agent(&mut procs, &run, 0);
     agent(&mut procs, &run, 1);
-    std::thread::sleep(Duration::from_millis(700));
+    assert!(
+        swarmlab_tests::wait_for_tick(&run, 1, Duration::from_secs(30)),
+        "the run never started"
+    );
     procs.signal(a0, libc::SIGKILL);
     std::thread::sleep(Duration::from_millis(300));
     let again = agent(&mut procs, &run, 0);
@@ -297,7 +300,10 @@ fn swarm_kill_finds_and_kills_one_agent_of_a_running_run() {
     ])
     .args(["--run-prefix", &run]);
     let i = procs.spawn(cmd);
-    std::thread::sleep(Duration::from_millis(800));
+    assert!(
+        swarmlab_tests::wait_for_tick(&run, 1, Duration::from_secs(30)),
+        "the run never started"
+    );
     let out = Command::new(&bins().swarm)
         .args(["kill", "--run", &run, "--robot", "15"])
         .output()

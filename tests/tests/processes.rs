@@ -147,7 +147,10 @@ fn ctrl_c_stops_every_process_and_the_next_run_starts_clean() {
         std::thread::sleep(Duration::from_millis(50));
     }
     assert_eq!(kids.len(), 5, "a world, a recorder and three agents");
-    std::thread::sleep(Duration::from_millis(300));
+    assert!(
+        swarmlab_tests::wait_for_tick(&run, 1, Duration::from_secs(30)),
+        "the run never started"
+    );
     procs.signal(i, libc::SIGINT);
     let out = procs.wait(i, Duration::from_secs(20));
     assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
