@@ -94,7 +94,7 @@ pub fn setup(name: &str) -> Setup {
 }
 
 impl Setup {
-    /// `swarm` with these arguments, run in the scratch folder.
+    /// `swarm`, to run in the scratch folder.
     pub fn swarm(&self) -> Command {
         let mut c = Command::new(&bins().swarm);
         c.current_dir(&self.dir);
