@@ -116,6 +116,15 @@ impl Setup {
         c
     }
 
+    /// `robot-agent --run <prefix> --robots <range>`: an agent that names its robots
+    /// instead of its block.
+    pub fn agent_for(&self, robots: &str) -> Command {
+        let mut c = Command::new(&bins().agent);
+        c.args(["--run", &self.prefix, "--robots", robots])
+            .current_dir(&self.dir);
+        c
+    }
+
     /// Starts `cmd` (piped output) as one of the test's processes; its index.
     pub fn spawn(&mut self, cmd: Command) -> usize {
         self.procs.spawn(cmd)
@@ -132,6 +141,50 @@ impl Setup {
     /// status service (so a process is known to be running its lockstep), up to `timeout`.
     pub fn wait_for_tick(&self, tick: u64, timeout: Duration) -> bool {
         wait_for_tick(&self.prefix, tick, timeout)
+    }
+
+    /// Waits until an agent has claimed block `k` of the test's run (it holds the block's one
+    /// command publisher), up to `timeout`; whether one did.
+    pub fn wait_for_agent(&self, k: u32, timeout: Duration) -> bool {
+        use iceoryx2::service::port_factory::PortFactory;
+        use swarmlab_services::ipc::{self, Side};
+        use swarmlab_services::names::RunPrefix;
+        let Ok(run) = RunPrefix::new(&self.prefix) else {
+            return false;
+        };
+        let Ok(node) = ipc::node(&run.node("test-probe")) else {
+            return false;
+        };
+        let until = Instant::now() + timeout;
+        while Instant::now() < until {
+            if let Ok(service) = ipc::command_service(&node, &run, k, Side::Open) {
+                if service.dynamic_config().number_of_publishers() > 0 {
+                    return true;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        false
+    }
+
+    /// The pid of the test's process `i`.
+    pub fn pid(&self, i: usize) -> u32 {
+        self.procs.pids()[i]
+    }
+
+    /// Sends `sig` to the test's process `i`.
+    pub fn signal(&mut self, i: usize, sig: i32) {
+        self.procs.signal(i, sig);
+    }
+
+    /// Waits for the test's process `i` to exit, up to `timeout`; its output.
+    pub fn wait(&mut self, i: usize, timeout: Duration) -> Output {
+        self.procs.wait(i, timeout)
+    }
+
+    /// A path for a file in the test's scratch folder.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
     }
 }
 

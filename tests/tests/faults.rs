@@ -3,33 +3,26 @@
 //! counted, no process or shared-memory resource is left behind.
 
 use iceoryx2::prelude::*;
-use std::process::Command;
 use std::time::{Duration, Instant};
 use swarmlab_services::command::COMMAND_HELLO;
 use swarmlab_services::frame::FRAME_FINAL;
 use swarmlab_services::ipc::{self, Side};
 use swarmlab_services::names::RunPrefix;
 use swarmlab_services::{CommandHeader, RobotCommand};
-use swarmlab_tests::{alive, bins, json, prefix, stderr, Procs};
+use swarmlab_tests::{alive, json, setup, stderr, Setup};
 
-fn world(procs: &mut Procs, run: &str, args: &[&str]) -> usize {
-    let mut cmd = Command::new(&bins().world);
-    cmd.args(["--run", run, "--json", "--connect-timeout", "30"])
-        .args(args);
-    procs.spawn(cmd)
+/// Starts the test's world with `args`, printing its summary as JSON.
+fn world(t: &mut Setup, args: &[&str]) -> usize {
+    let mut cmd = t.world();
+    cmd.args(["--json", "--connect-timeout", "30"]).args(args);
+    t.spawn(cmd)
 }
 
-fn agent(procs: &mut Procs, run: &str, k: u32) -> usize {
-    let mut cmd = Command::new(&bins().agent);
-    cmd.args([
-        "--run",
-        run,
-        "--agent",
-        &k.to_string(),
-        "--connect-timeout",
-        "30",
-    ]);
-    procs.spawn(cmd)
+/// Starts the test's agent for block `k`.
+fn agent(t: &mut Setup, k: u32) -> usize {
+    let mut cmd = t.agent(k);
+    cmd.args(["--connect-timeout", "30"]);
+    t.spawn(cmd)
 }
 
 /// Dead nodes of run `run` left on the machine: every process that dies must be cleaned up
@@ -55,22 +48,34 @@ fn dead_nodes(run: &str) -> usize {
 
 #[test]
 fn a_killed_agent_goes_offline_and_a_restarted_one_resumes() {
-    let run = prefix("restart");
-    let mut procs = Procs::default();
-    let w = world(&mut procs, &run, &["--agents", "2", "--steps", "100000000"]);
-    let a0 = agent(&mut procs, &run, 0);
-    agent(&mut procs, &run, 1);
+    let mut t = setup("restart");
+    let w = world(&mut t, &["--agents", "2", "--steps", "100000000"]);
+    let a0 = agent(&mut t, 0);
+    agent(&mut t, 1);
     assert!(
-        swarmlab_tests::wait_for_tick(&run, 1, Duration::from_secs(30)),
+        t.wait_for_tick(1, Duration::from_secs(30)),
         "the run never started"
     );
-    procs.signal(a0, libc::SIGKILL);
-    std::thread::sleep(Duration::from_millis(300));
-    let again = agent(&mut procs, &run, 0);
-    std::thread::sleep(Duration::from_millis(1000));
+    t.signal(a0, libc::SIGKILL);
+    // The world finds block 0 gone at its next liveness check; ticks go on without it.
+    let before = swarmlab_tests::world_tick(&t.prefix).expect("the world is up");
+    assert!(
+        t.wait_for_tick(before + 20, Duration::from_secs(30)),
+        "the world goes on without block 0"
+    );
+    let again = agent(&mut t, 0);
+    assert!(
+        t.wait_for_agent(0, Duration::from_secs(30)),
+        "the new agent claims block 0"
+    );
+    let resumed = swarmlab_tests::world_tick(&t.prefix).expect("the world is up");
+    assert!(
+        t.wait_for_tick(resumed + 20, Duration::from_secs(30)),
+        "the world goes on with the new agent"
+    );
     // An orderly stop: the world summarises what it did and ends the agents.
-    procs.signal(w, libc::SIGINT);
-    let out = procs.wait(w, Duration::from_secs(30));
+    t.signal(w, libc::SIGINT);
+    let out = t.wait(w, Duration::from_secs(30));
     assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
     let s = json(&out);
     assert_eq!(s["aborted"], true);
@@ -87,7 +92,7 @@ fn a_killed_agent_goes_offline_and_a_restarted_one_resumes() {
         "{}",
         stderr(&out)
     );
-    let out = procs.wait(again, Duration::from_secs(10));
+    let out = t.wait(again, Duration::from_secs(10));
     assert!(out.status.success());
     assert!(
         stderr(&out).contains("resumed 10 controllers"),
@@ -98,19 +103,18 @@ fn a_killed_agent_goes_offline_and_a_restarted_one_resumes() {
 
 #[test]
 fn a_killed_world_ends_every_agent_quickly_and_cleanly() {
-    let run = prefix("worldkill");
-    let mut procs = Procs::default();
-    let w = world(&mut procs, &run, &["--agents", "3", "--steps", "100000000"]);
-    let agents: Vec<usize> = (0..3).map(|k| agent(&mut procs, &run, k)).collect();
+    let mut t = setup("worldkill");
+    let w = world(&mut t, &["--agents", "3", "--steps", "100000000"]);
+    let agents: Vec<usize> = (0..3).map(|k| agent(&mut t, k)).collect();
     assert!(
-        swarmlab_tests::wait_for_tick(&run, 1, Duration::from_secs(30)),
+        t.wait_for_tick(1, Duration::from_secs(30)),
         "the run never started"
     );
-    procs.signal(w, libc::SIGKILL);
+    t.signal(w, libc::SIGKILL);
     // Each agent notices the dead world by itself (its liveness check after 0.5 s of
     // silence) and exits with code 3; the wait only bounds a hang.
     for a in agents {
-        let out = procs.wait(a, Duration::from_secs(30));
+        let out = t.wait(a, Duration::from_secs(30));
         assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
         assert!(
             stderr(&out).contains("world-server of run"),
@@ -118,7 +122,7 @@ fn a_killed_world_ends_every_agent_quickly_and_cleanly() {
             stderr(&out)
         );
     }
-    for pid in procs.pids() {
+    for pid in t.procs.pids() {
         assert!(
             !alive(pid),
             "process {pid} left behind: {:?}",
@@ -126,7 +130,8 @@ fn a_killed_world_ends_every_agent_quickly_and_cleanly() {
         );
     }
     // The next run with the same prefix starts clean.
-    let out = Command::new(&bins().swarm)
+    let mut again = t.swarm();
+    again
         .args([
             "run",
             "--json",
@@ -135,27 +140,23 @@ fn a_killed_world_ends_every_agent_quickly_and_cleanly() {
             "--agents",
             "3",
             "--no-record",
-            "--run-prefix",
-            &run,
         ])
-        .output()
-        .unwrap();
+        .args(["--run-prefix", &t.prefix]);
+    let out = t.output(again, Duration::from_secs(60));
     assert!(out.status.success(), "{}", stderr(&out));
-    assert_eq!(dead_nodes(&run), 0, "dead nodes are cleaned up");
+    assert_eq!(dead_nodes(&t.prefix), 0, "dead nodes are cleaned up");
 }
 
 #[test]
 fn a_rogue_agents_malformed_commands_are_counted_and_nothing_crashes() {
-    let run = prefix("rogue");
-    let mut procs = Procs::default();
+    let mut t = setup("rogue");
     let w = world(
-        &mut procs,
-        &run,
+        &mut t,
         &[
             "--agents", "1", "--robots", "4", "--steps", "20", "--pucks", "5",
         ],
     );
-    let p = RunPrefix::new(&run).unwrap();
+    let p = RunPrefix::new(&t.prefix).unwrap();
     let node = ipc::node(&p.node("rogue")).unwrap();
     let until = Instant::now() + Duration::from_secs(20);
     // The world creates the block's resume service last: once it opens, all of them do.
@@ -224,7 +225,7 @@ fn a_rogue_agents_malformed_commands_are_counted_and_nothing_crashes() {
         send(tick, 0, &cmds);
         answered += 1;
     }
-    let out = procs.wait(w, Duration::from_secs(30));
+    let out = t.wait(w, Duration::from_secs(30));
     assert!(out.status.success(), "{}", stderr(&out));
     let s = json(&out);
     let r = &s["commands_rejected"];
@@ -241,16 +242,14 @@ fn a_rogue_agents_malformed_commands_are_counted_and_nothing_crashes() {
 
 #[test]
 fn chaos_kills_and_restarts_agents_and_the_run_completes_with_a_whole_trace() {
-    let run = prefix("chaos");
-    let trace = std::env::temp_dir().join(format!("{run}.mcap"));
-    let mut procs = Procs::default();
-    let mut cmd = Command::new(&bins().swarm);
+    let mut t = setup("chaos");
+    let trace = t.path("chaos.mcap");
+    let mut cmd = t.swarm();
     cmd.args(["run", "--json", "--steps", "1000", "--agents", "5"])
         .args(["--chaos-kill-every", "100", "--chaos-restart-after", "20"])
-        .args(["--run-prefix", &run, "--record"])
+        .args(["--run-prefix", &t.prefix, "--record"])
         .arg(&trace);
-    let i = procs.spawn(cmd);
-    let out = procs.wait(i, Duration::from_secs(120));
+    let out = t.output(cmd, Duration::from_secs(120));
     assert!(out.status.success(), "{}", stderr(&out));
     let s = json(&out);
     assert_eq!(s["ticks"], 1000, "every tick done despite the kills");
@@ -265,13 +264,10 @@ fn chaos_kills_and_restarts_agents_and_the_run_completes_with_a_whole_trace() {
     assert!(f["restarts"].as_u64().unwrap() >= 1, "{f}");
     assert!(stderr(&out).contains("resumed"), "{}", stderr(&out));
 
-    let dir = std::env::temp_dir().join(format!("{run}-analysis"));
-    let an = Command::new(&bins().swarm)
-        .args(["analyze", "--out"])
-        .arg(&dir)
-        .arg(&trace)
-        .output()
-        .unwrap();
+    let dir = t.path("analysis");
+    let mut analyze = t.swarm();
+    analyze.args(["analyze", "--out"]).arg(&dir).arg(&trace);
+    let an = t.output(analyze, Duration::from_secs(60));
     assert!(an.status.success(), "{}", stderr(&an));
     let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     let a: serde_json::Value = serde_json::from_str(&text).unwrap();
@@ -280,15 +276,12 @@ fn chaos_kills_and_restarts_agents_and_the_run_completes_with_a_whole_trace() {
     assert_eq!(a["task_changes"], s["task_changes"]);
     assert_eq!(a["recording"]["truncated"], false);
     assert_eq!(a["recording"]["gaps"].as_array().unwrap().len(), 0);
-    let _ = std::fs::remove_file(&trace);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn swarm_kill_finds_and_kills_one_agent_of_a_running_run() {
-    let run = prefix("cli-kill");
-    let mut procs = Procs::default();
-    let mut cmd = Command::new(&bins().swarm);
+    let mut t = setup("cli-kill");
+    let mut cmd = t.swarm();
     cmd.args([
         "run",
         "--json",
@@ -298,37 +291,35 @@ fn swarm_kill_finds_and_kills_one_agent_of_a_running_run() {
         "2",
         "--no-record",
     ])
-    .args(["--run-prefix", &run]);
-    let i = procs.spawn(cmd);
+    .args(["--run-prefix", &t.prefix]);
+    let i = t.spawn(cmd);
     assert!(
-        swarmlab_tests::wait_for_tick(&run, 1, Duration::from_secs(30)),
+        t.wait_for_tick(1, Duration::from_secs(30)),
         "the run never started"
     );
-    let out = Command::new(&bins().swarm)
-        .args(["kill", "--run", &run, "--robot", "15"])
-        .output()
-        .unwrap();
+    let kill = |t: &mut Setup, what: &[&str]| {
+        let mut cmd = t.swarm();
+        cmd.args(["kill", "--run", &t.prefix]).args(what);
+        t.output(cmd, Duration::from_secs(30))
+    };
+    let out = kill(&mut t, &["--robot", "15"]);
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(
         String::from_utf8_lossy(&out.stdout).contains("robot-agent 1 (robots 10-19)"),
         "{}",
         String::from_utf8_lossy(&out.stdout)
     );
-    let bad = Command::new(&bins().swarm)
-        .args(["kill", "--run", &run, "--agent", "7"])
-        .output()
-        .unwrap();
+    let bad = kill(&mut t, &["--agent", "7"]);
     assert_eq!(bad.status.code(), Some(1));
     assert!(stderr(&bad).contains("not 7"), "{}", stderr(&bad));
-    std::thread::sleep(Duration::from_millis(300));
-    procs.signal(i, libc::SIGINT);
-    let out = procs.wait(i, Duration::from_secs(20));
+    // The world finds the killed agent gone at its next liveness check, within ticks.
+    let now = swarmlab_tests::world_tick(&t.prefix).expect("the world is up");
+    assert!(t.wait_for_tick(now + 20, Duration::from_secs(30)));
+    t.signal(i, libc::SIGINT);
+    let out = t.wait(i, Duration::from_secs(20));
     let s = json(&out);
     assert_eq!(s["faults"]["agents_lost"], 1, "{}", stderr(&out));
-    let none = Command::new(&bins().swarm)
-        .args(["kill", "--run", &run, "--world"])
-        .output()
-        .unwrap();
+    let none = kill(&mut t, &["--world"]);
     assert_eq!(
         none.status.code(),
         Some(1),

@@ -1,18 +1,16 @@
 //! The runtime across real processes: the same seed gives the same trajectory whatever the
 //! process layout, and the same as the in-process engine.
 
-use std::process::Command;
 use std::time::Duration;
-use swarmlab_tests::{bins, json, prefix, Procs};
+use swarmlab_tests::{json, setup};
 
 const STEPS: &str = "400";
 
 fn swarm_run(extra: &[&str], test: &str) -> serde_json::Value {
-    let mut procs = Procs::default();
-    let run = prefix(test);
+    let mut t = setup(test);
     // Recording is on, as by default: it must not change the trajectory.
-    let trace = std::env::temp_dir().join(format!("{run}.mcap"));
-    let mut cmd = Command::new(&bins().swarm);
+    let trace = t.path("run.mcap");
+    let mut cmd = t.swarm();
     cmd.args([
         "run",
         "--json",
@@ -21,12 +19,11 @@ fn swarm_run(extra: &[&str], test: &str) -> serde_json::Value {
         "--schedule",
         "0:0.3,200:0.8",
     ])
-    .args(["--run-prefix", &run])
+    .args(["--run-prefix", &t.prefix])
     .arg("--record")
     .arg(&trace)
     .args(extra);
-    let i = procs.spawn(cmd);
-    let out = procs.wait(i, Duration::from_secs(120));
+    let out = t.output(cmd, Duration::from_secs(120));
     assert!(
         out.status.success(),
         "swarm run {extra:?} failed: {}",
@@ -34,7 +31,6 @@ fn swarm_run(extra: &[&str], test: &str) -> serde_json::Value {
     );
     let summary = json(&out);
     assert!(trace.is_file(), "the run left its trace");
-    let _ = std::fs::remove_file(&trace);
     summary
 }
 
