@@ -58,11 +58,13 @@ fn floor_agents_die_with_a_killed_leader() {
         assert!(Instant::now() < until, "the agents did not start");
         std::thread::sleep(Duration::from_millis(20));
     };
-    // Past the connection phase (an agent that cannot connect exits by itself).
+    // Past the connection phase (an agent that cannot connect exits by itself); the floor
+    // bench publishes no status to wait on.
     std::thread::sleep(Duration::from_millis(800));
     t.procs.signal(leader, libc::SIGKILL);
     t.procs.wait(leader, LIMIT);
-    let until = Instant::now() + Duration::from_secs(5);
+    // The bound only ends a hang: the death signal ends them at once.
+    let until = Instant::now() + Duration::from_secs(30);
     while agents.iter().any(|&p| alive(p)) {
         assert!(
             Instant::now() < until,

@@ -297,7 +297,8 @@ fn a_killed_recorder_leaves_a_trace_that_still_analyses() {
     let rec = t.spawn(rec);
     // Let it record a few simulated seconds (chunks close every 100 ticks and every second).
     wait_for_size(&trace, 200_000);
-    std::thread::sleep(Duration::from_millis(300));
+    let now = swarmlab_tests::world_tick(&t.prefix).expect("the world is up");
+    assert!(t.wait_for_tick(now + 50, LIMIT), "the world goes on");
     t.procs.signal(rec, libc::SIGKILL);
     t.procs.wait(rec, LIMIT);
     // The world goes on without the recorder; stop it.

@@ -6,14 +6,24 @@
 //! ([`crate::grid`]) rebuilt after every step, and grasps find their puck through an id index,
 //! so a tick costs O(robots + pucks). The brute-force scans they replace are kept as the
 //! reference ([`World::set_brute_force`]); both give bit-identical states.
+//!
+//! The step's parts live beside it: motion with collisions ([`motion`]), the puck
+//! population ([`pucks`]) and the state digest ([`digest`]).
+
+mod digest;
+mod motion;
+mod pucks;
+
+pub(crate) use motion::fast_wrap;
+pub use pucks::red_count;
 
 use crate::events::{EventSink, WorldEvent};
-use crate::geometry::{point_in_disc, travel_to_disc, travel_to_wall, unit, wrap_angle, Vec2};
+use crate::geometry::{point_in_disc, unit, wrap_angle, Vec2};
 use crate::grid::{Aabb, Entry, Grid, IdIndex, PlacementGrid};
 use rand::Rng;
 use std::f64::consts::PI;
 use swarmlab_services::color::initial_color;
-use swarmlab_services::consts::{GRASP_DISTANCE, MAX_SPEED, PUCK_WALL_MARGIN, ROBOT_RADIUS};
+use swarmlab_services::consts::{GRASP_DISTANCE, MAX_SPEED, ROBOT_RADIUS};
 use swarmlab_services::seed::{world_stream, SimRng};
 use swarmlab_services::summary::{red_share, PhaseShares};
 use swarmlab_services::{
@@ -22,15 +32,8 @@ use swarmlab_services::{
 
 /// Gap kept between robots when they are placed at the start, metres.
 const PLACEMENT_GAP: f64 = 0.05;
-/// Travel is cut this much short of a contact, so rounding never makes discs overlap.
-const CONTACT_SLACK: f64 = 1e-9;
 /// Cell edge of the robot and puck grids, metres: a camera query covers about 3 × 3 cells.
 pub(crate) const GRID_CELL: f64 = 2.5;
-/// How far a robot may have moved since the robot grid was built (within a step), plus a
-/// margin for rounding: collision queries grow their box by this much.
-const MOVE_MARGIN: f64 = MAX_SPEED + 1e-3;
-/// Bytes of state gathered before they are hashed (see `World::fold_digest`).
-const DIGEST_BATCH: usize = 64 * 1024;
 /// Margin added to every query box against rounding, metres.
 pub(crate) const QUERY_MARGIN: f64 = 1e-6;
 
@@ -265,7 +268,7 @@ impl World {
             self.unique_ids &= self.puck_slots.insert(p.id, slot);
         }
         let tick_bytes = 8 + 26 * self.robots.len() + 21 * self.pucks.len();
-        self.digest_buf.reserve(DIGEST_BATCH + tick_bytes);
+        self.digest_buf.reserve(digest::DIGEST_BATCH + tick_bytes);
         self.sense_order = Vec::with_capacity(self.robots.len());
         self.facing = self
             .robots
@@ -321,26 +324,6 @@ impl World {
 
     pub(crate) fn puck_grid(&self) -> &Grid<Puck> {
         &self.puck_grid
-    }
-
-    /// The slot of the puck with id `id`.
-    fn puck_slot(&self, id: u32) -> Option<usize> {
-        if self.uses_grid() {
-            self.puck_slots.get(id)
-        } else {
-            self.pucks.iter().position(|p| p.id == id)
-        }
-    }
-
-    fn new_puck(&mut self, color: Color) -> Puck {
-        let pos = point_in_disc(
-            self.config.arena_radius - PUCK_WALL_MARGIN,
-            self.rng.random(),
-            self.rng.random(),
-        );
-        let id = self.next_puck_id;
-        self.next_puck_id = self.next_puck_id.wrapping_add(1);
-        Puck { id, pos, color }
     }
 
     /// The validated scenario.
@@ -547,83 +530,6 @@ impl World {
         self.move_robot(i, cmd.turn as f64, cmd.speed as f64);
     }
 
-    /// Turns on the spot, then travels along the new heading as far as the wall and the
-    /// other robots (at their positions so far this step) allow.
-    fn move_robot(&mut self, i: usize, turn: f64, speed: f64) {
-        let heading = fast_wrap(self.robots[i].heading + turn);
-        self.robots[i].heading = heading;
-        if speed == 0.0 {
-            return;
-        }
-        let u = unit(heading);
-        self.facing[i] = (heading, u);
-        let dir = if speed > 0.0 { u } else { -u };
-        let want = speed.abs();
-        let p = self.robots[i].pos;
-        let wall = self.config.arena_radius - ROBOT_RADIUS;
-        let mut allowed = want.min(travel_to_wall(&p, &dir, wall));
-        let contact = 2.0 * ROBOT_RADIUS;
-        let reach = want + contact;
-        let robots = &self.robots;
-        let mut limit = |j: usize| {
-            let other = &robots[j];
-            if j == i || (other.pos - p).norm_squared() > reach * reach {
-                return;
-            }
-            allowed = allowed.min(travel_to_disc(&p, &dir, &other.pos, contact));
-        };
-        if self.uses_grid() {
-            // The grid holds positions from the start of the step; robots moved since by at
-            // most MAX_SPEED, so the grown box still holds every robot within `reach` now.
-            let near = Aabb::around(&p, reach + MOVE_MARGIN);
-            self.robot_grid
-                .for_each_in(&near, |e: &RobotEntry| limit(e.id as usize));
-        } else {
-            (0..robots.len()).for_each(limit);
-        }
-        let travel = (allowed - CONTACT_SLACK).max(0.0);
-        let robot = &mut self.robots[i];
-        robot.pos += dir * travel;
-        robot.odometry += travel;
-    }
-
-    /// Brings the puck population to the red share of a new phase at once: the fewest pucks
-    /// change colour, chosen at random; each recoloured puck keeps its place and gets a new
-    /// id (it is a new puck).
-    fn rebalance(&mut self, red_share: f64, events: &mut impl EventSink) -> u32 {
-        let target = red_count(self.config.pucks, red_share);
-        let red = self.pucks.iter().filter(|p| p.color == Color::Red).count() as u32;
-        let (from, to, n) = if red > target {
-            (Color::Red, Color::Green, red - target)
-        } else {
-            (Color::Green, Color::Red, target - red)
-        };
-        let mut candidates: Vec<usize> = (0..self.pucks.len())
-            .filter(|&k| self.pucks[k].color == from)
-            .collect();
-        for chosen in 0..n as usize {
-            let pick = self.rng.random_range(chosen..candidates.len());
-            candidates.swap(chosen, pick);
-            let slot = candidates[chosen];
-            let puck = &mut self.pucks[slot];
-            let old = puck.id;
-            puck.color = to;
-            puck.id = self.next_puck_id;
-            self.next_puck_id = self.next_puck_id.wrapping_add(1);
-            self.puck_slots.remove(old);
-            self.puck_slots.insert(puck.id, slot);
-            self.pucks_changed = true;
-            events.event(WorldEvent::PuckRecolored {
-                tick: self.tick,
-                old: PuckId(old),
-                new: PuckId(puck.id),
-                color: to,
-                pos: puck.pos,
-            });
-        }
-        n
-    }
-
     /// Counts the red share of the state after the step of `tick` in its phase.
     fn account(&mut self, tick: u64) {
         let share = self.red_robot_share();
@@ -631,50 +537,4 @@ impl World {
             .red_shares
             .add(&self.config.schedule, tick + 1, share);
     }
-
-    /// Folds the tick's state into the digest. The bytes are gathered over ticks and hashed
-    /// in batches: the digest of a byte stream does not depend on how it is cut, and BLAKE3
-    /// is several times faster on long inputs than on one small tick's.
-    fn fold_digest(&mut self) {
-        let b = &mut self.digest_buf;
-        b.extend_from_slice(&self.tick.to_le_bytes());
-        for r in &self.robots {
-            b.extend_from_slice(&r.pos.x.to_bits().to_le_bytes());
-            b.extend_from_slice(&r.pos.y.to_bits().to_le_bytes());
-            b.extend_from_slice(&r.heading.to_bits().to_le_bytes());
-            b.extend_from_slice(&[r.color as u8, r.online as u8]);
-        }
-        for p in &self.pucks {
-            b.extend_from_slice(&p.id.to_le_bytes());
-            b.extend_from_slice(&p.pos.x.to_bits().to_le_bytes());
-            b.extend_from_slice(&p.pos.y.to_bits().to_le_bytes());
-            b.extend_from_slice(&[p.color as u8]);
-        }
-        if b.len() >= DIGEST_BATCH {
-            self.digest.update(b);
-            b.clear();
-        }
-    }
-}
-
-/// [`wrap_angle`], bit for bit, without its `%` for an angle already within (−2π, 2π)
-/// (there `a % 2π` is `a` exactly): a heading plus a turn, or an atan2 less a heading.
-#[inline]
-pub(crate) fn fast_wrap(a: f64) -> f64 {
-    if a.abs() < 2.0 * PI {
-        if a <= -PI {
-            a + 2.0 * PI
-        } else if a > PI {
-            a - 2.0 * PI
-        } else {
-            a
-        }
-    } else {
-        wrap_angle(a)
-    }
-}
-
-/// Number of red pucks for a red share: `round(share × pucks)`.
-pub fn red_count(pucks: u32, red_share: f64) -> u32 {
-    ((red_share * pucks as f64).round() as u32).min(pucks)
 }
