@@ -16,7 +16,7 @@ use swarmlab_services::layout;
 use swarmlab_services::names::RunPrefix;
 use swarmlab_services::spin::{Spin, SpinMode};
 use swarmlab_services::state::RESUME_VALID;
-use swarmlab_services::{CommandHeader, Model, RunInfo};
+use swarmlab_services::{CommandHeader, Model, Readings, RunInfo};
 
 /// Longest single wait for the world's wake-up: a lost wake-up costs at most this.
 const WAIT_SLICE: Duration = Duration::from_millis(50);
@@ -85,6 +85,9 @@ pub enum AgentError {
     /// The world sent an unknown model byte.
     #[error("the world asks for model byte {0}, which this agent does not know")]
     UnknownModel(u8),
+    /// The world sent a reading byte this agent does not know.
+    #[error("the world asks for a `{0}` reading this agent does not know")]
+    UnknownReading(&'static str),
     /// The requested robots are not one block of the world's layout.
     #[error("{requested} is not a block of this run's layout ({robots} robots over {agents} agents: {layout})")]
     NoSuchBlock {
@@ -184,6 +187,7 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
         });
     }
     let model = Model::from_wire(info.model).ok_or(AgentError::UnknownModel(info.model))?;
+    let readings = Readings::from_wire(info.readings).map_err(AgentError::UnknownReading)?;
     let k = match opts.select {
         BlockSelect::Agent(k) if k < info.agents => Some(k),
         BlockSelect::Agent(_) => None,
@@ -270,15 +274,25 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
                 .zip(states)
                 .map(|(id, state)| {
                     let again = valid
-                        .then(|| Controller::resume(id, info.seed, model, info.queue_len, state))
+                        .then(|| {
+                            Controller::resume(
+                                id,
+                                info.seed,
+                                model,
+                                info.queue_len,
+                                &readings,
+                                state,
+                            )
+                        })
                         .flatten();
                     resumed += again.is_some() as u32;
                     again.unwrap_or_else(|| {
-                        Controller::new(
+                        Controller::with_readings(
                             id,
                             info.seed,
                             model,
                             info.queue_len,
+                            &readings,
                             initial_color(id, info.robots),
                         )
                     })

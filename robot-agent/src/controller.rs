@@ -8,9 +8,11 @@ use crate::{avoidance, grasp, wander};
 use rand::Rng;
 use std::f64::consts::{PI, TAU};
 use swarmlab_services::consts::SHOT_DISTANCE;
+use swarmlab_services::readings::Thresholds;
 use swarmlab_services::seed::{robot_stream, SimRng};
 use swarmlab_services::{
-    Behaviour, Color, ControllerState, Model, ModelReport, PuckId, RobotCommand, RobotFrame,
+    Behaviour, Color, Config, ControllerState, Model, ModelReport, PuckId, Readings, RobotCommand,
+    RobotFrame,
 };
 
 /// Longest task queue a controller allocates; a longer `queue_len` is cut to this (the
@@ -68,19 +70,49 @@ pub fn wrap_angle(a: f64) -> f64 {
 
 impl Controller {
     /// The controller of robot `robot` in a run seeded `seed`, using `model` with task queues
-    /// of `queue_len` (clamped to 1..=[`MAX_QUEUE_LEN`]). `initial` is
-    /// `swarmlab_services::color::initial_color(robot, robots)`. Draws the thresholds first, whatever
-    /// the model, so every model sees the same thresholds for the same robot and seed.
+    /// of `queue_len` (clamped to 1..=[`MAX_QUEUE_LEN`]) under the default readings. `initial`
+    /// is `swarmlab_services::color::initial_color(robot, robots)`.
     pub fn new(robot: u32, seed: u64, model: Model, queue_len: u32, initial: Color) -> Controller {
+        Controller::with_readings(robot, seed, model, queue_len, &Readings::default(), initial)
+    }
+
+    /// The controller of robot `robot` in the run `config` describes (its seed, model, queue
+    /// length, readings and the robot's initial colour).
+    pub fn of_config(config: &Config, robot: u32) -> Controller {
+        Controller::with_readings(
+            robot,
+            config.seed,
+            config.model,
+            config.queue_len,
+            &config.readings,
+            swarmlab_services::color::initial_color(robot, config.robots),
+        )
+    }
+
+    /// As [`Controller::new`], under the run's `readings`. Draws the thresholds first,
+    /// whatever the model and readings, so every model sees the same thresholds (and every
+    /// later draw) for the same robot and seed.
+    pub fn with_readings(
+        robot: u32,
+        seed: u64,
+        model: Model,
+        queue_len: u32,
+        readings: &Readings,
+        initial: Color,
+    ) -> Controller {
         let mut rng = robot_stream(seed, robot);
-        let red = draw_threshold(&mut rng);
+        let drawn = draw_threshold(&mut rng);
+        let red = match readings.thresholds {
+            Thresholds::Uniform => drawn,
+            Thresholds::Equal => 0.5,
+        };
         let queue_len = queue_len.clamp(1, MAX_QUEUE_LEN) as usize;
         let mut c = Controller {
             robot,
             color: initial,
             thresholds: [red, 1.0 - red],
             rng,
-            model: AnyModel::new(model, queue_len),
+            model: AnyModel::new(model, queue_len, readings),
             next_shot_at: 0.0,
             shots: 0,
             model_state: ControllerState::default(),
@@ -155,13 +187,14 @@ impl Controller {
         seed: u64,
         model: Model,
         queue_len: u32,
+        readings: &Readings,
         state: &ControllerState,
     ) -> Option<Controller> {
         if state.valid != 1 {
             return None;
         }
         let color = Color::from_wire(state.color)?;
-        let mut c = Controller::new(robot, seed, model, queue_len, color);
+        let mut c = Controller::with_readings(robot, seed, model, queue_len, readings, color);
         c.rng
             .set_word_pos(state.rng_word_pos[0] as u128 | (state.rng_word_pos[1] as u128) << 64);
         c.thresholds = state.thresholds;

@@ -39,19 +39,65 @@ mod resume_tests {
             .collect()
     }
 
+    /// The default readings and one with every key off its default.
+    fn readings() -> [Readings; 2] {
+        use swarmlab_services::readings::{QueueFill, RatioOwn, RatioRule, ShotPush};
+        [
+            Readings::default(),
+            Readings {
+                ratio_own: RatioOwn::None,
+                ratio_rule: RatioRule::Step,
+                shot_push: ShotPush::Closest,
+                queue_fill: QueueFill::Held,
+                thresholds: Thresholds::Equal,
+            },
+        ]
+    }
+
     #[test]
     fn a_resumed_controller_continues_exactly() {
+        for r in readings() {
+            for model in Model::ALL {
+                let fs = frames(300);
+                let new = || Controller::with_readings(3, 42, model, 20, &r, Color::Green);
+                let mut whole = new();
+                let reference: Vec<RobotCommand> = fs.iter().map(|f| whole.decide(f)).collect();
+                let mut first = new();
+                let mut cmds: Vec<RobotCommand> =
+                    fs[..137].iter().map(|f| first.decide(f)).collect();
+                let state = cmds.last().unwrap().state;
+                assert_eq!(state.valid, 1, "{model}");
+                let mut resumed = Controller::resume(3, 42, model, 20, &r, &state).unwrap();
+                cmds.extend(fs[137..].iter().map(|f| resumed.decide(f)));
+                assert_eq!(cmds, reference, "{model} {r:?}: the resumed run diverges");
+            }
+        }
+    }
+
+    #[test]
+    fn every_reading_changes_what_it_should_and_nothing_else() {
+        // Off-default readings against the defaults, key by key, on the same frames: a
+        // model's commands change only through a key that matters to it.
+        use swarmlab_services::readings::KEYS;
+        let fs = frames(300);
+        let off = readings()[1];
         for model in Model::ALL {
-            let fs = frames(300);
-            let mut whole = Controller::new(3, 42, model, 20, Color::Green);
-            let reference: Vec<RobotCommand> = fs.iter().map(|f| whole.decide(f)).collect();
-            let mut first = Controller::new(3, 42, model, 20, Color::Green);
-            let mut cmds: Vec<RobotCommand> = fs[..137].iter().map(|f| first.decide(f)).collect();
-            let state = cmds.last().unwrap().state;
-            assert_eq!(state.valid, 1, "{model}");
-            let mut resumed = Controller::resume(3, 42, model, 20, &state).unwrap();
-            cmds.extend(fs[137..].iter().map(|f| resumed.decide(f)));
-            assert_eq!(cmds, reference, "{model}: the resumed run diverges");
+            let run = |r: &Readings| {
+                let mut c = Controller::with_readings(3, 42, model, 20, r, Color::Green);
+                fs.iter().map(|f| c.decide(f)).collect::<Vec<_>>()
+            };
+            let reference = run(&Readings::default());
+            for key in KEYS {
+                let mut r = Readings::default();
+                r.set(key, off.get(key).unwrap()).unwrap();
+                let same = run(&r) == reference;
+                assert_eq!(
+                    same,
+                    !Readings::matters(key, model),
+                    "{model} under {key}={}",
+                    off.get(key).unwrap()
+                );
+            }
         }
     }
 
@@ -88,7 +134,10 @@ mod resume_tests {
             ..Default::default()
         });
         assert_eq!(cmd.state.valid, 0);
-        assert!(Controller::resume(0, 1, Model::History2, 100, &cmd.state).is_none());
+        assert!(
+            Controller::resume(0, 1, Model::History2, 100, &Readings::default(), &cmd.state)
+                .is_none()
+        );
     }
 }
 
@@ -164,6 +213,22 @@ mod tests {
         let u: u32 = robot_stream(7, 3).random();
         let c = Controller::new(3, 7, Model::Ratio, 20, R);
         assert_eq!(c.thresholds()[0], (u as f64 + 0.5) / 4_294_967_296.0);
+    }
+
+    #[test]
+    fn equal_thresholds_are_one_half_and_keep_the_stream() {
+        let equal = Readings {
+            thresholds: Thresholds::Equal,
+            ..Readings::default()
+        };
+        let c = Controller::with_readings(3, 7, Model::History1, 20, &equal, R);
+        assert_eq!(c.thresholds(), [0.5, 0.5]);
+        let u = Controller::new(3, 7, Model::History1, 20, R);
+        assert_eq!(
+            c.rng.get_word_pos(),
+            u.rng.get_word_pos(),
+            "the draw is taken"
+        );
     }
 
     #[test]

@@ -5,8 +5,9 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this protocol; an agent refuses a world with another. 2: frames carry
-/// `FRAME_SPIN`, the world wakes the recorder on `trace/wake`.
-pub const PROTOCOL_VERSION: u32 = 2;
+/// `FRAME_SPIN`, the world wakes the recorder on `trace/wake`. 3: `RunInfo` carries the
+/// run's readings.
+pub const PROTOCOL_VERSION: u32 = 3;
 
 /// What every agent needs to know about the run, from the world.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
@@ -27,8 +28,10 @@ pub struct RunInfo {
     pub steps: u64,
     /// The task-allocation model (see [`crate::Model::to_wire`]).
     pub model: u8,
+    /// The run's readings (see [`crate::Readings::to_wire`]).
+    pub readings: [u8; 5],
     /// Padding, always zero.
-    pub pad: [u8; 7],
+    pub pad: [u8; 2],
 }
 
 /// Phase of a run, as the world reports it.

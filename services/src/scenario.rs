@@ -2,6 +2,7 @@
 //! flags, every field optional) is merged and validated once into a [`Config`]; a bad value
 //! fails there, naming its field, before any process starts.
 
+use crate::readings::{QueueFill, RatioOwn, RatioRule, Readings, ShotPush, Thresholds};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -144,6 +145,18 @@ pub struct Scenario {
     pub deadline_ms: Option<i64>,
     /// Arena radius in metres (default 10.01).
     pub arena_radius: Option<f64>,
+    /// The ratio model's own colour in its robot history: queue, once, none (see
+    /// [`RatioOwn`]).
+    pub ratio_own: Option<String>,
+    /// The ratio model's switching function: probabilistic, step (see [`RatioRule`]).
+    pub ratio_rule: Option<String>,
+    /// What one camera shot pushes into a queue: all, closest (see [`ShotPush`]).
+    pub shot_push: Option<String>,
+    /// How History1 and History2 read a queue that is filling: zeros, held (see
+    /// [`QueueFill`]).
+    pub queue_fill: Option<String>,
+    /// How the response thresholds are drawn: uniform, equal (see [`Thresholds`]).
+    pub thresholds: Option<String>,
 }
 
 /// Why a scenario was refused.
@@ -200,6 +213,20 @@ impl Scenario {
         toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())
     }
 
+    /// This scenario with every reading it leaves unset taken from `readings` (for a scenario
+    /// written before a reading's key existed: see [`crate::readings::BEFORE_KEYS`]).
+    pub fn with_unset_readings(mut self, readings: &Readings) -> Scenario {
+        let fill = |v: &mut Option<String>, name: &str| {
+            v.get_or_insert_with(|| name.to_string());
+        };
+        fill(&mut self.ratio_own, readings.ratio_own.name());
+        fill(&mut self.ratio_rule, readings.ratio_rule.name());
+        fill(&mut self.shot_push, readings.shot_push.name());
+        fill(&mut self.queue_fill, readings.queue_fill.name());
+        fill(&mut self.thresholds, readings.thresholds.name());
+        self
+    }
+
     /// This scenario with every field that `over` sets taken from `over`.
     pub fn overridden_by(self, over: &Scenario) -> Scenario {
         Scenario {
@@ -213,6 +240,11 @@ impl Scenario {
             schedule: over.schedule.clone().or(self.schedule),
             deadline_ms: over.deadline_ms.or(self.deadline_ms),
             arena_radius: over.arena_radius.or(self.arena_radius),
+            ratio_own: over.ratio_own.clone().or(self.ratio_own),
+            ratio_rule: over.ratio_rule.clone().or(self.ratio_rule),
+            shot_push: over.shot_push.clone().or(self.shot_push),
+            queue_fill: over.queue_fill.clone().or(self.queue_fill),
+            thresholds: over.thresholds.clone().or(self.thresholds),
         }
     }
 
@@ -283,6 +315,22 @@ impl Scenario {
         // Phases that start after the last tick never happen: a short run of the paper's
         // scenario simply stays in its first phases.
         schedule.0.retain(|p| p.start < steps);
+        fn reading<T: Default>(
+            key: &'static str,
+            v: &Option<String>,
+            parse: fn(&str) -> Result<T, String>,
+        ) -> Result<T, ScenarioError> {
+            v.as_deref()
+                .map_or(Ok(T::default()), parse)
+                .map_err(|m| field(key, m))
+        }
+        let readings = Readings {
+            ratio_own: reading(RatioOwn::KEY, &self.ratio_own, RatioOwn::parse)?,
+            ratio_rule: reading(RatioRule::KEY, &self.ratio_rule, RatioRule::parse)?,
+            shot_push: reading(ShotPush::KEY, &self.shot_push, ShotPush::parse)?,
+            queue_fill: reading(QueueFill::KEY, &self.queue_fill, QueueFill::parse)?,
+            thresholds: reading(Thresholds::KEY, &self.thresholds, Thresholds::parse)?,
+        };
         Ok(Config {
             robots,
             pucks,
@@ -294,6 +342,7 @@ impl Scenario {
             schedule,
             deadline_ms,
             arena_radius,
+            readings,
         })
     }
 }
@@ -356,6 +405,9 @@ pub struct Config {
     pub deadline_ms: u32,
     /// Arena radius in metres.
     pub arena_radius: f64,
+    /// The readings of what the paper leaves open (serialised as top-level keys).
+    #[serde(flatten)]
+    pub readings: Readings,
 }
 
 impl Default for Config {
@@ -380,6 +432,11 @@ impl Config {
             schedule: Some(self.schedule.to_flag()),
             deadline_ms: Some(self.deadline_ms as i64),
             arena_radius: Some(self.arena_radius),
+            ratio_own: Some(self.readings.ratio_own.name().into()),
+            ratio_rule: Some(self.readings.ratio_rule.name().into()),
+            shot_push: Some(self.readings.shot_push.name().into()),
+            queue_fill: Some(self.readings.queue_fill.name().into()),
+            thresholds: Some(self.readings.thresholds.name().into()),
         }
     }
 
@@ -478,6 +535,29 @@ mod tests {
         .validate()
         .unwrap();
         assert_eq!(c.schedule.phases().len(), 2);
+    }
+
+    #[test]
+    fn readings_parse_from_toml_and_name_their_key() {
+        let c = Scenario::from_toml("ratio_own = \"none\"\nratio_rule = \"step\"\nshot_push = \"closest\"\nqueue_fill = \"held\"\nthresholds = \"equal\"\n")
+            .unwrap()
+            .validate()
+            .unwrap();
+        assert_eq!(c.readings.ratio_own, RatioOwn::None);
+        assert_eq!(c.readings.ratio_rule, RatioRule::Step);
+        assert_eq!(c.readings.shot_push, ShotPush::Closest);
+        assert_eq!(c.readings.queue_fill, QueueFill::Held);
+        assert_eq!(c.readings.thresholds, Thresholds::Equal);
+        let back = Scenario::from_toml(&c.to_toml())
+            .unwrap()
+            .validate()
+            .unwrap();
+        assert_eq!(back, c);
+        assert_eq!(Config::default().readings, Readings::default());
+        for key in crate::readings::KEYS {
+            let sc = Scenario::from_toml(&format!("{key} = \"bogus\"\n")).unwrap();
+            assert_eq!(field_of(sc), key);
+        }
     }
 
     #[test]

@@ -41,6 +41,21 @@ pub struct ScenarioFlags {
     /// Arena radius in metres [default: 10.01].
     #[arg(long, allow_negative_numbers = true)]
     pub arena_radius: Option<f64>,
+    /// The ratio model's own colour in its robot history: queue, once, none [default: queue].
+    #[arg(long, value_name = "queue|once|none")]
+    pub ratio_own: Option<String>,
+    /// The ratio model's switching function: probabilistic, step [default: probabilistic].
+    #[arg(long, value_name = "probabilistic|step")]
+    pub ratio_rule: Option<String>,
+    /// What one camera shot pushes into a queue: all, closest [default: all].
+    #[arg(long, value_name = "all|closest")]
+    pub shot_push: Option<String>,
+    /// How History1/History2 read a queue still filling: zeros, held [default: zeros].
+    #[arg(long, value_name = "zeros|held")]
+    pub queue_fill: Option<String>,
+    /// How response thresholds are drawn: uniform, equal [default: uniform].
+    #[arg(long, value_name = "uniform|equal")]
+    pub thresholds: Option<String>,
 }
 
 impl ScenarioFlags {
@@ -61,6 +76,11 @@ impl ScenarioFlags {
             schedule: self.schedule.clone(),
             deadline_ms: self.deadline_ms,
             arena_radius: self.arena_radius,
+            ratio_own: self.ratio_own.clone(),
+            ratio_rule: self.ratio_rule.clone(),
+            shot_push: self.shot_push.clone(),
+            queue_fill: self.queue_fill.clone(),
+            thresholds: self.thresholds.clone(),
         };
         base.overridden_by(&flags).validate()
     }

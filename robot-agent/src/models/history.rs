@@ -4,23 +4,36 @@
 
 use super::queue::{ColorQueue, CountRing};
 use super::{respond, Estimate, Shot, TaskModel};
+use swarmlab_services::readings::{QueueFill, ShotPush};
 use swarmlab_services::seed::SimRng;
 use swarmlab_services::Color;
 
 /// Eq. (2): `S_j = count_j / N` over a queue of the last N puck colours seen. The divisor is
-/// the capacity N even while the queue is still filling, as the equation is written.
+/// the capacity N even while the queue is still filling, as the equation is written
+/// ([`QueueFill::Zeros`]), or the entries held ([`QueueFill::Held`]).
 #[derive(Debug, Clone)]
 pub struct History1 {
     pub(crate) queue: ColorQueue,
     pub(crate) estimate: Estimate,
+    push: ShotPush,
+    fill: QueueFill,
 }
 
 impl History1 {
-    /// A model with an empty queue of capacity `queue_len` (at least 1).
+    /// A model with an empty queue of capacity `queue_len` (at least 1), the paper's
+    /// default readings.
     pub fn new(queue_len: usize) -> History1 {
+        History1::with(queue_len, ShotPush::default(), QueueFill::default())
+    }
+
+    /// A model with an empty queue of capacity `queue_len` (at least 1), pushing what `push`
+    /// says at each shot and reading the queue as `fill` says.
+    pub fn with(queue_len: usize, push: ShotPush, fill: QueueFill) -> History1 {
         History1 {
             queue: ColorQueue::new(queue_len),
             estimate: Estimate::default(),
+            push,
+            fill,
         }
     }
 
@@ -38,8 +51,11 @@ impl TaskModel for History1 {
         thresholds: [f64; 2],
         _rng: &mut SimRng,
     ) -> Color {
-        self.queue.push_pucks(shot.pucks);
-        let shares = Color::ALL.map(|c| self.queue.share_of_capacity(c));
+        self.queue.push_pucks(shot.pucks, self.push);
+        let shares = match self.fill {
+            QueueFill::Zeros => Color::ALL.map(|c| self.queue.share_of_capacity(c)),
+            QueueFill::Held => Color::ALL.map(|c| self.queue.share_of_len(c).unwrap_or(0.0)),
+        };
         let (scores, choice) = respond(shares, thresholds, current);
         self.estimate = Estimate { shares, scores };
         choice
@@ -51,25 +67,36 @@ impl TaskModel for History1 {
 }
 
 /// Eq. (3): `S2_j = (1/N) Σ_{k=0}^{N−1} S_j(t−k)`, the History1 estimate averaged over the
-/// last N shots; shots not yet taken count as zero. Each S(t−k) is kept as the queue's counts
-/// after shot t−k, so the sum is exact: `S2_j = Σ_k count_j(t−k) / N²`.
+/// last N shots; shots not yet taken count as zero ([`QueueFill::Zeros`]). Each S(t−k) is
+/// kept as the queue's counts after shot t−k, so the sum is exact: `S2_j = Σ_k
+/// count_j(t−k) / N²`. With [`QueueFill::Held`] each S(t−k) is over what the queue held
+/// then, and the average over the shots taken (at most N).
 #[derive(Debug, Clone)]
 pub struct History2 {
     pub(crate) queue: ColorQueue,
     pub(crate) past: CountRing,
     pub(crate) estimate: Estimate,
+    push: ShotPush,
+    fill: QueueFill,
 }
 
 impl History2 {
     /// A model with an empty queue and an empty estimate ring, both of capacity `queue_len`
-    /// (at least 1).
+    /// (at least 1), the paper's default readings.
     pub fn new(queue_len: usize) -> History2 {
+        History2::with(queue_len, ShotPush::default(), QueueFill::default())
+    }
+
+    /// As [`History2::new`], pushing what `push` says and reading as `fill` says.
+    pub fn with(queue_len: usize, push: ShotPush, fill: QueueFill) -> History2 {
         let queue = ColorQueue::new(queue_len);
         let past = CountRing::new(queue.capacity());
         History2 {
             queue,
             past,
             estimate: Estimate::default(),
+            push,
+            fill,
         }
     }
 }
@@ -82,11 +109,16 @@ impl TaskModel for History2 {
         thresholds: [f64; 2],
         _rng: &mut SimRng,
     ) -> Color {
-        self.queue.push_pucks(shot.pucks);
+        self.queue.push_pucks(shot.pucks, self.push);
         self.past.push(self.queue.counts());
-        let n = self.queue.capacity() as f64;
-        let sum = self.past.sum();
-        let shares = [sum[0] as f64 / (n * n), sum[1] as f64 / (n * n)];
+        let shares = match self.fill {
+            QueueFill::Zeros => {
+                let n = self.queue.capacity() as f64;
+                let sum = self.past.sum();
+                [sum[0] as f64 / (n * n), sum[1] as f64 / (n * n)]
+            }
+            QueueFill::Held => self.past.mean_share_of_held(),
+        };
         let (scores, choice) = respond(shares, thresholds, current);
         self.estimate = Estimate { shares, scores };
         choice
@@ -97,17 +129,27 @@ impl TaskModel for History2 {
     }
 }
 
-/// History1 without memory: `S_j` is the share of colour j among this shot's pucks. A shot
-/// that saw no puck gives no stimulus: the colour stays and the estimate reads zero.
+/// History1 without memory: `S_j` is the share of colour j among this shot's pucks (with
+/// [`ShotPush::Closest`], the closest puck's colour alone). A shot that saw no puck gives no
+/// stimulus: the colour stays and the estimate reads zero.
 #[derive(Debug, Clone, Default)]
 pub struct NoQueue {
     pub(crate) estimate: Estimate,
+    push: ShotPush,
 }
 
 impl NoQueue {
-    /// The model (it has no state but its last estimate).
+    /// The model (it has no state but its last estimate), the paper's default readings.
     pub fn new() -> NoQueue {
         NoQueue::default()
+    }
+
+    /// The model, taking from each shot what `push` says.
+    pub fn with(push: ShotPush) -> NoQueue {
+        NoQueue {
+            estimate: Estimate::default(),
+            push,
+        }
     }
 }
 
@@ -120,7 +162,11 @@ impl TaskModel for NoQueue {
         _rng: &mut SimRng,
     ) -> Color {
         let mut counts = [0u32; 2];
-        for p in shot.pucks {
+        let seen = match self.push {
+            ShotPush::All => shot.pucks,
+            ShotPush::Closest => &shot.pucks[..shot.pucks.len().min(1)],
+        };
+        for p in seen {
             if let Some(c) = Color::from_wire(p.color) {
                 counts[c.index()] += 1;
             }
@@ -240,6 +286,56 @@ mod tests {
         assert_eq!(shoot(&mut m, &[G], R, theta), G);
         assert!(close(m.estimate().shares, [0.1875, 0.75]));
         assert!(close(m.estimate().scores, [0.625, 0.75 / 0.7]));
+    }
+
+    #[test]
+    fn history1_held_divides_by_what_the_queue_holds() {
+        let mut m = History1::with(4, ShotPush::All, QueueFill::Held);
+        // One R in a queue of four: S = [1, 0] over the one entry held (zeros: [1/4, 0]).
+        assert_eq!(shoot(&mut m, &[R], G, [0.9, 0.1]), R);
+        assert!(close(m.estimate().shares, [1.0, 0.0]));
+        assert!(close(m.estimate().scores, [1.0 / 0.9, 0.0]));
+        // Zeros reads the same queue as [1/4, 0]: a smaller stimulus, the same choice here.
+        let mut z = History1::with(4, ShotPush::All, QueueFill::Zeros);
+        shoot(&mut z, &[R], G, [0.9, 0.1]);
+        assert!(close(z.estimate().shares, [0.25, 0.0]));
+        // An empty queue still gives no stimulus.
+        let mut e = History1::with(4, ShotPush::All, QueueFill::Held);
+        assert_eq!(shoot(&mut e, &[], G, [0.1, 0.9]), G);
+        assert_eq!(e.estimate().shares, [0.0, 0.0]);
+    }
+
+    #[test]
+    fn history2_held_averages_over_the_shots_taken() {
+        let theta = [0.3, 0.7];
+        let mut m = History2::with(4, ShotPush::All, QueueFill::Held);
+        // Shot 1: queue [R R], S1 = [1, 0]; one shot taken: S2 = [1, 0].
+        assert_eq!(shoot(&mut m, &[R, R], G, theta), R);
+        assert!(close(m.estimate().shares, [1.0, 0.0]));
+        // Shot 2: queue [R R G G], S1 = [0.5, 0.5]; S2 = ([1, 0] + [0.5, 0.5]) / 2.
+        assert_eq!(shoot(&mut m, &[G, G], R, theta), R);
+        assert!(close(m.estimate().shares, [0.75, 0.25]));
+        // Shot 3: queue [G G G G] (two R evicted), S1 = [0, 1]; S2 = [1.5, 1.5] / 3 = 0.5 each;
+        // P = [0.5/0.3, 0.5/0.7] → red stays.
+        assert_eq!(shoot(&mut m, &[G, G], R, theta), R);
+        assert!(close(m.estimate().shares, [0.5, 0.5]));
+    }
+
+    #[test]
+    fn closest_push_stores_one_colour_a_shot() {
+        let mut m = History1::with(4, ShotPush::Closest, QueueFill::Zeros);
+        // Closest first: G is closest; only it is stored.
+        assert_eq!(shoot(&mut m, &[G, R, R, R], R, [0.5, 0.5]), G);
+        assert_eq!(m.queue().counts(), [0, 1]);
+        let mut h2 = History2::with(4, ShotPush::Closest, QueueFill::Zeros);
+        shoot(&mut h2, &[R, G, G], G, [0.5, 0.5]);
+        assert!(close(h2.estimate().shares, [1.0 / 16.0, 0.0]));
+        let mut nq = NoQueue::with(ShotPush::Closest);
+        // All pucks: S = [3/4, 1/4] → red; closest only: S = [0, 1] → green.
+        assert_eq!(shoot(&mut nq, &[G, R, R, R], R, [0.5, 0.5]), G);
+        assert!(close(nq.estimate().shares, [0.0, 1.0]));
+        let mut all = NoQueue::with(ShotPush::All);
+        assert_eq!(shoot(&mut all, &[G, R, R, R], G, [0.5, 0.5]), R);
     }
 
     #[test]

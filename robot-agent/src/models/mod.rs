@@ -8,7 +8,7 @@ pub mod ratio;
 
 use swarmlab_services::seed::SimRng;
 use swarmlab_services::state::ControllerState;
-use swarmlab_services::{Color, Model, PuckSighting, RobotFrame, RobotSighting};
+use swarmlab_services::{Color, Model, PuckSighting, Readings, RobotFrame, RobotSighting};
 
 pub use history::{History1, History2, NoQueue};
 pub use ratio::Ratio;
@@ -86,13 +86,24 @@ pub enum AnyModel {
 }
 
 impl AnyModel {
-    /// Model `model` with task queue length `queue_len` (queues are allocated here, once).
-    pub fn new(model: Model, queue_len: usize) -> AnyModel {
+    /// Model `model` with task queue length `queue_len` under the run's `readings` (queues
+    /// are allocated here, once).
+    pub fn new(model: Model, queue_len: usize, readings: &Readings) -> AnyModel {
+        let r = readings;
         match model {
-            Model::Ratio => AnyModel::Ratio(Ratio::new(queue_len)),
-            Model::History1 => AnyModel::History1(History1::new(queue_len)),
-            Model::History2 => AnyModel::History2(History2::new(queue_len)),
-            Model::NoQueue => AnyModel::NoQueue(NoQueue::new()),
+            Model::Ratio => AnyModel::Ratio(Ratio::with(
+                queue_len,
+                r.ratio_own,
+                r.ratio_rule,
+                r.shot_push,
+            )),
+            Model::History1 => {
+                AnyModel::History1(History1::with(queue_len, r.shot_push, r.queue_fill))
+            }
+            Model::History2 => {
+                AnyModel::History2(History2::with(queue_len, r.shot_push, r.queue_fill))
+            }
+            Model::NoQueue => AnyModel::NoQueue(NoQueue::with(r.shot_push)),
         }
     }
 
@@ -261,7 +272,7 @@ mod tests {
     #[test]
     fn dispatch_names_the_model() {
         for m in Model::ALL {
-            assert_eq!(AnyModel::new(m, 4).model(), m);
+            assert_eq!(AnyModel::new(m, 4, &Readings::default()).model(), m);
         }
     }
 }

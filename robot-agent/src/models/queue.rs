@@ -1,6 +1,7 @@
 //! The task queue: a fixed-capacity ring of observed colours with running counts, and the
 //! ring of per-shot count vectors that History2 (eq. 3) averages. Both allocate once.
 
+use swarmlab_services::readings::ShotPush;
 use swarmlab_services::state::{QueueState, RESUME_QUEUE_MAX};
 use swarmlab_services::{Color, PuckSighting, RobotSighting};
 
@@ -115,20 +116,29 @@ impl ColorQueue {
         }
     }
 
-    /// Pushes the colour of every sighted puck, farthest first, so the closest ends newest.
-    /// `pucks` is closest first, as in a frame. Sightings with an unknown colour byte are
-    /// skipped.
-    pub fn push_pucks(&mut self, pucks: &[PuckSighting]) {
-        for p in pucks.iter().rev() {
+    /// Pushes what a shot saw of the pucks: with [`ShotPush::All`] the colour of every
+    /// sighted puck, farthest first, so the closest ends newest; with [`ShotPush::Closest`]
+    /// only the closest one's. `pucks` is closest first, as in a frame. Sightings with an
+    /// unknown colour byte are skipped.
+    pub fn push_pucks(&mut self, pucks: &[PuckSighting], push: ShotPush) {
+        let seen = match push {
+            ShotPush::All => pucks,
+            ShotPush::Closest => &pucks[..pucks.len().min(1)],
+        };
+        for p in seen.iter().rev() {
             if let Some(c) = Color::from_wire(p.color) {
                 self.push(c);
             }
         }
     }
 
-    /// Pushes the colour of every sighted robot, farthest first; unknown colours skipped.
-    pub fn push_robots(&mut self, robots: &[RobotSighting]) {
-        for r in robots.iter().rev() {
+    /// Pushes what a shot saw of the robots, as [`ColorQueue::push_pucks`] does for pucks.
+    pub fn push_robots(&mut self, robots: &[RobotSighting], push: ShotPush) {
+        let seen = match push {
+            ShotPush::All => robots,
+            ShotPush::Closest => &robots[..robots.len().min(1)],
+        };
+        for r in seen.iter().rev() {
             if let Some(c) = Color::from_wire(r.color) {
                 self.push(c);
             }
@@ -189,6 +199,26 @@ impl CountRing {
     /// Sum of the held vectors, per colour; missing (never pushed) vectors count as zero.
     pub fn sum(&self) -> [u64; 2] {
         self.sum
+    }
+
+    /// The mean, over the held vectors, of each one's shares over its own total (a vector of
+    /// an empty queue counts as no share of either colour); zeros when none is held.
+    pub fn mean_share_of_held(&self) -> [f64; 2] {
+        if self.len == 0 {
+            return [0.0; 2];
+        }
+        let cap = self.slots.len();
+        let oldest = (self.next + cap - self.len) % cap;
+        let mut sum = [0.0; 2];
+        for i in 0..self.len {
+            let v = self.slots[(oldest + i) % cap];
+            let total = v[0] + v[1];
+            if total > 0 {
+                sum[0] += v[0] as f64 / total as f64;
+                sum[1] += v[1] as f64 / total as f64;
+            }
+        }
+        sum.map(|x| x / self.len as f64)
     }
 
     /// Writes the held vectors, oldest first, into `out`; `false` when they do not fit
@@ -263,13 +293,43 @@ mod tests {
     fn pucks_are_pushed_farthest_first() {
         let mut q = ColorQueue::new(4);
         // Closest first, as in a frame: R at 0.5 m, G at 1 m, G at 2 m.
-        q.push_pucks(&[sighting(R, 0.5), sighting(G, 1.0), sighting(G, 2.0)]);
+        q.push_pucks(
+            &[sighting(R, 0.5), sighting(G, 1.0), sighting(G, 2.0)],
+            ShotPush::All,
+        );
         // Oldest first: the farthest G, the middle G, then the closest R as the newest.
         assert_eq!(contents(&q), [G, G, R]);
         // A second shot of two pucks evicts the oldest entry only.
-        q.push_pucks(&[sighting(G, 0.7), sighting(R, 3.0)]);
+        q.push_pucks(&[sighting(G, 0.7), sighting(R, 3.0)], ShotPush::All);
         assert_eq!(contents(&q), [G, R, R, G]);
         assert_eq!(q.counts(), [2, 2]);
+    }
+
+    #[test]
+    fn closest_pushes_the_closest_puck_only() {
+        let mut q = ColorQueue::new(4);
+        q.push_pucks(
+            &[sighting(R, 0.5), sighting(G, 1.0), sighting(G, 2.0)],
+            ShotPush::Closest,
+        );
+        assert_eq!(contents(&q), [R]);
+        q.push_pucks(&[], ShotPush::Closest);
+        assert_eq!(contents(&q), [R]);
+        q.push_pucks(&[sighting(G, 4.0), sighting(R, 4.5)], ShotPush::Closest);
+        assert_eq!(contents(&q), [R, G]);
+    }
+
+    #[test]
+    fn mean_share_of_held_averages_each_estimate_over_its_own_length() {
+        let mut r = CountRing::new(3);
+        assert_eq!(r.mean_share_of_held(), [0.0, 0.0]);
+        r.push([1, 0]); // S = [1, 0]
+        r.push([1, 3]); // S = [1/4, 3/4]
+        assert_eq!(r.mean_share_of_held(), [0.625, 0.375]);
+        r.push([0, 0]); // an empty queue: S = [0, 0]
+        assert_eq!(r.mean_share_of_held(), [1.25 / 3.0, 0.75 / 3.0]);
+        r.push([2, 2]); // drops [1, 0]
+        assert_eq!(r.mean_share_of_held(), [0.75 / 3.0, 1.25 / 3.0]);
     }
 
     #[test]
@@ -277,7 +337,7 @@ mod tests {
         let mut q = ColorQueue::new(4);
         let mut bad = sighting(R, 1.0);
         bad.color = 7;
-        q.push_pucks(&[bad, sighting(G, 2.0)]);
+        q.push_pucks(&[bad, sighting(G, 2.0)], ShotPush::All);
         assert_eq!(contents(&q), [G]);
     }
 

@@ -8,7 +8,6 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 use swarmlab_robot_agent::Controller;
-use swarmlab_services::color::initial_color;
 use swarmlab_services::{Config, RobotCommand, RobotFrame, Scenario};
 use swarmlab_world_server::{NoEvents, World};
 
@@ -40,15 +39,7 @@ impl Sim {
         let mut sim = Sim {
             world: World::new(&cfg).expect("placement"),
             controllers: (0..robots)
-                .map(|id| {
-                    Controller::new(
-                        id,
-                        cfg.seed,
-                        cfg.model,
-                        cfg.queue_len,
-                        initial_color(id, robots),
-                    )
-                })
+                .map(|id| Controller::of_config(&cfg, id))
                 .collect(),
             frames: vec![RobotFrame::default(); robots as usize],
             commands: vec![RobotCommand::default(); robots as usize],

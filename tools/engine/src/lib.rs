@@ -8,7 +8,6 @@ pub mod capture;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use swarmlab_robot_agent::controller::Controller;
-use swarmlab_services::color::initial_color;
 use swarmlab_services::RunSummary;
 use swarmlab_services::{Config, RobotCommand, RobotFrame};
 use swarmlab_world_server::{summarise, EventSink, World, WorldError, WorldEvent};
@@ -27,15 +26,7 @@ impl Engine {
     pub fn new(config: &Config) -> Result<Engine, WorldError> {
         let world = World::new(config)?;
         let controllers = (0..config.robots)
-            .map(|id| {
-                Controller::new(
-                    id,
-                    config.seed,
-                    config.model,
-                    config.queue_len,
-                    initial_color(id, config.robots),
-                )
-            })
+            .map(|id| Controller::of_config(config, id))
             .collect();
         let n = config.robots as usize;
         Ok(Engine {

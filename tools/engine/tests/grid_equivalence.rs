@@ -7,7 +7,6 @@
 use rand::{Rng, SeedableRng};
 use std::f64::consts::PI;
 use swarmlab_robot_agent::Controller;
-use swarmlab_services::color::initial_color;
 use swarmlab_services::consts::{CAMERA_FOV, CAMERA_RANGE, ROBOT_RADIUS};
 use swarmlab_services::{Color, Config, PuckId, RobotCommand, RobotFrame, Scenario};
 use swarmlab_world_server::geometry::Vec2;
@@ -266,15 +265,7 @@ fn lockstep(
 
 fn with_controllers(cfg: &Config) -> impl FnMut(&World, &[RobotFrame], &mut [RobotCommand]) {
     let mut ctl: Vec<Controller> = (0..cfg.robots)
-        .map(|id| {
-            Controller::new(
-                id,
-                cfg.seed,
-                cfg.model,
-                cfg.queue_len,
-                initial_color(id, cfg.robots),
-            )
-        })
+        .map(|id| Controller::of_config(cfg, id))
         .collect();
     move |_, frames, out| {
         for ((c, f), o) in ctl.iter_mut().zip(frames).zip(out.iter_mut()) {

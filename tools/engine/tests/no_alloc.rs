@@ -5,7 +5,6 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use swarmlab_robot_agent::Controller;
-use swarmlab_services::color::initial_color;
 use swarmlab_services::{RobotCommand, RobotFrame, Scenario};
 use swarmlab_world_server::{NoEvents, World};
 
@@ -67,15 +66,7 @@ fn steady_state_ticks_allocate_nothing() {
         .unwrap();
         let mut world = World::new(&cfg).unwrap();
         let mut ctl: Vec<Controller> = (0..cfg.robots)
-            .map(|id| {
-                Controller::new(
-                    id,
-                    cfg.seed,
-                    cfg.model,
-                    cfg.queue_len,
-                    initial_color(id, cfg.robots),
-                )
-            })
+            .map(|id| Controller::of_config(&cfg, id))
             .collect();
         let n = robots as usize;
         let mut frames = vec![RobotFrame::default(); n];

@@ -83,8 +83,11 @@ impl Trace {
             .scenario
             .get("scenario_toml")
             .ok_or_else(|| ReadError::NoScenario(self.path.clone()))?;
+        // A trace written before a reading had its key was recorded under the reading of
+        // that time, not under today's default.
         Scenario::from_toml(toml)
             .map_err(|m| ReadError::BadScenario(self.path.clone(), m))?
+            .with_unset_readings(&swarmlab_services::readings::BEFORE_KEYS)
             .validate()
             .map_err(|e| ReadError::BadScenario(self.path.clone(), e.to_string()))
     }

@@ -23,6 +23,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
 use swarmlab_services::names::RunPrefix;
+use swarmlab_services::readings::Readings;
 use swarmlab_services::trace::{ACK_HELLO, TRACE_FINAL};
 use swarmlab_services::{
     Config, Model, PuckRecord, RecorderAck, RobotRecord, RunInfo, Scenario, TraceEvent,
@@ -309,6 +310,11 @@ fn scenario_from_world(
         if let Some((info, at)) = info_seen {
             if at.elapsed() > Duration::from_millis(250) {
                 let model = Model::from_wire(info.model).unwrap_or(Model::History2);
+                let readings = Readings::from_wire(info.readings).map_err(|key| {
+                    RecorderError::Scenario(format!(
+                        "the world's run information has an unknown `{key}` byte"
+                    ))
+                })?;
                 let config = Scenario {
                     robots: Some(info.robots as i64),
                     agents: Some(info.agents as i64),
@@ -318,6 +324,7 @@ fn scenario_from_world(
                     model: Some(model.name().into()),
                     ..Scenario::default()
                 }
+                .with_unset_readings(&readings)
                 .validate()
                 .map_err(|e| {
                     RecorderError::Scenario(format!("the world's run information: {e}"))

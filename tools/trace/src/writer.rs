@@ -240,6 +240,9 @@ pub fn scenario_metadata(meta: &TraceMeta) -> BTreeMap<String, String> {
     put("schedule", c.schedule.to_flag());
     put("deadline_ms", c.deadline_ms.to_string());
     put("arena_radius", c.arena_radius.to_string());
+    for key in swarmlab_services::readings::KEYS {
+        put(key, c.readings.get(key).unwrap_or_default().to_string());
+    }
     put("scenario_toml", c.to_toml());
     put("scenario_source", meta.scenario_source.clone());
     put("engine", meta.engine.clone());

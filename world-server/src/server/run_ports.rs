@@ -86,7 +86,8 @@ impl RunPorts {
                 seed: cfg.seed,
                 steps: cfg.steps,
                 model: cfg.model.to_wire(),
-                pad: [0; 7],
+                readings: cfg.readings.to_wire(),
+                pad: [0; 2],
             })
             .map_err(|e| IpcError::new("cannot publish on", &run.info(), e))?;
         Ok(())
