@@ -18,7 +18,7 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Verb {
     /// Run one experiment (default: the paper's scenario, one agent process per robot).
-    Run(command::run::RunArgs),
+    Run(Box<command::run::RunArgs>),
     /// Record a running world's trace to an MCAP file (swarm run starts one itself).
     Record(command::record::RecordArgs),
     /// Analyse traces: the paper's tables and figures from MCAP files alone.

@@ -34,7 +34,7 @@ pub struct ProbeArgs {
 #[derive(Debug, Clone, clap::Subcommand)]
 pub enum Probe {
     /// The in-process engine on one scenario; prints one JSON line.
-    Inprocess(ScenarioFlags),
+    Inprocess(Box<ScenarioFlags>),
     /// A floor's leader: spawns the agents, runs the lockstep; prints one JSON line.
     Floor {
         /// iceoryx2 or uds.
