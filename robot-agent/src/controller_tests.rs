@@ -7,8 +7,8 @@ mod resume_tests {
     use super::*;
     use swarmlab_services::PuckSighting;
 
-    /// A varied frame sequence: pucks of both colours at changing distances, obstacles now
-    /// and then, odometry growing so shots happen.
+    /// A varied frame sequence: pucks of both colours at changing distances, a robot in
+    /// view and obstacles now and then, odometry growing so shots happen.
     fn frames(n: u64) -> Vec<RobotFrame> {
         (0..n)
             .map(|t| {
@@ -31,6 +31,17 @@ mod resume_tests {
                     };
                 }
                 f.n_pucks = k as u8;
+                // Now and then another robot in view, of either colour.
+                if t % 4 == 0 {
+                    f.robots[0] = swarmlab_services::RobotSighting {
+                        id: 9,
+                        distance: 2.0,
+                        bearing: 0.3,
+                        color: (t % 8 == 0) as u8,
+                        pad: [0; 3],
+                    };
+                    f.n_robots = 1;
+                }
                 if t % 11 == 0 {
                     f.ir[2] = 0.4;
                 }
@@ -45,8 +56,8 @@ mod resume_tests {
         [
             Readings::default(),
             Readings {
-                ratio_own: RatioOwn::None,
-                ratio_rule: RatioRule::Step,
+                ratio_own: RatioOwn::Queue,
+                ratio_rule: RatioRule::Probabilistic,
                 shot_push: ShotPush::Closest,
                 queue_fill: QueueFill::Held,
                 thresholds: Thresholds::Equal,
@@ -524,7 +535,14 @@ mod tests {
 
     #[test]
     fn ratio_switch_frequency_over_fresh_controllers() {
-        // p_red = 3/4 (R G R R), r_red = 1/4 (R G G seen + own G): switch with probability 1/2.
+        // Under the probabilistic rule with the own colour pushed: p_red = 3/4 (R G R R),
+        // r_red = 1/4 (R G G seen + own G): switch with probability 1/2.
+        use swarmlab_services::readings::{RatioOwn, RatioRule};
+        let reading = Readings {
+            ratio_own: RatioOwn::Queue,
+            ratio_rule: RatioRule::Probabilistic,
+            ..Readings::default()
+        };
         let mut f = frame(G);
         for (i, c) in [R, G, R, R].into_iter().enumerate() {
             f = with_puck(f, i as u32, 1.0 + i as f32, 0.0, c);
@@ -533,7 +551,7 @@ mod tests {
         let trials = 4000;
         let switched = (0..trials)
             .filter(|&robot| {
-                let mut c = Controller::new(robot, 77, Model::Ratio, 20, G);
+                let mut c = Controller::with_readings(robot, 77, Model::Ratio, 20, &reading, G);
                 let out = c.decide(&f);
                 assert_eq!(out.report.scores, [0.5, -0.5]);
                 assert_eq!(out.report.shares, [0.75, 0.25]);

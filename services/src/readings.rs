@@ -73,7 +73,7 @@ macro_rules! reading {
 
 reading! {
     /// The ratio model's robot history and the robot's own colour in it.
-    RatioOwn, "ratio_own", default Queue, {
+    RatioOwn, "ratio_own", default None, {
         /// The robot pushes its own colour into its robot queue at every shot, after the
         /// robots in view (so about half the queue is its own colour).
         Queue = "queue",
@@ -88,7 +88,7 @@ reading! {
 
 reading! {
     /// Jones and Mataric's two switching functions for the ratio model.
-    RatioRule, "ratio_rule", default Probabilistic, {
+    RatioRule, "ratio_rule", default Step, {
         /// Switch to the other colour with probability (its puck share − its robot share),
         /// when positive; one uniform draw, taken only then.
         Probabilistic = "probabilistic",

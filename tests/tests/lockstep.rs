@@ -110,3 +110,54 @@ fn the_summary_has_the_documented_shape() {
     assert_eq!(foraged, per_robot);
     assert!(foraged > 0, "robots forage something in 400 ticks");
 }
+
+#[test]
+fn non_default_readings_keep_the_lockstep_and_reach_the_summary() {
+    let ratio = [
+        "--model",
+        "ratio",
+        "--ratio-own",
+        "queue",
+        "--ratio-rule",
+        "probabilistic",
+        "--shot-push",
+        "closest",
+    ];
+    let history = [
+        "--model",
+        "history1",
+        "--queue-fill",
+        "held",
+        "--thresholds",
+        "equal",
+    ];
+    for (name, readings) in [("ratio", &ratio[..]), ("history", &history[..])] {
+        let inproc = swarm_run(
+            &[&["--in-process"], readings].concat(),
+            &format!("read-{name}-in"),
+        );
+        let multi = swarm_run(
+            &[&["--agents", "4"], readings].concat(),
+            &format!("read-{name}-mp"),
+        );
+        assert_eq!(
+            multi["state_digest"], inproc["state_digest"],
+            "{name}: 4 agent processes diverge from the in-process engine"
+        );
+        let default = swarm_run(
+            &["--in-process", readings[0], readings[1]],
+            &format!("read-{name}-d"),
+        );
+        assert_ne!(
+            default["state_digest"], inproc["state_digest"],
+            "{name}: the readings change the run"
+        );
+        for pair in readings[2..].chunks(2) {
+            let key = pair[0].trim_start_matches("--").replace('-', "_");
+            assert_eq!(
+                multi["config"][&key], pair[1],
+                "{name}: {key} in the summary"
+            );
+        }
+    }
+}

@@ -41,10 +41,10 @@ pub struct ScenarioFlags {
     /// Arena radius in metres [default: 10.01].
     #[arg(long, allow_negative_numbers = true)]
     pub arena_radius: Option<f64>,
-    /// The ratio model's own colour in its robot history: queue, once, none [default: queue].
+    /// The ratio model's own colour in its robot history: queue, once, none [default: none].
     #[arg(long, value_name = "queue|once|none")]
     pub ratio_own: Option<String>,
-    /// The ratio model's switching function: probabilistic, step [default: probabilistic].
+    /// The ratio model's switching function: probabilistic, step [default: step].
     #[arg(long, value_name = "probabilistic|step")]
     pub ratio_rule: Option<String>,
     /// What one camera shot pushes into a queue: all, closest [default: all].

@@ -154,6 +154,16 @@ mod tests {
         m.on_shot(&shot, current, [0.5, 0.5], rng)
     }
 
+    /// The reading the first tests work by hand: own colour pushed, probabilistic switch.
+    fn queue_probabilistic(queue_len: usize) -> Ratio {
+        Ratio::with(
+            queue_len,
+            RatioOwn::Queue,
+            RatioRule::Probabilistic,
+            ShotPush::All,
+        )
+    }
+
     fn untouched(rng: &mut SimRng, seed: u64) -> bool {
         rng.random::<u64>() == robot_stream(seed, 0).random::<u64>()
     }
@@ -162,18 +172,18 @@ mod tests {
     fn no_switch_and_no_draw_when_puck_share_does_not_exceed_robot_share() {
         // p_red = 1/2; robots: R seen + own G → r_red = 1/2: p = r.
         let mut rng = robot_stream(3, 0);
-        let mut m = Ratio::new(20);
+        let mut m = queue_probabilistic(20);
         assert_eq!(shoot(&mut m, &[R, G], &[R], G, &mut rng), G);
         assert_eq!(m.estimate().scores, [0.0, 0.0]);
         assert!(untouched(&mut rng, 3));
         // p_red = 1/3 < r_red = 3/4 (R R R seen + own G): green stays green.
         let mut rng = robot_stream(3, 0);
-        let mut m = Ratio::new(20);
+        let mut m = queue_probabilistic(20);
         assert_eq!(shoot(&mut m, &[R, G, G], &[R, R, R], G, &mut rng), G);
         assert!(untouched(&mut rng, 3));
         // A red robot with p_red > r_red has no reason to leave red either.
         let mut rng = robot_stream(3, 0);
-        let mut m = Ratio::new(20);
+        let mut m = queue_probabilistic(20);
         assert_eq!(shoot(&mut m, &[R, R, R], &[G], R, &mut rng), R);
         assert!(untouched(&mut rng, 3));
     }
@@ -181,7 +191,7 @@ mod tests {
     #[test]
     fn own_colour_counts_as_one_robot() {
         let mut rng = robot_stream(1, 0);
-        let mut m = Ratio::new(20);
+        let mut m = queue_probabilistic(20);
         // Pucks R R: p_red = 1. Robots: R seen, then own G: r_red = 1/2 (it would be 1 if the
         // robot did not count itself, and the score 0).
         shoot(&mut m, &[R, R], &[R], G, &mut rng);
@@ -197,7 +207,7 @@ mod tests {
         // A red robot alone sees only green pucks: p_green = 1, r_green = 0 → always green.
         for seed in 0..50 {
             let mut rng = robot_stream(seed, 0);
-            let mut m = Ratio::new(5);
+            let mut m = queue_probabilistic(5);
             assert_eq!(shoot(&mut m, &[G], &[], R, &mut rng), G);
         }
     }
@@ -205,7 +215,7 @@ mod tests {
     #[test]
     fn empty_puck_queue_does_nothing() {
         let mut rng = robot_stream(5, 0);
-        let mut m = Ratio::new(4);
+        let mut m = queue_probabilistic(4);
         assert_eq!(shoot(&mut m, &[], &[R, R], G, &mut rng), G);
         assert_eq!(m.estimate(), Estimate::default());
         assert!(untouched(&mut rng, 5));
@@ -216,7 +226,7 @@ mod tests {
     #[test]
     fn shares_are_over_the_current_length() {
         let mut rng = robot_stream(5, 0);
-        let mut m = Ratio::new(20);
+        let mut m = queue_probabilistic(20);
         // p = [1/4, 3/4] over 4 entries, not over N = 20; r = [0, 1] (own G).
         shoot(&mut m, &[R, G, G, G], &[], G, &mut rng);
         assert_eq!(m.estimate().shares, [0.25, 0.75]);
@@ -293,7 +303,7 @@ mod tests {
         let mut switched = 0;
         for robot in 0..trials {
             let mut rng = robot_stream(11, robot);
-            let mut m = Ratio::new(20);
+            let mut m = queue_probabilistic(20);
             if shoot(&mut m, &[R, G, R, R], &[R, G, G], G, &mut rng) == R {
                 switched += 1;
             }

@@ -4,8 +4,10 @@
 //! and set beside the paper's figures in `comparison.md`. `--sweep red-share` runs Fig. 6
 //! instead: a fixed red share from 0 % to 100 % over 1000 steps.
 
+use crate::command::ablation;
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -13,7 +15,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use swarmlab_analysis::{self as analysis, plot, report, MeanCi, ModelSummary, RunAnalysis};
 use swarmlab_proc::{Options, Proc};
-use swarmlab_services::Model;
+use swarmlab_services::readings::KEYS;
+use swarmlab_services::{Model, Readings};
 use swarmlab_trace::file::utc_stamp;
 
 /// Marks the generated part of a document updated by `--update-doc`.
@@ -48,6 +51,15 @@ pub struct ExperimentArgs {
     /// Replace the part between the markers of this Markdown file with the results.
     #[arg(long, value_name = "FILE")]
     pub update_doc: Option<PathBuf>,
+    /// Run the protocol for every value of a reading, `KEY=V1,V2[,...]` (e.g.
+    /// `ratio-own=queue,once,none`); repeatable: the cross product of all given. Writes
+    /// `ablation.md` and `ablation.json`.
+    #[arg(long, value_name = "KEY=V1,V2")]
+    pub ablation: Vec<String>,
+    /// Each run in one process (`swarm run --in-process`: the same trajectory, no IPC)
+    /// instead of a world-server with agent processes.
+    #[arg(long)]
+    pub in_process: bool,
 }
 
 /// One run to do.
@@ -57,6 +69,8 @@ struct Job {
     seed: u64,
     schedule: Option<String>,
     steps: Option<u64>,
+    /// Every reading, given explicitly (`None`: the defaults).
+    readings: Option<Readings>,
     name: String,
 }
 
@@ -78,10 +92,21 @@ fn parse_models(s: &str) -> anyhow::Result<Vec<Model>> {
         .collect()
 }
 
-fn spawn(job: &Job, dir: &Path, index: usize) -> anyhow::Result<Proc> {
+fn spawn(job: &Job, dir: &Path, index: usize, in_process: bool) -> anyhow::Result<Proc> {
     let exe = std::env::current_exe().context("locating the swarm executable")?;
     let mut cmd = Command::new(exe);
-    cmd.args(["run", "--json", "--model", job.model.name()])
+    if in_process {
+        cmd.args(["run", "--in-process"]);
+    } else {
+        cmd.arg("run");
+    }
+    if let Some(r) = &job.readings {
+        for key in KEYS {
+            cmd.arg(format!("--{}", key.replace('_', "-")))
+                .arg(r.get(key).unwrap_or_default());
+        }
+    }
+    cmd.args(["--json", "--model", job.model.name()])
         .args(["--seed", &job.seed.to_string()])
         .arg("--record")
         .arg(dir.join(format!("{}.mcap", job.name)))
@@ -111,6 +136,7 @@ fn spawn(job: &Job, dir: &Path, index: usize) -> anyhow::Result<Proc> {
 fn run_all(
     jobs: &[Job],
     parallel: usize,
+    in_process: bool,
     dir: &Path,
     stop: &AtomicBool,
 ) -> anyhow::Result<Vec<String>> {
@@ -138,7 +164,7 @@ fn run_all(
         }
         while running.len() < parallel.max(1) && next < jobs.len() {
             bar.set_message(jobs[next].name.clone());
-            running.push((next, spawn(&jobs[next], dir, next)?));
+            running.push((next, spawn(&jobs[next], dir, next, in_process)?));
             next += 1;
         }
         let mut k = 0;
@@ -286,66 +312,60 @@ fn relative_to(from_dir: &Path, file: &Path) -> String {
         .unwrap_or_else(|_| to.display().to_string())
 }
 
-/// Runs `swarm experiment`.
-pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
-    let models = parse_models(&args.models)?;
-    if models.is_empty() {
-        bail!("--models names no model");
+/// The traces of a batch of runs, analysed and each checked against its run's summary.
+struct Checked {
+    analysed: Vec<RunAnalysis>,
+    unreadable: usize,
+    mismatches: usize,
+    gaps: usize,
+}
+
+impl Checked {
+    /// The sentence that opens the generated text: what ran, what held.
+    fn note(
+        &self,
+        jobs: usize,
+        failed: usize,
+        wall: Duration,
+        args: &ExperimentArgs,
+        runs: u32,
+    ) -> String {
+        format!(
+            "{} runs of {} ({} failed, {} traces unreadable), {:.0} s wall time with {} at a time on this machine{}; \
+             every trace analysed alone: {} sequence gaps, {} disagreements with `swarm run --json`. \
+             Mean ± 95 % confidence interval (Student's t) over seeds 1..={runs}.",
+            self.analysed.len(),
+            jobs,
+            failed,
+            self.unreadable,
+            wall.as_secs_f64(),
+            args.jobs.max(1),
+            if args.in_process {
+                " (in-process runs)"
+            } else {
+                ""
+            },
+            self.gaps,
+            self.mismatches
+        )
     }
-    let sweep = match args.sweep.as_deref() {
-        None => false,
-        Some("red-share") => true,
-        Some(other) => bail!("--sweep {other}: the only sweep is red-share"),
-    };
-    let runs = args.runs.unwrap_or(if sweep { 5 } else { 20 });
-    if runs == 0 {
-        bail!("--runs must be at least 1");
-    }
-    let now = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map(|d| d.as_secs())
-        .unwrap_or(0);
-    let traces = args
-        .traces
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("runs/experiment-{}", utc_stamp(now))));
-    std::fs::create_dir_all(&traces).with_context(|| format!("creating {}", traces.display()))?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    let shares: Vec<Option<f64>> = if sweep {
-        (0..=10).map(|i| Some(i as f64 / 10.0)).collect()
-    } else {
-        vec![None]
-    };
-    let mut jobs = Vec::new();
-    for share in &shares {
-        for m in &models {
-            for seed in 1..=runs as u64 {
-                let name = match share {
-                    Some(s) => format!("{}-red{:03}-seed{seed}", m.name(), (s * 100.0).round()),
-                    None => format!("{}-seed{seed}", m.name()),
-                };
-                jobs.push(Job {
-                    model: *m,
-                    seed,
-                    schedule: share.map(|s| format!("0:{s}")),
-                    steps: args.steps.or(if sweep { Some(1000) } else { None }),
-                    name,
-                });
-            }
+
+    /// Fails when a run failed or a trace was unreadable or disagreed with its run.
+    fn outcome(&self, failed: usize) -> anyhow::Result<()> {
+        if failed > 0 || self.unreadable > 0 || self.mismatches > 0 {
+            bail!(
+                "{failed} runs failed, {} traces unreadable, {} traces disagree with their run",
+                self.unreadable,
+                self.mismatches
+            );
         }
+        Ok(())
     }
-    eprintln!(
-        "swarm experiment: {} runs ({} models × {runs} seeds{}), {} at a time; traces in {}",
-        jobs.len(),
-        models.len(),
-        if sweep { " × 11 red shares" } else { "" },
-        args.jobs.max(1),
-        traces.display()
-    );
-    let started = Instant::now();
-    let failed = run_all(&jobs, args.jobs, &traces, stop)?;
-    let wall = started.elapsed();
+}
+
+/// Analyses the traces of the jobs that did not fail and checks each against the summary its
+/// run printed: the recorder must not lose anything.
+fn analyse_jobs(jobs: &[Job], failed: &[String], traces: &Path) -> Checked {
     let files: Vec<PathBuf> = jobs
         .iter()
         .filter(|j| !failed.contains(&j.name))
@@ -355,7 +375,6 @@ pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
     for b in &bad {
         eprintln!("swarm experiment: {b}");
     }
-    // Each trace against its run's own summary: the recorder must not lose anything.
     let mut mismatches = 0;
     for r in &analysed {
         let json = r.recording.file.with_extension("json");
@@ -377,20 +396,207 @@ pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
             );
         }
     }
-    let gaps: usize = analysed.iter().map(|r| r.recording.gaps.len()).sum();
-    let note = format!(
-        "{} runs of {} ({} failed, {} traces unreadable), {:.0} s wall time with {} at a time on this machine; \
-         every trace analysed alone: {} sequence gaps, {} disagreements with `swarm run --json`. \
-         Mean ± 95 % confidence interval (Student's t) over seeds 1..={runs}.",
-        analysed.len(),
-        jobs.len(),
-        failed.len(),
-        bad.len(),
-        wall.as_secs_f64(),
-        args.jobs.max(1),
+    let gaps = analysed.iter().map(|r| r.recording.gaps.len()).sum();
+    Checked {
+        analysed,
+        unreadable: bad.len(),
+        mismatches,
         gaps,
-        mismatches
+    }
+}
+
+/// `--ablation`: the protocol for every variant; runs a variant's key does not touch are
+/// done once and shared.
+fn run_ablation(
+    args: &ExperimentArgs,
+    axes: &[ablation::Axis],
+    models: &[Model],
+    runs: u32,
+    traces: &Path,
+    stop: &AtomicBool,
+) -> anyhow::Result<()> {
+    let variants = ablation::variants(axes);
+    // (model, normalised readings, seed) -> job index.
+    let mut index: BTreeMap<(usize, String, u64), usize> = BTreeMap::new();
+    let mut jobs: Vec<Job> = Vec::new();
+    let mut members: Vec<Vec<usize>> = Vec::new();
+    for v in &variants {
+        let mut mine = Vec::new();
+        for (order, m) in models.iter().enumerate() {
+            let normal = v.normalized_for(*m);
+            let slug = ablation::slug(&normal);
+            for seed in 1..=runs as u64 {
+                let i = *index.entry((order, slug.clone(), seed)).or_insert_with(|| {
+                    jobs.push(Job {
+                        model: *m,
+                        seed,
+                        schedule: None,
+                        steps: args.steps,
+                        readings: Some(normal),
+                        name: format!("{}-{slug}-seed{seed}", m.name()),
+                    });
+                    jobs.len() - 1
+                });
+                mine.push(i);
+            }
+        }
+        members.push(mine);
+    }
+    eprintln!(
+        "swarm experiment: ablation of {} ({} variants × {} models × {runs} seeds; {} distinct runs), {} at a time{}; traces in {}",
+        axes.iter().map(|a| a.key).collect::<Vec<_>>().join(" × "),
+        variants.len(),
+        models.len(),
+        jobs.len(),
+        args.jobs.max(1),
+        if args.in_process { ", in-process" } else { "" },
+        traces.display()
     );
+    let started = Instant::now();
+    let failed = run_all(&jobs, args.jobs, args.in_process, traces, stop)?;
+    let wall = started.elapsed();
+    let checked = analyse_jobs(&jobs, &failed, traces);
+    let by_file: BTreeMap<PathBuf, &RunAnalysis> = checked
+        .analysed
+        .iter()
+        .map(|r| (r.recording.file.clone(), r))
+        .collect();
+    let results: Vec<ablation::VariantResult> = variants
+        .iter()
+        .zip(&members)
+        .map(|(v, idx)| {
+            let rs: Vec<&RunAnalysis> = idx
+                .iter()
+                .filter_map(|&i| by_file.get(&traces.join(format!("{}.mcap", jobs[i].name))))
+                .copied()
+                .collect();
+            ablation::variant_result(ablation::label(v, axes), *v, &rs)
+        })
+        .collect();
+    let note = format!(
+        "{} Ablation of {}; {} variants, {} distinct runs (a model's runs are shared by the variants that differ only in keys it does not read). \
+         Relative task changes: ratio of the means over seeds, with a percentile interval from {} bootstrap resamples of the seeds.",
+        checked.note(jobs.len(), failed.len(), wall, args, runs),
+        axes.iter().map(|a| a.key).collect::<Vec<_>>().join(" × "),
+        variants.len(),
+        jobs.len(),
+        ablation::BOOTSTRAP_RESAMPLES
+    );
+    let robots = checked
+        .analysed
+        .first()
+        .map(|r| r.config.robots)
+        .unwrap_or(20);
+    let md = ablation::markdown(&results, axes, robots, &note);
+    let md_path = args.out.join("ablation.md");
+    std::fs::write(&md_path, &md).with_context(|| format!("writing {}", md_path.display()))?;
+    let json_path = args.out.join("ablation.json");
+    let json = serde_json::json!({
+        "keys": axes.iter().map(|a| a.key).collect::<Vec<_>>(),
+        "runs_per_model": runs,
+        "in_process": args.in_process,
+        "variants": results,
+        "verdicts": ablation::verdicts(&results, robots),
+    });
+    std::fs::write(
+        &json_path,
+        serde_json::to_string_pretty(&json).unwrap_or_default() + "\n",
+    )
+    .with_context(|| format!("writing {}", json_path.display()))?;
+    let keys = axes.iter().map(|a| a.key).collect::<Vec<_>>().join(",");
+    let generated = format!("## Ablation: {}\n\n{md}", keys.replace(',', " × "));
+    println!("{generated}");
+    if let Some(doc) = &args.update_doc {
+        let begin = BEGIN.replace("experiment", &format!("experiment --ablation {keys}"));
+        let end = END.replace("experiment", &format!("experiment --ablation {keys}"));
+        update_doc(doc, &begin, &end, &generated)?;
+        eprintln!("swarm experiment: updated {}", doc.display());
+    }
+    checked.outcome(failed.len())
+}
+
+/// Runs `swarm experiment`.
+pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
+    let models = parse_models(&args.models)?;
+    if models.is_empty() {
+        bail!("--models names no model");
+    }
+    let sweep = match args.sweep.as_deref() {
+        None => false,
+        Some("red-share") => true,
+        Some(other) => bail!("--sweep {other}: the only sweep is red-share"),
+    };
+    let runs = args.runs.unwrap_or(if sweep { 5 } else { 20 });
+    if runs == 0 {
+        bail!("--runs must be at least 1");
+    }
+    let axes = args
+        .ablation
+        .iter()
+        .map(|a| ablation::parse_axis(a))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(anyhow::Error::msg)?;
+    for (i, a) in axes.iter().enumerate() {
+        if axes[..i].iter().any(|b| b.key == a.key) {
+            bail!("--ablation names {} twice", a.key);
+        }
+    }
+    if !axes.is_empty() && sweep {
+        bail!("--ablation and --sweep do not go together");
+    }
+    let now = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    let traces = args
+        .traces
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("runs/experiment-{}", utc_stamp(now))));
+    std::fs::create_dir_all(&traces).with_context(|| format!("creating {}", traces.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    if !axes.is_empty() {
+        return run_ablation(args, &axes, &models, runs, &traces, stop);
+    }
+    let shares: Vec<Option<f64>> = if sweep {
+        (0..=10).map(|i| Some(i as f64 / 10.0)).collect()
+    } else {
+        vec![None]
+    };
+    let mut jobs = Vec::new();
+    for share in &shares {
+        for m in &models {
+            for seed in 1..=runs as u64 {
+                let name = match share {
+                    Some(s) => format!("{}-red{:03}-seed{seed}", m.name(), (s * 100.0).round()),
+                    None => format!("{}-seed{seed}", m.name()),
+                };
+                jobs.push(Job {
+                    model: *m,
+                    seed,
+                    schedule: share.map(|s| format!("0:{s}")),
+                    steps: args.steps.or(if sweep { Some(1000) } else { None }),
+                    readings: None,
+                    name,
+                });
+            }
+        }
+    }
+    eprintln!(
+        "swarm experiment: {} runs ({} models × {runs} seeds{}), {} at a time; traces in {}",
+        jobs.len(),
+        models.len(),
+        if sweep { " × 11 red shares" } else { "" },
+        args.jobs.max(1),
+        traces.display()
+    );
+    let started = Instant::now();
+    let failed = run_all(&jobs, args.jobs, args.in_process, &traces, stop)?;
+    let wall = started.elapsed();
+    let checked = analyse_jobs(&jobs, &failed, &traces);
+    let note = checked.note(jobs.len(), failed.len(), wall, args, runs);
+    let outcome = checked.outcome(failed.len());
+    let analysed = checked.analysed;
     let doc_dir = args
         .update_doc
         .as_deref()
@@ -490,15 +696,7 @@ pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
         update_doc(doc, &marker_begin, &marker_end, &generated)?;
         eprintln!("swarm experiment: updated {}", doc.display());
     }
-    if !failed.is_empty() || !bad.is_empty() || mismatches > 0 {
-        bail!(
-            "{} runs failed, {} traces unreadable, {} traces disagree with their run",
-            failed.len(),
-            bad.len(),
-            mismatches
-        );
-    }
-    Ok(())
+    outcome
 }
 
 /// Replaces the text between the markers `begin` and `end` in `doc` (appends both if

@@ -1,5 +1,6 @@
 //! The `swarm` subcommands, one file per verb.
 
+pub mod ablation;
 pub mod analyze;
 pub mod bench;
 pub mod experiment;
