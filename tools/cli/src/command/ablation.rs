@@ -788,7 +788,12 @@ pub fn markdown(results: &[VariantResult], axes: &[Axis], robots: u32, note: &st
     }
 
     let verdicts = verdicts(results, robots);
-    if verdicts.len() > 1 && axes.iter().any(|a| Readings::matters(a.key, Model::Ratio)) {
+    // The statements are about the ratio model's behaviour: only keys that change it (the
+    // ratio model reports its thresholds but does not use them) make a choice to pick.
+    let about_ratio = axes
+        .iter()
+        .any(|a| a.key != "thresholds" && Readings::matters(a.key, Model::Ratio));
+    if verdicts.len() > 1 && about_ratio {
         let yes = |b: bool| if b { "yes" } else { "no" };
         let _ = writeln!(
             md,
@@ -906,6 +911,86 @@ mod tests {
         let r = ratio_ci(&same, &same).unwrap();
         assert_eq!((r.ratio, r.lo, r.hi), (1.0, 1.0, 1.0));
         assert_eq!(ratio_ci(&same, &BTreeMap::new()), None);
+    }
+
+    /// A model's statistics with the measures the verdict reads.
+    fn stat(model: &str, ticks: u64, overshoot: f64, error: f64, special: f64) -> ModelStats {
+        let one = |x: f64| MeanCi {
+            mean: x,
+            ci95: 0.0,
+            n: 1,
+        };
+        ModelStats {
+            model: model.into(),
+            runs: 1,
+            changes_to_red: one(10.0),
+            changes_to_green: one(10.0),
+            foraged_red: one(1.0),
+            foraged_green: one(1.0),
+            red_share_error_per_phase: vec![],
+            red_share_error: one(error),
+            tracking_error: one(error),
+            first_phase_red_foraged_share: one(0.2),
+            minor_colour_robot_share: Some(one(0.25)),
+            minor_colour_puck_share: Some(0.2),
+            specialisation: one(special),
+            responses: vec![Response {
+                at: 1000,
+                from: 0.3,
+                to: 0.8,
+                ticks_to_90: Some(ticks),
+                overshoot,
+            }],
+        }
+    }
+
+    fn variant(label: &str, ratio: ModelStats, noqueue_times: f64) -> VariantResult {
+        let ci = |r: f64| {
+            Some(RatioCi {
+                ratio: r,
+                lo: r,
+                hi: r,
+                seeds: 1,
+            })
+        };
+        VariantResult {
+            label: label.into(),
+            readings: Readings::default(),
+            models: vec![
+                ratio,
+                stat("history1", 130, 0.03, 0.10, 0.55),
+                stat("history2", 340, 0.01, 0.13, 0.61),
+            ],
+            relative: vec![Relative {
+                model: "noqueue".into(),
+                to_red: ci(noqueue_times),
+                to_green: ci(noqueue_times),
+            }],
+        }
+    }
+
+    #[test]
+    fn the_statements_pick_the_variant_that_meets_most_then_ranks_best() {
+        let results = [
+            // Slow: not the fastest response; otherwise like the others.
+            variant("slow", stat("ratio", 200, 0.10, 0.09, 0.2), 5.0),
+            // Meets the statements the others meet, and no-queue switches 8 times as often.
+            variant("good", stat("ratio", 60, 0.12, 0.09, 0.2), 8.0),
+            // Meets as many, ranks lower (less overshoot, no-queue only 4 times).
+            variant("fine", stat("ratio", 70, 0.11, 0.09, 0.2), 4.0),
+            // Specialised: fails "forage equally", and no-queue only twice.
+            variant("special", stat("ratio", 50, 0.20, 0.09, 0.5), 2.0),
+        ];
+        let v = verdicts(&results, 20);
+        assert_eq!(v.len(), 4);
+        assert!(!v[0].fastest_response && v[1].fastest_response);
+        assert!(v[1].worst_overshoot && v[1].minor_colour && v[1].forage_equally);
+        assert!(!v[1].worst_error, "0.09 is below the queue models' errors");
+        assert!(!v[3].forage_equally && !v[3].noqueue_many_times);
+        assert_eq!(v[1].met, 5);
+        assert_eq!(v[2].met, 5);
+        assert!(v[1].rank_sum < v[2].rank_sum);
+        assert_eq!(chosen(&v).map(|c| c.label.as_str()), Some("good"));
     }
 
     #[test]
