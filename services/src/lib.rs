@@ -33,7 +33,7 @@ pub use frame::{FrameHeader, PuckSighting, RobotFrame, RobotSighting};
 pub use ids::{PuckId, RobotId, Tick};
 pub use info::{RunInfo, RunState, WorldStatus};
 pub use rejection::Rejection;
-pub use scenario::{Config, Model, Scenario, ScenarioError, Schedule};
+pub use scenario::{Config, Model, RawSeed, Scenario, ScenarioError, Schedule};
 pub use state::{ControllerState, ResumeHeader};
 pub use summary::RunSummary;
 pub use trace::{PuckRecord, RecorderAck, RobotRecord, TraceEvent, TraceEventKind, TraceHeader};

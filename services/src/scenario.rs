@@ -136,14 +136,85 @@ pub struct Scenario {
     pub model: Option<String>,
     /// Task queue length N (default 20).
     pub queue_len: Option<i64>,
-    /// Seed of every random draw (default 1).
-    pub seed: Option<u64>,
+    /// Seed of every random draw (default 1): any u64, written in TOML as an integer up to
+    /// `i64::MAX` or as a string of decimal digits.
+    pub seed: Option<RawSeed>,
     /// Puck-colour schedule, `start:red_share,...` (default the paper's 30/80/50).
     pub schedule: Option<String>,
     /// How long the world waits for an agent's commands each tick, in ms (default 1000).
     pub deadline_ms: Option<i64>,
     /// Arena radius in metres (default 10.01).
     pub arena_radius: Option<f64>,
+}
+
+/// A seed as a scenario file or a flag gives it, before validation. TOML integers are
+/// signed 64-bit, so a seed above `i64::MAX` is written as a string of decimal digits
+/// (`seed = "18446744073709551615"`); the string form takes any seed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum RawSeed {
+    /// An integer (negative ones are refused by validation).
+    Int(i64),
+    /// A string, to be read as decimal digits.
+    Text(String),
+}
+
+impl From<u64> for RawSeed {
+    /// The form that round-trips through TOML: an integer where it fits, else digits.
+    fn from(seed: u64) -> RawSeed {
+        match i64::try_from(seed) {
+            Ok(n) => RawSeed::Int(n),
+            Err(_) => RawSeed::Text(seed.to_string()),
+        }
+    }
+}
+
+impl RawSeed {
+    /// The seed, or why it is not one.
+    pub fn value(&self) -> Result<u64, String> {
+        match self {
+            RawSeed::Int(n) => u64::try_from(*n)
+                .map_err(|_| format!("{n} is negative; a seed is 0..={}", u64::MAX)),
+            RawSeed::Text(s) => {
+                let t = s.trim();
+                if t.is_empty() || !t.bytes().all(|b| b.is_ascii_digit()) {
+                    return Err(format!("'{s}' is not a string of decimal digits"));
+                }
+                t.parse::<u64>()
+                    .map_err(|_| format!("'{s}' is out of range 0..={}", u64::MAX))
+            }
+        }
+    }
+}
+
+impl Serialize for RawSeed {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            RawSeed::Int(n) => s.serialize_i64(*n),
+            RawSeed::Text(t) => s.serialize_str(t),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for RawSeed {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<RawSeed, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = RawSeed;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("an integer 0..=9223372036854775807 or a string of decimal digits")
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<RawSeed, E> {
+                Ok(RawSeed::Int(v))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<RawSeed, E> {
+                Ok(RawSeed::from(v))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<RawSeed, E> {
+                Ok(RawSeed::Text(v.to_string()))
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
 }
 
 /// Why a scenario was refused.
@@ -209,7 +280,7 @@ impl Scenario {
             agents: over.agents.or(self.agents),
             model: over.model.clone().or(self.model),
             queue_len: over.queue_len.or(self.queue_len),
-            seed: over.seed.or(self.seed),
+            seed: over.seed.clone().or(self.seed),
             schedule: over.schedule.clone().or(self.schedule),
             deadline_ms: over.deadline_ms.or(self.deadline_ms),
             arena_radius: over.arena_radius.or(self.arena_radius),
@@ -254,7 +325,10 @@ impl Scenario {
             })?,
         };
         let queue_len = count("queue_len", self.queue_len, 20, 1, 4096)? as u32;
-        let seed = self.seed.unwrap_or(1);
+        let seed = match &self.seed {
+            None => 1,
+            Some(raw) => raw.value().map_err(|m| field("seed", m))?,
+        };
         let deadline_ms = count("deadline_ms", self.deadline_ms, 1000, 1, 600_000)? as u32;
         let arena_radius = self.arena_radius.unwrap_or(PAPER_ARENA_RADIUS);
         if !arena_radius.is_finite() || arena_radius <= crate::consts::PUCK_WALL_MARGIN + 0.5 {
@@ -376,7 +450,7 @@ impl Config {
             agents: Some(self.agents as i64),
             model: Some(self.model.name().to_string()),
             queue_len: Some(self.queue_len as i64),
-            seed: Some(self.seed),
+            seed: Some(RawSeed::from(self.seed)),
             schedule: Some(self.schedule.to_flag()),
             deadline_ms: Some(self.deadline_ms as i64),
             arena_radius: Some(self.arena_radius),
@@ -409,7 +483,7 @@ mod tests {
     fn flags_override_the_file() {
         let file = Scenario::from_toml("robots = 10\nseed = 5\n").unwrap();
         let flags = Scenario {
-            seed: Some(7),
+            seed: Some(RawSeed::Int(7)),
             ..Scenario::default()
         };
         let c = file.overridden_by(&flags).validate().unwrap();
@@ -478,6 +552,61 @@ mod tests {
         .validate()
         .unwrap();
         assert_eq!(c.schedule.phases().len(), 2);
+    }
+
+    #[test]
+    fn every_u64_seed_round_trips_through_toml() {
+        for seed in [0, 1, i64::MAX as u64, i64::MAX as u64 + 1, u64::MAX] {
+            let c = Scenario {
+                seed: Some(seed.into()),
+                ..Scenario::default()
+            }
+            .validate()
+            .unwrap();
+            assert_eq!(c.seed, seed);
+            let back = Scenario::from_toml(&c.to_toml())
+                .unwrap()
+                .validate()
+                .unwrap();
+            assert_eq!(back.seed, seed);
+        }
+    }
+
+    #[test]
+    fn a_toml_seed_is_an_integer_or_a_string_of_digits() {
+        let seed = |text: &str| Scenario::from_toml(text).map(|s| s.validate().map(|c| c.seed));
+        assert_eq!(seed("seed = 7\n").unwrap().unwrap(), 7);
+        assert_eq!(
+            seed("seed = 9223372036854775807\n").unwrap().unwrap(),
+            i64::MAX as u64
+        );
+        assert_eq!(
+            seed("seed = \"18446744073709551615\"\n").unwrap().unwrap(),
+            u64::MAX
+        );
+        assert_eq!(seed("seed = \"42\"\n").unwrap().unwrap(), 42);
+        for bad in [
+            "seed = -1\n",
+            "seed = \"-1\"\n",
+            "seed = \"18446744073709551616\"\n",
+            "seed = \"0x10\"\n",
+            "seed = \"\"\n",
+        ] {
+            match seed(bad).unwrap() {
+                Err(ScenarioError::Field { field, .. }) => assert_eq!(field, "seed", "{bad}"),
+                other => panic!("{bad}: expected a seed error, got {other:?}"),
+            }
+        }
+        // Beyond i64 as a bare integer, or not a number at all: refused by the parser, with
+        // the key in the message.
+        for bad in [
+            "seed = 18446744073709551615\n",
+            "seed = 1.5\n",
+            "seed = true\n",
+        ] {
+            let err = seed(bad).unwrap_err();
+            assert!(err.contains("seed"), "{bad}: {err}");
+        }
     }
 
     #[test]

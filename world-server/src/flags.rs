@@ -29,8 +29,8 @@ pub struct ScenarioFlags {
     /// Task queue length N [default: 20].
     #[arg(long, allow_negative_numbers = true)]
     pub queue_len: Option<i64>,
-    /// Seed of every random draw [default: 1].
-    #[arg(long)]
+    /// Seed of every random draw, 0..=18446744073709551615 [default: 1].
+    #[arg(long, allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// Puck-colour schedule, start:red_share,... [default: 0:0.3,1000:0.8,2000:0.5].
     #[arg(long)]
@@ -57,7 +57,7 @@ impl ScenarioFlags {
             agents: self.agents,
             model: self.model.clone(),
             queue_len: self.queue_len,
-            seed: self.seed,
+            seed: self.seed.map(swarmlab_services::RawSeed::from),
             schedule: self.schedule.clone(),
             deadline_ms: self.deadline_ms,
             arena_radius: self.arena_radius,

@@ -432,7 +432,7 @@ fn schedule_changes_bring_pucks_to_the_new_ratio_at_once() {
 fn same_seed_same_digest_other_seed_other_digest() {
     let run = |seed: u64| {
         let cfg = Scenario {
-            seed: Some(seed),
+            seed: Some(seed.into()),
             steps: Some(50),
             ..Scenario::default()
         }

@@ -299,7 +299,7 @@ fn whole_runs_with_the_controllers_stay_identical() {
                 steps: Some(ticks),
                 schedule: Some(schedule.into()),
                 model: Some(model.into()),
-                seed: Some(robots as u64),
+                seed: Some((robots as u64).into()),
                 ..Scenario::default()
             }
             .validate()

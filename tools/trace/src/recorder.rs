@@ -314,7 +314,7 @@ fn scenario_from_world(
                     agents: Some(info.agents as i64),
                     steps: Some(info.steps as i64),
                     queue_len: Some(info.queue_len as i64),
-                    seed: Some(info.seed),
+                    seed: Some(info.seed.into()),
                     model: Some(model.name().into()),
                     ..Scenario::default()
                 }
