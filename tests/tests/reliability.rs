@@ -85,3 +85,28 @@ fn bad_seeds_exit_2_naming_the_seed() {
         assert!(stderr(&out).contains("seed"), "{args:?}: {}", stderr(&out));
     }
 }
+
+#[test]
+fn analyze_refuses_devices_and_fifos_with_exit_1() {
+    let mut t = setup("analyzedev");
+    let fifo = t.dir.join("trace.mcap");
+    let c = std::ffi::CString::new(fifo.as_os_str().as_encoded_bytes()).unwrap();
+    // SAFETY: mkfifo(3) with a valid NUL-terminated path.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    for (path, kind) in [
+        (std::path::PathBuf::from("/dev/zero"), "character device"),
+        (fifo, "FIFO"),
+    ] {
+        let mut cmd = t.swarm();
+        cmd.args(["analyze", "--no-plots", "--out"])
+            .arg(t.dir.join("analysis"))
+            .arg(&path);
+        let out = t.output(cmd, Duration::from_secs(30));
+        assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+        let err = stderr(&out);
+        assert!(
+            err.contains(&*path.to_string_lossy()) && err.contains(kind),
+            "{err}"
+        );
+    }
+}

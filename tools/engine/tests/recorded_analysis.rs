@@ -274,6 +274,38 @@ fn a_trace_cut_in_half_still_analyses_and_says_so() {
 }
 
 #[test]
+fn a_trace_missing_only_its_last_bytes_is_truncated() {
+    let (bytes, _) = recorded_run();
+    let whole = read_trace_bytes(&bytes, Path::new("whole.mcap")).unwrap();
+    assert!(!whole.truncated);
+    // The closing magic, the footer and the summary before it, cut byte by byte.
+    for cut in 1..=64 {
+        let t = read_trace_bytes(&bytes[..bytes.len() - cut], Path::new("cut.mcap")).unwrap();
+        assert!(t.truncated, "missing its last {cut} bytes");
+        assert!(analyse(&t).unwrap().recording.truncated);
+    }
+}
+
+#[test]
+fn only_regular_files_are_read() {
+    let err = read_trace(Path::new("/dev/zero")).unwrap_err();
+    assert!(matches!(err, ReadError::NotAFile { .. }), "{err}");
+    assert!(err.to_string().contains("/dev/zero"), "{err}");
+    let dir = std::env::temp_dir().join(format!("swarm-fifo-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("trace.mcap");
+    let c = std::ffi::CString::new(fifo.as_os_str().as_encoded_bytes()).unwrap();
+    // SAFETY: mkfifo(3) with a valid NUL-terminated path.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    // No writer: the open must not block, and the FIFO is refused.
+    let err = read_trace(&fifo).unwrap_err();
+    assert!(err.to_string().contains("FIFO"), "{err}");
+    let err = read_trace(&dir).unwrap_err();
+    assert!(err.to_string().contains("folder"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn messages_that_did_not_decode_are_reported_and_the_rest_analysed() {
     let mut t = read_trace_bytes(&tiny_trace(), Path::new("ragged.mcap")).unwrap();
     let why = "/robots at tick 5: column `odometry` has 1 value for 2 robots".to_string();

@@ -1,6 +1,7 @@
 //! Reading a trace: every record of an MCAP file in file order, chunks unpacked, as far as
-//! the file is intact. A file cut short (a killed recorder) yields what its closed chunks
-//! hold and is flagged truncated; a file that is not MCAP is an error naming it. Sequence
+//! the file is intact. A file cut short (a killed recorder), even by its last byte, yields
+//! what its closed chunks hold and is flagged truncated; only a regular file is read, up to
+//! its size; a file that is not MCAP is an error naming it. Sequence
 //! numbers of the per-tick topics are checked for gaps. A message that does not decode is
 //! skipped and counted; the first such error (topic, tick, column) is kept.
 
@@ -23,6 +24,15 @@ pub enum ReadError {
         path: PathBuf,
         /// The I/O error.
         source: std::io::Error,
+    },
+    /// The path is not a regular file (a device, a FIFO, a folder, a socket): a trace is
+    /// never read from one, as it may never end.
+    #[error("{path} is not a regular file but {kind}: a trace is read only from a file")]
+    NotAFile {
+        /// The path.
+        path: PathBuf,
+        /// What it is instead.
+        kind: &'static str,
     },
     /// The file does not start with the MCAP magic.
     #[error("{0} is not an MCAP file (no MCAP magic at its start)")]
@@ -94,13 +104,63 @@ impl Trace {
 /// (`/events` has a message only at ticks with events).
 const PER_TICK: [&str; 1] = ["/robots"];
 
-/// Reads `path` as a trace.
+/// Reads `path` as a trace. Only a regular file is read, and no more of it than its size
+/// when opened: a device such as `/dev/zero` or a FIFO is refused (opened without blocking,
+/// so a FIFO with no writer does not hang), and a file that grows is read as it was.
 pub fn read_trace(path: &Path) -> Result<Trace, ReadError> {
-    let buf = std::fs::read(path).map_err(|source| ReadError::Io {
+    use std::io::Read;
+    use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
+    let io = |source| ReadError::Io {
         path: path.to_path_buf(),
         source,
-    })?;
+    };
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)
+        .map_err(io)?;
+    let meta = file.metadata().map_err(io)?;
+    let t = meta.file_type();
+    if !t.is_file() {
+        let kind = if t.is_dir() {
+            "a folder"
+        } else if t.is_char_device() {
+            "a character device"
+        } else if t.is_block_device() {
+            "a block device"
+        } else if t.is_fifo() {
+            "a FIFO"
+        } else if t.is_socket() {
+            "a socket"
+        } else {
+            "not a file"
+        };
+        return Err(ReadError::NotAFile {
+            path: path.to_path_buf(),
+            kind,
+        });
+    }
+    let size = meta.len();
+    let mut buf = Vec::with_capacity(usize::try_from(size).unwrap_or(0));
+    file.take(size).read_to_end(&mut buf).map_err(io)?;
     read_trace_bytes(&buf, path)
+}
+
+/// The length of a footer record: opcode, length, and its body (summary start, summary
+/// offset start, summary CRC).
+const FOOTER_RECORD: usize = 1 + 8 + 8 + 8 + 4;
+
+/// Whether `buf` ends as a whole MCAP file does: a footer record, then the closing magic.
+/// The reader skips the closing magic (a cut file has none), so this is checked here: a
+/// file that lacks even its last byte is not whole.
+fn ends_whole(buf: &[u8]) -> bool {
+    let magic = mcap::MAGIC.len();
+    let Some(footer) = buf.len().checked_sub(magic + FOOTER_RECORD) else {
+        return false;
+    };
+    buf[buf.len() - magic..] == *mcap::MAGIC
+        && buf[footer] == 0x02
+        && buf[footer + 1..footer + 9] == 20u64.to_le_bytes()
 }
 
 /// Reads a trace held in memory; `path` names it in messages.
@@ -120,7 +180,7 @@ pub fn read_trace_bytes(buf: &[u8], path: &Path) -> Result<Trace, ReadError> {
     if scan.is_err() {
         trace.damage = Some("the MCAP reader failed on a damaged record".into());
     }
-    if trace.damage.is_some() {
+    if trace.damage.is_some() || !ends_whole(buf) {
         trace.truncated = true;
     }
     Ok(trace)
