@@ -96,7 +96,7 @@ pub struct Faults {
 pub struct FaultLog {
     /// The world's tick when it happened (as last reported by the world's status).
     pub tick: u64,
-    /// `kill`, `crash` or `restart`.
+    /// `kill`, `crash`, `restart`, or `restarts-exhausted` (it crashed with no restart left).
     pub action: String,
     /// The agent block.
     pub agent: u32,

@@ -251,10 +251,25 @@ fn chaos_kills_and_restarts_agents_and_the_run_completes_with_a_whole_trace() {
         .arg(&trace);
     let i = procs.spawn(cmd);
     let out = procs.wait(i, Duration::from_secs(120));
-    assert!(out.status.success(), "{}", stderr(&out));
     let s = json(&out);
     assert_eq!(s["ticks"], 1000, "every tick done despite the kills");
     let f = &s["faults"];
+    // Exit 0 when every block lost was taken back, else 3 (completed with faults), and
+    // then stderr says so.
+    let unrestored = f["agents_lost"].as_u64().unwrap() > f["restarts"].as_u64().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(if unrestored { 3 } else { 0 }),
+        "{}",
+        stderr(&out)
+    );
+    if unrestored {
+        assert!(
+            stderr(&out).contains("lost and not restored"),
+            "{}",
+            stderr(&out)
+        );
+    }
     assert_eq!(f["kills"], 9, "a kill at ticks 100, 200, ..., 900");
     let log = f["log"].as_array().unwrap();
     let restarts = log.iter().filter(|r| r["action"] == "restart").count();

@@ -110,3 +110,177 @@ fn analyze_refuses_devices_and_fifos_with_exit_1() {
         );
     }
 }
+
+/// The pid of the launcher's robot-agent for block `k` (a child of `launcher` whose command
+/// line ends in `--agent k`), if one runs.
+fn agent_pid(launcher: u32, k: u32) -> Option<u32> {
+    swarmlab_tests::children_of(launcher)
+        .into_iter()
+        .find(|&pid| {
+            let cmdline = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+            let args: Vec<&[u8]> = cmdline.split(|&b| b == 0).collect();
+            args.iter().any(|a| a.ends_with(b"robot-agent"))
+                && args
+                    .windows(2)
+                    .any(|w| w[0] == b"--agent" && w[1] == k.to_string().as_bytes())
+        })
+}
+
+#[test]
+fn an_agent_lost_and_not_restarted_exits_3_after_the_whole_run() {
+    let mut t = setup("lostagent");
+    let mut cmd = t.swarm();
+    cmd.args([
+        "run",
+        "--json",
+        "--robots",
+        "2",
+        "--agents",
+        "2",
+        "--steps",
+        "50000",
+        "--no-record",
+        "--run-prefix",
+    ])
+    .arg(&t.prefix);
+    let i = t.spawn(cmd);
+    assert!(
+        t.wait_for_tick(1, Duration::from_secs(30)),
+        "the run never started"
+    );
+    let mut kill = t.swarm();
+    kill.args(["kill", "--run", &t.prefix, "--agent", "1"]);
+    let killed = t.output(kill, Duration::from_secs(30));
+    assert!(killed.status.success(), "{}", stderr(&killed));
+    let out = t.procs.wait(i, Duration::from_secs(300));
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    let s = json(&out);
+    assert_eq!(s["ticks"], 50000, "the run went on to its end");
+    assert_eq!(s["faults"]["agents_lost"], 1);
+    let err = stderr(&out);
+    assert!(
+        err.contains("completed with faults")
+            && err.contains("1 agent block lost and not restored"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_agent_out_of_restarts_is_named_with_its_tick() {
+    let mut t = setup("norestart");
+    let log = t.dir.join("stderr.txt");
+    // The launcher's standard error goes to a file, read while it runs.
+    let mut cmd = std::process::Command::new("sh");
+    cmd.current_dir(&t.dir)
+        .arg("-c")
+        .arg(r#"exec "$0" "$@" 2>"$LOG""#)
+        .arg(&swarmlab_tests::bins().swarm)
+        .args([
+            "run",
+            "--json",
+            "--robots",
+            "2",
+            "--agents",
+            "2",
+            "--steps",
+            "100000000",
+            "--no-record",
+            "--restart",
+            "on-failure",
+            "--run-prefix",
+        ])
+        .arg(&t.prefix)
+        .env("LOG", &log);
+    let i = t.spawn(cmd);
+    let launcher = t.procs.pids()[i];
+    assert!(
+        t.wait_for_tick(1, Duration::from_secs(30)),
+        "the run never started"
+    );
+    // The first agent 1 and its five restarts, each killed as soon as it runs.
+    let mut last = None;
+    for round in 0..6 {
+        let until = std::time::Instant::now() + Duration::from_secs(60);
+        let pid = loop {
+            match agent_pid(launcher, 1) {
+                Some(p) if Some(p) != last => break p,
+                _ if std::time::Instant::now() > until => panic!("no agent 1 for round {round}"),
+                _ => std::thread::sleep(Duration::from_millis(10)),
+            }
+        };
+        // SAFETY: kill(2) of a child of the launcher this test started.
+        unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+        last = Some(pid);
+    }
+    let until = std::time::Instant::now() + Duration::from_secs(60);
+    let said = loop {
+        let text = std::fs::read_to_string(&log).unwrap_or_default();
+        if text.contains("no restart left") || std::time::Instant::now() > until {
+            break text;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(
+        said.contains("robot-agent 1 crashed at tick") && said.contains("no restart left"),
+        "{said}"
+    );
+    t.procs.signal(i, libc::SIGINT);
+    let out = t.procs.wait(i, Duration::from_secs(30));
+    assert_eq!(out.status.code(), Some(130));
+    let s = json(&out);
+    let log = s["faults"]["log"].as_array().unwrap();
+    let restarts = log.iter().filter(|r| r["action"] == "restart").count();
+    let exhausted: Vec<_> = log
+        .iter()
+        .filter(|r| r["action"] == "restarts-exhausted")
+        .collect();
+    assert_eq!(restarts, 5, "{log:?}");
+    assert_eq!(exhausted.len(), 1, "{log:?}");
+    assert_eq!(exhausted[0]["agent"], 1);
+    let tick = exhausted[0]["tick"].as_u64().unwrap();
+    assert!(said.contains(&format!("crashed at tick {tick} ")), "{said}");
+}
+
+#[test]
+fn a_recorder_killed_mid_run_leaves_the_run_going_and_exits_3() {
+    let mut t = setup("recorderdies");
+    let trace = t.dir.join("cut.mcap");
+    let mut cmd = t.swarm();
+    cmd.args([
+        "run",
+        "--json",
+        "--robots",
+        "2",
+        "--agents",
+        "1",
+        "--steps",
+        "50000",
+        "--run-prefix",
+    ])
+    .arg(&t.prefix)
+    .arg("--record")
+    .arg(&trace);
+    let i = t.spawn(cmd);
+    assert!(
+        t.wait_for_tick(32, Duration::from_secs(30)),
+        "the run never started"
+    );
+    let mut kill = t.swarm();
+    kill.args(["kill", "--run", &t.prefix, "--recorder"]);
+    let killed = t.output(kill, Duration::from_secs(30));
+    assert!(killed.status.success(), "{}", stderr(&killed));
+    let out = t.procs.wait(i, Duration::from_secs(300));
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    let s = json(&out);
+    assert_eq!(s["ticks"], 50000, "the run went on to its end");
+    let err = stderr(&out);
+    assert!(err.contains("the recording is incomplete"), "{err}");
+    let mut analyze = t.swarm();
+    analyze
+        .args(["analyze", "--no-plots", "--out"])
+        .arg(t.dir.join("analysis"))
+        .arg(&trace);
+    let an = t.output(analyze, Duration::from_secs(60));
+    assert!(an.status.success(), "{}", stderr(&an));
+    assert!(String::from_utf8_lossy(&an.stdout).contains("TRUNCATED"));
+}

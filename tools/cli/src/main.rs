@@ -93,8 +93,12 @@ fn main() -> ExitCode {
                     eprintln!("swarm: {e:#}");
                     return ExitCode::FAILURE;
                 }
+                let faults = summary.unresolved_faults();
                 if summary.aborted || stop.load(Ordering::Relaxed) {
                     ExitCode::from(command::EXIT_INTERRUPTED)
+                } else if !faults.is_empty() {
+                    eprintln!("swarm run: completed with faults: {}", faults.join("; "));
+                    ExitCode::from(command::EXIT_FAULTS)
                 } else {
                     ExitCode::SUCCESS
                 }

@@ -1,13 +1,17 @@
 //! The supervisor of `swarm run`: fault injection (`--chaos-kill-every`: kill a random agent
 //! process every so many ticks, chosen from the chaos seed, and restart it after a delay)
 //! and a restart policy for agents that die on their own (`never`, or `on-failure` with
-//! exponential backoff). Every kill and restart is logged with its tick for the summary; the
+//! exponential backoff). Every kill, crash and restart, and an agent that runs out of
+//! restarts, is logged with its tick for the summary; the
 //! trace has the world's side of it (`agent_left`, `agent_joined`).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
 use swarmlab_services::summary::FaultLog;
+
+/// The log's action for an agent that crashed once more with no restart left.
+pub const EXHAUSTED: &str = "restarts-exhausted";
 
 /// When and how to kill agents.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -153,6 +157,7 @@ impl Supervisor {
                     self.due_at_time.push((Instant::now() + backoff, k));
                     continue;
                 }
+                self.note(tick, EXHAUSTED, k);
             }
             self.killed[k] = true; // given up: not reported again
         }
@@ -271,6 +276,9 @@ mod tests {
         }
         assert_eq!(a.respawns, vec![1, 1], "at most two restarts");
         assert_eq!(s.log.iter().filter(|r| r.action == "crash").count(), 3);
+        let gave_up: Vec<_> = s.log.iter().filter(|r| r.action == EXHAUSTED).collect();
+        assert_eq!(gave_up.len(), 1, "running out is logged once: {:?}", s.log);
+        assert_eq!((gave_up[0].agent, gave_up[0].tick), (1, 2));
         let mut never = Supervisor::new(None, RestartPolicy::Never, 1);
         let mut b = fake(1);
         b.running[0] = false;
@@ -278,6 +286,10 @@ mod tests {
         never.on_tick(5, &mut b).unwrap();
         never.on_tick(6, &mut b).unwrap();
         assert!(b.respawns.is_empty());
-        assert_eq!(never.log.len(), 1, "a crash is logged once");
+        assert_eq!(
+            never.log.len(),
+            1,
+            "a crash is logged once, and no restart ran out"
+        );
     }
 }

@@ -2,7 +2,7 @@
 //! the in-process engine), ending with the summary.
 
 use crate::launch::Launch;
-use crate::supervise::{ChaosPlan, RestartPolicy, Supervisor};
+use crate::supervise::{ChaosPlan, RestartPolicy, Supervisor, EXHAUSTED};
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -94,6 +94,34 @@ pub struct RunReport {
     pub summary: RunSummary,
     /// The trace file, when the run was recorded.
     pub trace: Option<PathBuf>,
+    /// Why the recording is incomplete, when it is (the recorder failed).
+    pub recording_incomplete: Option<String>,
+}
+
+impl RunReport {
+    /// The faults the run ended with, unresolved, one phrase each: agents lost and not
+    /// restored, agents out of restarts, an incomplete recording. Empty for a clean run.
+    pub fn unresolved_faults(&self) -> Vec<String> {
+        let f = &self.summary.faults;
+        let mut out = Vec::new();
+        let offline = f.agents_lost.saturating_sub(f.restarts);
+        if offline > 0 {
+            out.push(format!(
+                "{offline} agent block{} lost and not restored",
+                if offline == 1 { "" } else { "s" }
+            ));
+        }
+        for r in f.log.iter().filter(|r| r.action == EXHAUSTED) {
+            out.push(format!(
+                "robot-agent {} ran out of restarts at tick {}",
+                r.agent, r.tick
+            ));
+        }
+        if let Some(why) = &self.recording_incomplete {
+            out.push(format!("the recording is incomplete ({why})"));
+        }
+        out
+    }
 }
 
 impl std::ops::Deref for RunReport {
@@ -144,6 +172,7 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         )
     };
     let bar = progress_bar(config.steps, args.json);
+    let mut recording_incomplete = None;
     let (summary, trace) = if args.in_process {
         let mut engine = Engine::new(&config)?;
         match trace {
@@ -161,7 +190,10 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
     } else {
         let path = trace.map(|(path, _)| path);
         match run_processes(run, &config, &stop, &bar, path.as_deref(), &mut supervisor) {
-            Ok(Some(s)) => (s, path),
+            Ok(Some((s, why))) => {
+                recording_incomplete = why;
+                (s, path)
+            }
             Ok(None) => {
                 remove_if_empty(path.as_deref());
                 return Ok(Outcome::Interrupted);
@@ -173,7 +205,11 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         }
     };
     bar.finish_and_clear();
-    Ok(Outcome::Done(Box::new(RunReport { summary, trace })))
+    Ok(Outcome::Done(Box::new(RunReport {
+        summary,
+        trace,
+        recording_incomplete,
+    })))
 }
 
 /// Removes a trace file the recorder never wrote to.
@@ -277,12 +313,16 @@ fn run_processes(
     bar: &ProgressBar,
     trace: Option<&Path>,
     supervisor: &mut Supervisor,
-) -> anyhow::Result<Option<RunSummary>> {
+) -> anyhow::Result<Option<(RunSummary, Option<String>)>> {
     let mut launch = Launch::start_recorded(run.clone(), config, trace)?;
     let chaos = supervisor.active();
     // Agents whose early exit was reported (block, pid): each exit is said once.
     let mut reported: Vec<(usize, u32)> = Vec::new();
     let mut tick = 0;
+    // Whether the world left its set-up (its status said so).
+    let mut started = false;
+    // Why the trace is incomplete, once it is.
+    let mut recording_incomplete = None;
     let node = ipc::node(&run.node("swarm-run"))?;
     let mut status = None;
     let world_status = loop {
@@ -301,6 +341,7 @@ fn run_processes(
             while let Ok(Some(sample)) = sub.receive() {
                 let st = *sample.payload();
                 tick = st.tick;
+                started |= RunState::from_wire(st.state) != RunState::Waiting;
                 bar.set_position(st.tick);
                 if RunState::from_wire(st.state) == RunState::Waiting {
                     bar.set_message("waiting for agents");
@@ -313,7 +354,21 @@ fn run_processes(
             }
         }
         if !stop.load(Ordering::Relaxed) {
+            let seen = supervisor.log.len();
             supervisor.on_tick(tick, &mut launch)?;
+            for r in supervisor.log[seen..]
+                .iter()
+                .filter(|r| r.action == EXHAUSTED)
+            {
+                let k = r.agent as usize;
+                bar.suspend(|| {
+                    eprintln!(
+                        "swarm: robot-agent {k} crashed at tick {} with no restart left; \
+                         its robots stay offline",
+                        r.tick
+                    )
+                });
+            }
         }
         for (k, a) in launch.agents.iter_mut().enumerate().filter(|_| !chaos) {
             if let Some(s) = a.poll() {
@@ -323,11 +378,20 @@ fn run_processes(
                 }
             }
         }
-        // The world waits for its recorder before tick 0: one that failed would stall it.
+        // The world waits for its recorder before tick 0: one that failed then would stall
+        // it. Once the run goes, the world goes on without a recorder that died, and so does
+        // the run, unrecorded from there.
         if let Some(s) = launch.recorder.as_mut().and_then(|r| r.poll()) {
-            if !s.success() && !stop.load(Ordering::Relaxed) {
-                launch.stop_all(libc::SIGTERM, Duration::from_secs(3));
-                bail!("the recorder exited with {s} before the run ended; see its message above (or run with --no-record)");
+            if !s.success() && !stop.load(Ordering::Relaxed) && recording_incomplete.is_none() {
+                if !started {
+                    launch.stop_all(libc::SIGTERM, Duration::from_secs(3));
+                    bail!("the recorder exited with {s} before the run started; see its message above (or run with --no-record)");
+                }
+                bar.suspend(|| {
+                    eprintln!("swarm: the recorder exited with {s} near tick {tick}; the run goes on unrecorded")
+                });
+                recording_incomplete =
+                    Some(format!("the recorder exited with {s} near tick {tick}"));
             }
         }
         // Under chaos the supervisor follows the world closely (status comes every 16 ticks).
@@ -344,10 +408,11 @@ fn run_processes(
     }
     // The world waited for the recorder's last acknowledgement, so it is (nearly) done.
     if let Some(s) = launch.wait_recorder(Duration::from_secs(10)) {
-        if !s.success() {
+        if !s.success() && recording_incomplete.is_none() {
             bar.suspend(|| {
                 eprintln!("swarm: the recorder exited with {s}; the trace may be incomplete")
             });
+            recording_incomplete = Some(format!("the recorder exited with {s}"));
         }
     }
     let path = launch.summary_path();
@@ -360,5 +425,53 @@ fn run_processes(
         serde_json::from_str(&text).context("parsing the world's summary")?;
     summary.faults.kills = supervisor.kills();
     summary.faults.log = supervisor.log.clone();
-    Ok(Some(summary))
+    Ok(Some((summary, recording_incomplete)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use swarmlab_services::summary::FaultLog;
+
+    fn report() -> RunReport {
+        let engine = Engine::new(&Config::default()).unwrap();
+        RunReport {
+            summary: swarmlab_world_server::summary::summarise(
+                engine.world(),
+                "multi-process",
+                20,
+                0.0,
+            ),
+            trace: None,
+            recording_incomplete: None,
+        }
+    }
+
+    #[test]
+    fn a_clean_run_has_no_unresolved_fault() {
+        let mut r = report();
+        assert!(r.unresolved_faults().is_empty());
+        // Lost and restored again: resolved.
+        r.summary.faults.agents_lost = 2;
+        r.summary.faults.restarts = 2;
+        assert!(r.unresolved_faults().is_empty());
+    }
+
+    #[test]
+    fn lost_agents_exhausted_restarts_and_a_cut_recording_are_unresolved() {
+        let mut r = report();
+        r.summary.faults.agents_lost = 3;
+        r.summary.faults.restarts = 1;
+        r.summary.faults.log.push(FaultLog {
+            tick: 77,
+            action: EXHAUSTED.into(),
+            agent: 4,
+        });
+        r.recording_incomplete = Some("the recorder exited with signal 9".into());
+        let f = r.unresolved_faults();
+        assert_eq!(f.len(), 3, "{f:?}");
+        assert_eq!(f[0], "2 agent blocks lost and not restored");
+        assert_eq!(f[1], "robot-agent 4 ran out of restarts at tick 77");
+        assert!(f[2].contains("recording is incomplete"), "{f:?}");
+    }
 }
