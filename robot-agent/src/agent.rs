@@ -200,8 +200,14 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
     })?;
     let block = layout::block(info.robots, info.agents, k);
 
+    // Every service is waited for within the connect time: a restarted agent can find one
+    // not openable for a moment while the dead agent's resources are cleaned up.
+    let until = started + opts.connect_timeout;
+    let stop = &*opts.stop;
     // Claim the block: the command service admits one publisher.
-    let command_service = ipc::command_service(&node, run, k, Side::Open)?;
+    let command_service = ipc::open_waiting(until, stop, || {
+        ipc::command_service(&node, run, k, Side::Open)
+    })?;
     let commands = match command_service
         .publisher_builder()
         .initial_max_slice_len(block.len())
@@ -218,23 +224,31 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
         }
         Err(e) => return Err(IpcError::new("cannot publish on", &run.agent_command(k), e).into()),
     };
-    let frames = ipc::frame_service(&node, run, k, Side::Open)?
-        .subscriber_builder()
-        .create()
-        .map_err(|e| IpcError::new("cannot subscribe to", &run.agent_frame(k), e))?;
-    let wake = ipc::agent_wake_service(&node, run, k, Side::Open)?
-        .listener_builder()
-        .create()
-        .map_err(|e| IpcError::new("cannot listen on", &run.agent_wake(k), e))?;
-    let resume = ipc::resume_service(&node, run, k, Side::Open)?
-        .subscriber_builder()
-        .create()
-        .map_err(|e| IpcError::new("cannot subscribe to", &run.agent_resume(k), e))?;
-    let world_wake = ipc::world_wake_service(&node, run, info.agents as usize, Side::Open)?
-        .notifier_builder()
-        .default_event_id(ipc::EVENT_COMMANDS)
-        .create()
-        .map_err(|e| IpcError::new("cannot notify on", &run.world_wake(), e))?;
+    let frames = ipc::open_waiting(until, stop, || {
+        ipc::frame_service(&node, run, k, Side::Open)
+    })?
+    .subscriber_builder()
+    .create()
+    .map_err(|e| IpcError::new("cannot subscribe to", &run.agent_frame(k), e))?;
+    let wake = ipc::open_waiting(until, stop, || {
+        ipc::agent_wake_service(&node, run, k, Side::Open)
+    })?
+    .listener_builder()
+    .create()
+    .map_err(|e| IpcError::new("cannot listen on", &run.agent_wake(k), e))?;
+    let resume = ipc::open_waiting(until, stop, || {
+        ipc::resume_service(&node, run, k, Side::Open)
+    })?
+    .subscriber_builder()
+    .create()
+    .map_err(|e| IpcError::new("cannot subscribe to", &run.agent_resume(k), e))?;
+    let world_wake = ipc::open_waiting(until, stop, || {
+        ipc::world_wake_service(&node, run, info.agents as usize, Side::Open)
+    })?
+    .notifier_builder()
+    .default_event_id(ipc::EVENT_COMMANDS)
+    .create()
+    .map_err(|e| IpcError::new("cannot notify on", &run.world_wake(), e))?;
 
     // Hello: the world starts ticking once every block has said it.
     let mut hello = commands

@@ -81,6 +81,29 @@ pub fn node(name: &str) -> Result<Node<Ipc>, IpcError> {
     Ok(node)
 }
 
+/// Opens a service that may not be there yet, or not openable for a moment: its creator is
+/// still setting up (the world creates its services one after another), or a dead node's
+/// clean-up is under way. `open` is tried again every 10 ms until it succeeds, `until`
+/// passes or `stop` is set; then its last error is returned.
+pub fn open_waiting<T>(
+    until: std::time::Instant,
+    stop: &std::sync::atomic::AtomicBool,
+    mut open: impl FnMut() -> Result<T, IpcError>,
+) -> Result<T, IpcError> {
+    loop {
+        match open() {
+            Ok(v) => return Ok(v),
+            Err(e)
+                if std::time::Instant::now() >= until
+                    || stop.load(std::sync::atomic::Ordering::Relaxed) =>
+            {
+                return Err(e)
+            }
+            Err(_) => std::thread::sleep(std::time::Duration::from_millis(10)),
+        }
+    }
+}
+
 fn service_name(name: &str) -> Result<ServiceName, IpcError> {
     name.try_into()
         .map_err(|e| IpcError::new("invalid service name", name, e))

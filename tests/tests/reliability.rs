@@ -284,3 +284,42 @@ fn a_recorder_killed_mid_run_leaves_the_run_going_and_exits_3() {
     assert!(an.status.success(), "{}", stderr(&an));
     assert!(String::from_utf8_lossy(&an.stdout).contains("TRUNCATED"));
 }
+
+#[test]
+fn recorded_runs_started_together_all_succeed() {
+    let mut t = setup("stress");
+    for round in 0..3 {
+        let runs: Vec<(usize, std::path::PathBuf)> = (0..4)
+            .map(|j| {
+                let trace = t.dir.join(format!("r{round}-{j}.mcap"));
+                let mut cmd = t.swarm();
+                cmd.args([
+                    "run",
+                    "--json",
+                    "--robots",
+                    "4",
+                    "--agents",
+                    "2",
+                    "--steps",
+                    "200",
+                    "--run-prefix",
+                ])
+                .arg(format!("{}-{round}-{j}", t.prefix))
+                .arg("--record")
+                .arg(&trace);
+                (t.spawn(cmd), trace)
+            })
+            .collect();
+        for (i, trace) in runs {
+            let out = t.procs.wait(i, Duration::from_secs(120));
+            assert!(
+                out.status.success(),
+                "round {round}, {}: {}",
+                trace.display(),
+                stderr(&out)
+            );
+            assert_eq!(json(&out)["ticks"], 200);
+            assert!(trace.metadata().is_ok_and(|m| m.len() > 0));
+        }
+    }
+}

@@ -369,32 +369,44 @@ fn open_ports(
         }
         let _ = node.wait(Duration::from_millis(10));
     };
+    // The world creates its services one after another (`trace/wake` after the ones above):
+    // every one is waited for, within the same time.
     let sub_err = |name: String| move |e| ipc::IpcError::new("cannot subscribe to", &name, e);
     let robots = robots_service
         .subscriber_builder()
         .create()
         .map_err(sub_err(run.trace_robots()))?;
-    let pucks = ipc::trace_pucks_service(node, run, config.robots, Side::Open)?
-        .subscriber_builder()
-        .create()
-        .map_err(sub_err(run.trace_pucks()))?;
-    let events = ipc::trace_events_service(node, run, config.robots, Side::Open)?
-        .subscriber_builder()
-        .create()
-        .map_err(sub_err(run.trace_events()))?;
-    let acks = ipc::recorder_ack_service(node, run, Side::Open)?
-        .publisher_builder()
-        .create()
-        .map_err(|e| ipc::IpcError::new("cannot create publisher on", &run.recorder_ack(), e))?;
-    let wake = ipc::world_wake_service(node, run, 1, Side::Open)?
-        .notifier_builder()
-        .default_event_id(ipc::EVENT_COMMANDS)
-        .create()
-        .map_err(|e| ipc::IpcError::new("cannot create notifier on", &run.world_wake(), e))?;
-    let samples = ipc::trace_wake_service(node, run, Side::Open)?
-        .listener_builder()
-        .create()
-        .map_err(|e| ipc::IpcError::new("cannot listen on", &run.trace_wake(), e))?;
+    let pucks = ipc::open_waiting(until, stop, || {
+        ipc::trace_pucks_service(node, run, config.robots, Side::Open)
+    })?
+    .subscriber_builder()
+    .create()
+    .map_err(sub_err(run.trace_pucks()))?;
+    let events = ipc::open_waiting(until, stop, || {
+        ipc::trace_events_service(node, run, config.robots, Side::Open)
+    })?
+    .subscriber_builder()
+    .create()
+    .map_err(sub_err(run.trace_events()))?;
+    let acks = ipc::open_waiting(until, stop, || {
+        ipc::recorder_ack_service(node, run, Side::Open)
+    })?
+    .publisher_builder()
+    .create()
+    .map_err(|e| ipc::IpcError::new("cannot create publisher on", &run.recorder_ack(), e))?;
+    let wake = ipc::open_waiting(until, stop, || {
+        ipc::world_wake_service(node, run, 1, Side::Open)
+    })?
+    .notifier_builder()
+    .default_event_id(ipc::EVENT_COMMANDS)
+    .create()
+    .map_err(|e| ipc::IpcError::new("cannot create notifier on", &run.world_wake(), e))?;
+    let samples = ipc::open_waiting(until, stop, || {
+        ipc::trace_wake_service(node, run, Side::Open)
+    })?
+    .listener_builder()
+    .create()
+    .map_err(|e| ipc::IpcError::new("cannot listen on", &run.trace_wake(), e))?;
     Ok(Ports {
         robots,
         pucks,
