@@ -323,3 +323,76 @@ fn recorded_runs_started_together_all_succeed() {
         }
     }
 }
+
+/// Removes a folder on drop, so a failed assert leaves it behind no more than a process.
+struct RemoveOnDrop(std::path::PathBuf);
+
+impl Drop for RemoveOnDrop {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+#[test]
+fn a_premade_scratch_folder_with_symlinks_is_neither_written_nor_read() {
+    let mut t = setup("scratch");
+    // What another local user could have made first, under the name earlier versions used.
+    let premade = RemoveOnDrop(std::env::temp_dir().join(format!("swarmlab-{}", t.prefix)));
+    std::fs::create_dir_all(&premade.0).unwrap();
+    let outside = t.dir.join("precious.txt");
+    std::fs::write(&outside, "not to be overwritten\n").unwrap();
+    std::os::unix::fs::symlink(&outside, premade.0.join("scenario.toml")).unwrap();
+    std::os::unix::fs::symlink(&outside, premade.0.join("summary.json")).unwrap();
+    let trace = t.dir.join("own.mcap");
+    let mut cmd = t.swarm();
+    cmd.args([
+        "run",
+        "--json",
+        "--robots",
+        "4",
+        "--agents",
+        "2",
+        "--steps",
+        "50",
+        "--seed",
+        "5",
+        "--model",
+        "ratio",
+        "--run-prefix",
+    ])
+    .arg(&t.prefix)
+    .arg("--record")
+    .arg(&trace);
+    let out = t.output(cmd, Duration::from_secs(120));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let s = json(&out);
+    assert_eq!(s["ticks"], 50);
+    assert_eq!(s["config"]["robots"], 4);
+    assert_eq!(s["config"]["seed"], 5);
+    assert_eq!(s["config"]["model"], "ratio");
+    assert_eq!(
+        std::fs::read_to_string(&outside).unwrap(),
+        "not to be overwritten\n"
+    );
+    let mut names: Vec<String> = std::fs::read_dir(&premade.0)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["scenario.toml", "summary.json"], "nothing added");
+    for n in &names {
+        assert!(premade.0.join(n).is_symlink(), "{n} untouched");
+    }
+    // The trace claims the run's own scenario.
+    let mut analyze = t.swarm();
+    analyze
+        .args(["analyze", "--no-plots", "--out"])
+        .arg(t.dir.join("analysis"))
+        .arg(&trace);
+    let an = t.output(analyze, Duration::from_secs(60));
+    assert!(an.status.success(), "{}", stderr(&an));
+    let text = std::fs::read_to_string(t.dir.join("analysis/summary.json")).unwrap();
+    let a: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(a["config"], s["config"]);
+    assert_eq!(a["state_digest"], s["state_digest"]);
+}

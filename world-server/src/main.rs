@@ -85,7 +85,9 @@ fn run_server(opts: &ServerOptions, args: &Args) -> anyhow::Result<bool> {
             .with_context(|| format!("writing the summary to {}", path.display()))?;
     }
     if args.json {
-        println!("{json}");
+        // A reader that is gone (a killed launcher) is no reason to fail: ignore the error.
+        use std::io::Write;
+        let _ = writeln!(std::io::stdout(), "{json}");
     }
     Ok(summary.aborted)
 }

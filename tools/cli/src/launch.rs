@@ -1,14 +1,19 @@
 //! The launcher: starts a run's world-server, robot-agent and recorder processes (binaries
 //! found next to this executable, children from [`swarmlab_proc`]), watches them, and on
 //! drop stops every one still running (SIGTERM, then SIGKILL after a grace) and reaps it, so
-//! no run leaks a process.
+//! no run leaks a process. It writes no file of its own: the scenario travels on the
+//! children's command lines and the summary on the world's standard output, so there is no
+//! scratch folder to guess, race for or leave behind.
 
 use anyhow::Context;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus, Stdio};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use swarmlab_proc::{find_binary, Options, Proc};
 use swarmlab_services::names::RunPrefix;
+use swarmlab_services::Config;
 
 /// The processes of one run.
 pub struct Launch {
@@ -21,7 +26,8 @@ pub struct Launch {
     /// The recorder (`swarm record`), when the run is recorded.
     pub recorder: Option<Proc>,
     agent_bin: PathBuf,
-    scratch: PathBuf,
+    /// Reads the world's standard output (its summary, as JSON) to its end.
+    world_out: Option<JoinHandle<Vec<u8>>>,
 }
 
 /// Starts a child that dies with its parent (SIGTERM on the launcher's death), so a killed
@@ -29,8 +35,18 @@ pub struct Launch {
 /// so a Ctrl-C there does not reach it (the recorder: it must outlive the world to finish
 /// the trace).
 fn spawn(role: String, program: &Path, args: &[String], own_group: bool) -> anyhow::Result<Proc> {
+    spawn_with(role, program, args, own_group, Stdio::inherit())
+}
+
+fn spawn_with(
+    role: String,
+    program: &Path,
+    args: &[String],
+    own_group: bool,
+    stdout: Stdio,
+) -> anyhow::Result<Proc> {
     let mut cmd = Command::new(program);
-    cmd.args(args).stdin(Stdio::null());
+    cmd.args(args).stdin(Stdio::null()).stdout(stdout);
     Ok(Proc::spawn(
         role,
         cmd,
@@ -38,28 +54,48 @@ fn spawn(role: String, program: &Path, args: &[String], own_group: bool) -> anyh
     )?)
 }
 
+/// The world-server flags that give exactly `config` (every field, so no file is needed and
+/// no default of another version applies).
+fn scenario_flags(config: &Config) -> Vec<String> {
+    let s = config.to_scenario();
+    let mut out = Vec::new();
+    let mut put = |flag: &str, v: Option<String>| {
+        if let Some(v) = v {
+            out.push(format!("--{flag}"));
+            out.push(v);
+        }
+    };
+    put("robots", s.robots.map(|v| v.to_string()));
+    put("pucks", s.pucks.map(|v| v.to_string()));
+    put("steps", s.steps.map(|v| v.to_string()));
+    put("agents", s.agents.map(|v| v.to_string()));
+    put("model", s.model);
+    put("queue-len", s.queue_len.map(|v| v.to_string()));
+    put("seed", Some(config.seed.to_string()));
+    put("schedule", s.schedule);
+    put("deadline-ms", s.deadline_ms.map(|v| v.to_string()));
+    put("arena-radius", s.arena_radius.map(|v| v.to_string()));
+    out
+}
+
 impl Launch {
     /// Starts the world-server with `config` and `agents` robot-agent processes.
-    pub fn start(run: RunPrefix, config: &swarmlab_services::Config) -> anyhow::Result<Launch> {
+    pub fn start(run: RunPrefix, config: &Config) -> anyhow::Result<Launch> {
         Launch::start_recorded(run, config, None)
     }
 
     /// [`Launch::start`], and when `trace` is given, first a recorder (`swarm record`, this
     /// executable) writing to that file (created empty by the caller); the world then waits
-    /// for the recorder before tick 0, so no tick is lost.
+    /// for the recorder before tick 0, so no tick is lost. Nothing is written outside the
+    /// trace: the scenario goes to every process on its command line, and the world's
+    /// summary comes back on its standard output.
     pub fn start_recorded(
         run: RunPrefix,
-        config: &swarmlab_services::Config,
+        config: &Config,
         trace: Option<&Path>,
     ) -> anyhow::Result<Launch> {
         let world_bin = find_binary("world-server")?;
         let agent_bin = find_binary("robot-agent")?;
-        let scratch = std::env::temp_dir().join(format!("swarmlab-{run}"));
-        std::fs::create_dir_all(&scratch)
-            .with_context(|| format!("creating {}", scratch.display()))?;
-        let config_path = scratch.join("scenario.toml");
-        std::fs::write(&config_path, config.to_toml())
-            .with_context(|| format!("writing {}", config_path.display()))?;
         let recorder = match trace {
             Some(path) => {
                 let exe = std::env::current_exe().context("locating the swarm executable")?;
@@ -77,8 +113,8 @@ impl Launch {
                         run.to_string(),
                         "--out".into(),
                         path.display().to_string(),
-                        "--scenario".into(),
-                        config_path.display().to_string(),
+                        "--scenario-toml".into(),
+                        config.to_toml(),
                         "--claimed".into(),
                         "--quiet".into(),
                     ],
@@ -87,25 +123,32 @@ impl Launch {
             }
             None => None,
         };
-        let mut world_args = vec![
-            "--run".into(),
-            run.to_string(),
-            "--config".into(),
-            config_path.display().to_string(),
-            "--summary-out".into(),
-            scratch.join("summary.json").display().to_string(),
-        ];
+        let mut world_args = vec!["--run".into(), run.to_string(), "--json".into()];
+        world_args.extend(scenario_flags(config));
         if recorder.is_some() {
             world_args.push("--expect-recorder".into());
         }
-        let world = spawn("world-server".into(), &world_bin, &world_args, false)?;
+        let mut world = spawn_with(
+            "world-server".into(),
+            &world_bin,
+            &world_args,
+            false,
+            Stdio::piped(),
+        )?;
+        let world_out = world.child_mut().stdout.take().map(|mut out| {
+            std::thread::spawn(move || {
+                let mut buf = Vec::new();
+                let _ = out.read_to_end(&mut buf);
+                buf
+            })
+        });
         let mut launch = Launch {
             run,
             world,
             agents: Vec::new(),
             recorder,
             agent_bin,
-            scratch,
+            world_out,
         };
         for k in 0..config.agents as usize {
             let agent = launch.spawn_agent(k)?;
@@ -135,9 +178,12 @@ impl Launch {
         Ok(())
     }
 
-    /// Where the world-server writes its summary.
-    pub fn summary_path(&self) -> PathBuf {
-        self.scratch.join("summary.json")
+    /// What the world-server printed on its standard output (its summary as JSON, or
+    /// nothing when it stopped before it had one), once it has exited; `None` when already
+    /// taken.
+    pub fn world_output(&mut self) -> Option<String> {
+        let out = self.world_out.take()?.join().unwrap_or_default();
+        Some(String::from_utf8_lossy(&out).into_owned())
     }
 
     /// Signals every process still running, waits up to `grace`, then kills the rest.
@@ -214,6 +260,5 @@ impl Drop for Launch {
     fn drop(&mut self) {
         self.stop_all(libc::SIGTERM, Duration::from_secs(2));
         self.wait_recorder(Duration::from_secs(2));
-        let _ = std::fs::remove_dir_all(&self.scratch);
     }
 }

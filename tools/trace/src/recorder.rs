@@ -46,8 +46,11 @@ pub struct Recording<'a> {
     pub run: RunPrefix,
     /// The trace file [default: `runs/<model>-seed<seed>-<time>.mcap`].
     pub out: Option<PathBuf>,
-    /// The run's scenario file; without it the scenario comes from the world.
+    /// The run's scenario file; without it (or `scenario_toml`) the scenario comes from the
+    /// world.
     pub scenario: Option<PathBuf>,
+    /// The run's scenario as TOML text (takes the place of `scenario`).
+    pub scenario_toml: Option<String>,
     /// Attach to a run already going and start the file at its current tick.
     pub resume: bool,
     /// How long to wait for the world's services.
@@ -179,6 +182,13 @@ pub fn record(opts: &Recording, stop: &AtomicBool) -> Result<Recorded, RecorderE
     let until = Instant::now() + opts.connect_timeout;
     let node = ipc::node(&run.node("recorder"))?;
     let (config, source) = match &opts.scenario {
+        None if opts.scenario_toml.is_some() => {
+            let text = opts.scenario_toml.as_deref().unwrap_or_default();
+            let config = Scenario::from_toml(text)
+                .and_then(|s| s.validate().map_err(|e| e.to_string()))
+                .map_err(|e| RecorderError::Scenario(format!("the scenario given: {e}")))?;
+            (config, "launcher".to_string())
+        }
         Some(path) => (
             Scenario::from_file(path)
                 .and_then(|s| s.validate())

@@ -22,6 +22,9 @@ pub struct RecordArgs {
     /// The run's scenario file (TOML); without it the scenario comes from the world.
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
+    /// The run's scenario as TOML text (how `swarm run` hands it over, with no file).
+    #[arg(long, value_name = "TOML", hide = true, conflicts_with = "scenario")]
+    pub scenario_toml: Option<String>,
     /// Attach to a run already going and write a continuation file from its current tick.
     #[arg(long)]
     pub resume: bool,
@@ -97,6 +100,7 @@ pub fn run(args: &RecordArgs, stop: &AtomicBool) -> anyhow::Result<Recorded> {
             run,
             out: args.out.clone(),
             scenario: args.scenario.clone(),
+            scenario_toml: args.scenario_toml.clone(),
             resume: args.resume,
             connect_timeout: Duration::from_secs_f64(args.connect_timeout),
             scene: !args.no_scene,

@@ -415,14 +415,12 @@ fn run_processes(
             recording_incomplete = Some(format!("the recorder exited with {s}"));
         }
     }
-    let path = launch.summary_path();
-    if interrupted && !path.exists() {
+    let text = launch.world_output().unwrap_or_default();
+    if interrupted && text.trim().is_empty() {
         return Ok(None);
     }
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("reading the world's summary {}", path.display()))?;
     let mut summary: RunSummary =
-        serde_json::from_str(&text).context("parsing the world's summary")?;
+        serde_json::from_str(text.trim()).context("parsing the world's summary")?;
     summary.faults.kills = supervisor.kills();
     summary.faults.log = supervisor.log.clone();
     Ok(Some((summary, recording_incomplete)))
