@@ -395,6 +395,25 @@ where
     alive
 }
 
+/// The pid of a live process with a node named `name` (a world of the same run prefix,
+/// say), if there is one. Dead nodes do not count.
+pub fn live_node_pid(name: &str) -> Option<i32> {
+    use iceoryx2::node::NodeView;
+    let mut pid = None;
+    let _ = Node::<Ipc>::list(Config::global_config(), |state| {
+        if let NodeState::Alive(view) = state {
+            if let Some(d) = view.details() {
+                if d.name().as_str() == name {
+                    pid = Some(d.process_id().value());
+                    return CallbackProgression::Stop;
+                }
+            }
+        }
+        CallbackProgression::Continue
+    });
+    pid
+}
+
 /// Process ids of the live processes that publish on `service` (the owner of a block, the
 /// world, the recorder).
 pub fn publisher_pids<P, H>(

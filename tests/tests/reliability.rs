@@ -396,3 +396,89 @@ fn a_premade_scratch_folder_with_symlinks_is_neither_written_nor_read() {
     assert_eq!(a["config"], s["config"]);
     assert_eq!(a["state_digest"], s["state_digest"]);
 }
+
+#[test]
+fn a_second_run_for_a_live_prefix_is_refused_and_the_first_finishes_unharmed() {
+    let mut t = setup("sameprefix");
+    let first_trace = t.dir.join("a.mcap");
+    let mut first = t.swarm();
+    first
+        .args([
+            "run",
+            "--json",
+            "--robots",
+            "4",
+            "--agents",
+            "2",
+            "--steps",
+            "20000",
+            "--run-prefix",
+        ])
+        .arg(&t.prefix)
+        .arg("--record")
+        .arg(&first_trace);
+    let first = t.spawn(first);
+    assert!(
+        t.wait_for_tick(1, Duration::from_secs(30)),
+        "the run never started"
+    );
+
+    let second_trace = t.dir.join("b.mcap");
+    let mut second = t.swarm();
+    second
+        .args([
+            "run",
+            "--steps",
+            "500",
+            "--robots",
+            "2",
+            "--agents",
+            "1",
+            "--seed",
+            "9",
+            "--model",
+            "ratio",
+            "--run-prefix",
+        ])
+        .arg(&t.prefix)
+        .arg("--record")
+        .arg(&second_trace);
+    let out = t.output(second, Duration::from_secs(60));
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(
+        err.contains(&format!("run prefix '{}' is in use", t.prefix)),
+        "{err}"
+    );
+    assert!(!second_trace.exists(), "the refused run wrote no trace");
+
+    let mut world = t.world();
+    world.args(["--robots", "2", "--agents", "1", "--steps", "500"]);
+    let out = t.output(world, Duration::from_secs(60));
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains(&format!("run prefix '{}' is in use", t.prefix)),
+        "{}",
+        stderr(&out)
+    );
+
+    let out = t.procs.wait(first, Duration::from_secs(300));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let s = json(&out);
+    assert_eq!(s["ticks"], 20000);
+    let mut analyze = t.swarm();
+    analyze
+        .args(["analyze", "--no-plots", "--out"])
+        .arg(t.dir.join("analysis"))
+        .arg(&first_trace);
+    let an = t.output(analyze, Duration::from_secs(120));
+    assert!(an.status.success(), "{}", stderr(&an));
+    let text = std::fs::read_to_string(t.dir.join("analysis/summary.json")).unwrap();
+    let a: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(
+        a["config"], s["config"],
+        "the trace holds the first run alone"
+    );
+    assert_eq!(a["state_digest"], s["state_digest"]);
+    assert_eq!(a["recording"]["truncated"], false);
+}

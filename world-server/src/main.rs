@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::time::Duration;
 use swarmlab_services::names::RunPrefix;
 use swarmlab_world_server::flags::ScenarioFlags;
-use swarmlab_world_server::server::{serve, ServerOptions};
+use swarmlab_world_server::server::{serve, ServerError, ServerOptions};
 
 /// Serves a swarmlab arena: publishes sensor frames, collects robot commands, steps the
 /// world, tick by tick.
@@ -72,7 +72,13 @@ fn main() -> ExitCode {
         Ok(_) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("world-server: {e:#}");
-            ExitCode::FAILURE
+            let in_use = e.chain().any(|c| {
+                matches!(
+                    c.downcast_ref::<ServerError>(),
+                    Some(ServerError::RunInUse { .. })
+                )
+            });
+            ExitCode::from(if in_use { 2 } else { 1 })
         }
     }
 }

@@ -6,12 +6,14 @@
 //! scratch folder to guess, race for or leave behind.
 
 use anyhow::Context;
+use iceoryx2::prelude::Node;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus, Stdio};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use swarmlab_proc::{find_binary, Options, Proc};
+use swarmlab_services::ipc::{self, Ipc, Side};
 use swarmlab_services::names::RunPrefix;
 use swarmlab_services::Config;
 
@@ -78,10 +80,64 @@ fn scenario_flags(config: &Config) -> Vec<String> {
     out
 }
 
+/// Another run is live under the run prefix: refused before anything of it was touched.
+#[derive(Debug, thiserror::Error)]
+#[error("run prefix '{run}' is in use by a live run{}; choose another --run-prefix", pid.map(|p| format!(" (world-server pid {p})")).unwrap_or_default())]
+pub struct RunInUse {
+    /// The run prefix.
+    pub run: String,
+    /// The live world's process, when known.
+    pub pid: Option<i32>,
+}
+
+/// Refuses a run prefix that a live world (or a live `swarm run`) holds.
+pub fn check_prefix_free(run: &RunPrefix) -> Result<(), RunInUse> {
+    if let Some(pid) = ipc::live_node_pid(&run.node("world")) {
+        return Err(RunInUse {
+            run: run.to_string(),
+            pid: Some(pid),
+        });
+    }
+    if ipc::live_node_pid(&run.node("swarm-run")).is_some() {
+        return Err(RunInUse {
+            run: run.to_string(),
+            pid: None,
+        });
+    }
+    Ok(())
+}
+
+/// Waits until `world` publishes the run's information (it then holds every service of the
+/// prefix), or exits: exit code 2 there is a prefix that a live run holds.
+fn wait_until_owned(world: &mut Proc, run: &RunPrefix, node: &Node<Ipc>) -> anyhow::Result<()> {
+    let pid = world.pid() as i32;
+    loop {
+        if let Some(s) = world.poll() {
+            if s.code() == Some(2) {
+                return Err(RunInUse {
+                    run: run.to_string(),
+                    pid: None,
+                }
+                .into());
+            }
+            anyhow::bail!(
+                "the world-server exited with {s} while setting up; see its message above"
+            );
+        }
+        if let Ok(info) = ipc::info_service(node, run, 0, Side::Open) {
+            if ipc::publisher_pids(node, &info).contains(&pid) {
+                return Ok(());
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
 impl Launch {
-    /// Starts the world-server with `config` and `agents` robot-agent processes.
-    pub fn start(run: RunPrefix, config: &Config) -> anyhow::Result<Launch> {
-        Launch::start_recorded(run, config, None)
+    /// Starts the world-server with `config` and `agents` robot-agent processes; `node` is
+    /// the launcher's own, to watch the world with.
+    pub fn start(run: RunPrefix, config: &Config, node: &Node<Ipc>) -> anyhow::Result<Launch> {
+        Launch::start_recorded(run, config, None, node)
     }
 
     /// [`Launch::start`], and when `trace` is given, first a recorder (`swarm record`, this
@@ -93,9 +149,33 @@ impl Launch {
         run: RunPrefix,
         config: &Config,
         trace: Option<&Path>,
+        node: &Node<Ipc>,
     ) -> anyhow::Result<Launch> {
         let world_bin = find_binary("world-server")?;
         let agent_bin = find_binary("robot-agent")?;
+        // The world first, and nothing else until it owns the run prefix: a recorder or an
+        // agent started beside a world that lost the prefix to a live run would join that
+        // run.
+        let mut world_args = vec!["--run".into(), run.to_string(), "--json".into()];
+        world_args.extend(scenario_flags(config));
+        if trace.is_some() {
+            world_args.push("--expect-recorder".into());
+        }
+        let mut world = spawn_with(
+            "world-server".into(),
+            &world_bin,
+            &world_args,
+            false,
+            Stdio::piped(),
+        )?;
+        let world_out = world.child_mut().stdout.take().map(|mut out| {
+            std::thread::spawn(move || {
+                let mut buf = Vec::new();
+                let _ = out.read_to_end(&mut buf);
+                buf
+            })
+        });
+        wait_until_owned(&mut world, &run, node)?;
         let recorder = match trace {
             Some(path) => {
                 let exe = std::env::current_exe().context("locating the swarm executable")?;
@@ -123,25 +203,6 @@ impl Launch {
             }
             None => None,
         };
-        let mut world_args = vec!["--run".into(), run.to_string(), "--json".into()];
-        world_args.extend(scenario_flags(config));
-        if recorder.is_some() {
-            world_args.push("--expect-recorder".into());
-        }
-        let mut world = spawn_with(
-            "world-server".into(),
-            &world_bin,
-            &world_args,
-            false,
-            Stdio::piped(),
-        )?;
-        let world_out = world.child_mut().stdout.take().map(|mut out| {
-            std::thread::spawn(move || {
-                let mut buf = Vec::new();
-                let _ = out.read_to_end(&mut buf);
-                buf
-            })
-        });
         let mut launch = Launch {
             run,
             world,

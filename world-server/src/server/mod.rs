@@ -81,6 +81,14 @@ pub enum ServerError {
         /// The wait.
         timeout: Duration,
     },
+    /// Another world of the same run prefix is live: nothing of its run was touched.
+    #[error("run prefix '{run}' is in use by a live world-server{}; choose another prefix", pid.map(|p| format!(" (pid {p})")).unwrap_or_default())]
+    RunInUse {
+        /// The run prefix.
+        run: String,
+        /// The live world's process, when known.
+        pid: Option<i32>,
+    },
     /// Stopped by a signal before every agent connected.
     #[error("stopped before the run started")]
     StoppedBeforeStart,
@@ -94,9 +102,21 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     let cfg = &opts.config;
     let run = &opts.run;
     let mut world = World::new(cfg)?;
+    // One world per run prefix: a live one is left alone (checked before this world has a
+    // node, and again, against a race, by the first service's creation).
+    let in_use = |pid| ServerError::RunInUse {
+        run: run.to_string(),
+        pid,
+    };
+    if let Some(pid) = ipc::live_node_pid(&run.node("world")) {
+        return Err(in_use(Some(pid)));
+    }
     let node = ipc::node(&run.node("world"))?;
     let agents = cfg.agents as usize;
-    let run_ports = RunPorts::open(&node, run, cfg)?;
+    let run_ports = match RunPorts::open(&node, run, cfg) {
+        Err(ServerError::Ipc(e)) if e.detail.contains("AlreadyExists") => return Err(in_use(None)),
+        other => other?,
+    };
     let mut tracer = TracePorts::open(&node, run, cfg)?;
     let mut ports = agents::open_ports(&node, run, cfg)?;
     run_ports.announce(run, cfg)?;

@@ -159,6 +159,11 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         },
         None => RunPrefix::unique("run"),
     };
+    if !args.in_process {
+        if let Err(e) = crate::launch::check_prefix_free(&run) {
+            return Ok(Outcome::BadInput(e.to_string()));
+        }
+    }
     let trace = if args.no_record {
         None
     } else {
@@ -200,6 +205,9 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
             }
             Err(e) => {
                 remove_if_empty(path.as_deref());
+                if let Some(in_use) = e.downcast_ref::<crate::launch::RunInUse>() {
+                    return Ok(Outcome::BadInput(in_use.to_string()));
+                }
                 return Err(e);
             }
         }
@@ -314,7 +322,8 @@ fn run_processes(
     trace: Option<&Path>,
     supervisor: &mut Supervisor,
 ) -> anyhow::Result<Option<(RunSummary, Option<String>)>> {
-    let mut launch = Launch::start_recorded(run.clone(), config, trace)?;
+    let node = ipc::node(&run.node("swarm-run"))?;
+    let mut launch = Launch::start_recorded(run.clone(), config, trace, &node)?;
     let chaos = supervisor.active();
     // Agents whose early exit was reported (block, pid): each exit is said once.
     let mut reported: Vec<(usize, u32)> = Vec::new();
@@ -323,7 +332,6 @@ fn run_processes(
     let mut started = false;
     // Why the trace is incomplete, once it is.
     let mut recording_incomplete = None;
-    let node = ipc::node(&run.node("swarm-run"))?;
     let mut status = None;
     let world_status = loop {
         if stop.load(Ordering::Relaxed) {
