@@ -399,6 +399,8 @@ where
 /// say), if there is one. Dead nodes do not count.
 pub fn live_node_pid(name: &str) -> Option<i32> {
     use iceoryx2::node::NodeView;
+    // As in `node`: iceoryx2's warning that no config file exists is noise here.
+    set_log_level_from_env_or(LogLevel::Error);
     let mut pid = None;
     let _ = Node::<Ipc>::list(Config::global_config(), |state| {
         if let NodeState::Alive(view) = state {
