@@ -241,8 +241,45 @@ fn an_agent_out_of_restarts_is_named_with_its_tick() {
     assert!(said.contains(&format!("crashed at tick {tick} ")), "{said}");
 }
 
+/// Kills the recorder of run `prefix` with `swarm kill`, trying again while none runs (a
+/// restarted one is on its way), up to a bound; the pid killed.
+fn kill_recorder(t: &mut swarmlab_tests::Setup, not: Option<String>) -> String {
+    let until = std::time::Instant::now() + Duration::from_secs(60);
+    loop {
+        let mut kill = t.swarm();
+        kill.args(["kill", "--run", &t.prefix, "--recorder"]);
+        let out = t.output(kill, Duration::from_secs(30));
+        let said = String::from_utf8_lossy(&out.stdout).into_owned();
+        if out.status.success() && not.as_deref() != Some(said.as_str()) {
+            return said;
+        }
+        assert!(
+            std::time::Instant::now() < until,
+            "no recorder to kill: {}",
+            stderr(&out)
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The analysis of one trace, as `swarm analyze` writes it to summary.json.
+fn analysed(t: &mut swarmlab_tests::Setup, trace: &std::path::Path) -> serde_json::Value {
+    let dir = t.dir.join(format!(
+        "analysis-{}",
+        trace.file_stem().unwrap().to_string_lossy()
+    ));
+    let mut analyze = t.swarm();
+    analyze
+        .args(["analyze", "--no-plots", "--out"])
+        .arg(&dir)
+        .arg(trace);
+    let an = t.output(analyze, Duration::from_secs(60));
+    assert!(an.status.success(), "{}", stderr(&an));
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
 #[test]
-fn a_recorder_killed_mid_run_leaves_the_run_going_and_exits_3() {
+fn a_recorder_killed_mid_run_is_restarted_with_a_continuation_and_the_run_exits_3() {
     let mut t = setup("recorderdies");
     let trace = t.dir.join("cut.mcap");
     let mut cmd = t.swarm();
@@ -265,24 +302,68 @@ fn a_recorder_killed_mid_run_leaves_the_run_going_and_exits_3() {
         t.wait_for_tick(32, Duration::from_secs(30)),
         "the run never started"
     );
-    let mut kill = t.swarm();
-    kill.args(["kill", "--run", &t.prefix, "--recorder"]);
-    let killed = t.output(kill, Duration::from_secs(30));
-    assert!(killed.status.success(), "{}", stderr(&killed));
+    kill_recorder(&mut t, None);
     let out = t.procs.wait(i, Duration::from_secs(300));
     assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
     let s = json(&out);
     assert_eq!(s["ticks"], 50000, "the run went on to its end");
     let err = stderr(&out);
-    assert!(err.contains("the recording is incomplete"), "{err}");
-    let mut analyze = t.swarm();
-    analyze
-        .args(["analyze", "--no-plots", "--out"])
-        .arg(t.dir.join("analysis"))
-        .arg(&trace);
-    let an = t.output(analyze, Duration::from_secs(60));
-    assert!(an.status.success(), "{}", stderr(&an));
-    assert!(String::from_utf8_lossy(&an.stdout).contains("TRUNCATED"));
+    assert!(
+        err.contains("the recording is incomplete") && err.contains("continued in"),
+        "{err}"
+    );
+    let more = s["trace_continuations"].as_array().expect("a continuation");
+    assert_eq!(more.len(), 1, "{s}");
+    let cut = analysed(&mut t, &trace);
+    assert_eq!(cut["recording"]["truncated"], true);
+    let rest = analysed(&mut t, std::path::Path::new(more[0].as_str().unwrap()));
+    assert_eq!(rest["recording"]["truncated"], false);
+    assert_eq!(rest["recording"]["last_tick"], 50000);
+    assert!(rest["recording"]["first_tick"].as_u64().unwrap() > 0);
+    assert_eq!(rest["state_digest"], s["state_digest"]);
+}
+
+#[test]
+fn recorders_that_keep_dying_are_restarted_three_times_then_the_run_goes_on_unrecorded() {
+    let mut t = setup("recorderbudget");
+    let trace = t.dir.join("t.mcap");
+    let mut cmd = t.swarm();
+    cmd.args([
+        "run",
+        "--json",
+        "--robots",
+        "2",
+        "--agents",
+        "1",
+        "--steps",
+        "100000000",
+        "--run-prefix",
+    ])
+    .arg(&t.prefix)
+    .arg("--record")
+    .arg(&trace);
+    let i = t.spawn(cmd);
+    assert!(
+        t.wait_for_tick(32, Duration::from_secs(30)),
+        "the run never started"
+    );
+    let mut last = None;
+    for _ in 0..4 {
+        last = Some(kill_recorder(&mut t, last));
+    }
+    // The fourth death is the last: the run goes on; stop it.
+    let tick = swarmlab_tests::world_tick(&t.prefix).unwrap_or(0);
+    assert!(
+        t.wait_for_tick(tick + 64, Duration::from_secs(30)),
+        "the world goes on"
+    );
+    t.procs.signal(i, libc::SIGINT);
+    let out = t.procs.wait(i, Duration::from_secs(60));
+    assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(err.contains("no recorder restart left"), "{err}");
+    let s = json(&out);
+    assert_eq!(s["trace_continuations"].as_array().unwrap().len(), 3, "{s}");
 }
 
 #[test]

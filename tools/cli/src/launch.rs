@@ -28,6 +28,10 @@ pub struct Launch {
     /// The recorder (`swarm record`), when the run is recorded.
     pub recorder: Option<Proc>,
     agent_bin: PathBuf,
+    /// `swarm`, to start recorders with.
+    swarm_bin: PathBuf,
+    /// The scenario, for recorders.
+    scenario_toml: String,
     /// Reads the world's standard output (its summary, as JSON) to its end.
     world_out: Option<JoinHandle<Vec<u8>>>,
 }
@@ -140,7 +144,7 @@ impl Launch {
         Launch::start_recorded(run, config, None, node)
     }
 
-    /// [`Launch::start`], and when `trace` is given, first a recorder (`swarm record`, this
+    /// [`Launch::start`], and when `trace` is given, a recorder (`swarm record`, this
     /// executable) writing to that file (created empty by the caller); the world then waits
     /// for the recorder before tick 0, so no tick is lost. Nothing is written outside the
     /// trace: the scenario goes to every process on its command line, and the world's
@@ -176,46 +180,65 @@ impl Launch {
             })
         });
         wait_until_owned(&mut world, &run, node)?;
-        let recorder = match trace {
-            Some(path) => {
+        let swarm_bin = match trace {
+            Some(_) => {
                 let exe = std::env::current_exe().context("locating the swarm executable")?;
-                let swarm = if exe.file_name().is_some_and(|n| n == "swarm") {
+                if exe.file_name().is_some_and(|n| n == "swarm") {
                     exe
                 } else {
                     find_binary("swarm")?
-                };
-                Some(spawn(
-                    "recorder".into(),
-                    &swarm,
-                    &[
-                        "record".into(),
-                        "--run".into(),
-                        run.to_string(),
-                        "--out".into(),
-                        path.display().to_string(),
-                        "--scenario-toml".into(),
-                        config.to_toml(),
-                        "--claimed".into(),
-                        "--quiet".into(),
-                    ],
-                    true,
-                )?)
+                }
             }
-            None => None,
+            None => PathBuf::new(),
         };
         let mut launch = Launch {
             run,
             world,
             agents: Vec::new(),
-            recorder,
+            recorder: None,
             agent_bin,
+            swarm_bin,
+            scenario_toml: config.to_toml(),
             world_out,
         };
+        if let Some(path) = trace {
+            launch.recorder = Some(launch.spawn_recorder(path, false)?);
+        }
         for k in 0..config.agents as usize {
             let agent = launch.spawn_agent(k)?;
             launch.agents.push(agent);
         }
         Ok(launch)
+    }
+
+    /// Starts a recorder writing to `out` (created empty by the caller); `resume`: attached
+    /// to the run going on, from its current tick (a continuation after a recorder died).
+    fn spawn_recorder(&self, out: &Path, resume: bool) -> anyhow::Result<Proc> {
+        let mut args: Vec<String> = vec![
+            "record".into(),
+            "--run".into(),
+            self.run.to_string(),
+            "--out".into(),
+            out.display().to_string(),
+            "--scenario-toml".into(),
+            self.scenario_toml.clone(),
+            "--claimed".into(),
+            "--quiet".into(),
+        ];
+        if resume {
+            args.push("--resume".into());
+        }
+        spawn("recorder".into(), &self.swarm_bin, &args, true)
+    }
+
+    /// Starts a new recorder, after the last one died, that writes a continuation of the
+    /// trace to `out` (created empty by the caller) from the world's current tick.
+    pub fn restart_recorder(&mut self, out: &Path) -> anyhow::Result<()> {
+        if let Some(old) = self.recorder.as_mut() {
+            old.kill();
+        }
+        self.recorder = Some(self.spawn_recorder(out, true)?);
+        Ok(())
     }
 
     fn spawn_agent(&self, k: usize) -> anyhow::Result<Proc> {

@@ -94,9 +94,15 @@ pub struct RunReport {
     pub summary: RunSummary,
     /// The trace file, when the run was recorded.
     pub trace: Option<PathBuf>,
-    /// Why the recording is incomplete, when it is (the recorder failed).
+    /// Why the recording is incomplete, when it is (a recorder failed).
     pub recording_incomplete: Option<String>,
+    /// Continuations of the trace, written by recorders started again after one died.
+    pub continuations: Vec<PathBuf>,
 }
+
+/// Times `swarm run` starts a recorder again after one died mid-run; after that, the run
+/// goes on unrecorded.
+pub const RECORDER_RESTARTS: usize = 3;
 
 impl RunReport {
     /// The faults the run ended with, unresolved, one phrase each: agents lost and not
@@ -178,6 +184,7 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
     };
     let bar = progress_bar(config.steps, args.json);
     let mut recording_incomplete = None;
+    let mut continuations = Vec::new();
     let (summary, trace) = if args.in_process {
         let mut engine = Engine::new(&config)?;
         match trace {
@@ -195,8 +202,9 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
     } else {
         let path = trace.map(|(path, _)| path);
         match run_processes(run, &config, &stop, &bar, path.as_deref(), &mut supervisor) {
-            Ok(Some((s, why))) => {
-                recording_incomplete = why;
+            Ok(Some((s, recording))) => {
+                recording_incomplete = recording.incomplete();
+                continuations = recording.continuations;
                 (s, path)
             }
             Ok(None) => {
@@ -217,6 +225,7 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         summary,
         trace,
         recording_incomplete,
+        continuations,
     })))
 }
 
@@ -287,6 +296,13 @@ pub fn print(report: &RunReport, json: bool) -> anyhow::Result<()> {
                 "trace".into(),
                 serde_json::Value::String(trace.display().to_string()),
             );
+            if !report.continuations.is_empty() {
+                let files = report.continuations.iter();
+                obj.insert(
+                    "trace_continuations".into(),
+                    files.map(|p| p.display().to_string()).collect(),
+                );
+            }
         }
         println!("{}", serde_json::to_string(&v)?);
     } else {
@@ -295,6 +311,9 @@ pub fn print(report: &RunReport, json: bool) -> anyhow::Result<()> {
         print!("{text}");
         if let Some(trace) = &report.trace {
             println!("trace: {}", trace.display());
+        }
+        for more in &report.continuations {
+            println!("trace continued in: {}", more.display());
         }
     }
     Ok(())
@@ -321,7 +340,7 @@ fn run_processes(
     bar: &ProgressBar,
     trace: Option<&Path>,
     supervisor: &mut Supervisor,
-) -> anyhow::Result<Option<(RunSummary, Option<String>)>> {
+) -> anyhow::Result<Option<(RunSummary, Recording)>> {
     let node = ipc::node(&run.node("swarm-run"))?;
     let mut launch = Launch::start_recorded(run.clone(), config, trace, &node)?;
     let chaos = supervisor.active();
@@ -330,8 +349,8 @@ fn run_processes(
     let mut tick = 0;
     // Whether the world left its set-up (its status said so).
     let mut started = false;
-    // Why the trace is incomplete, once it is.
-    let mut recording_incomplete = None;
+    // What became of the recording.
+    let mut recording = Recording::default();
     let mut status = None;
     let world_status = loop {
         if stop.load(Ordering::Relaxed) {
@@ -389,17 +408,43 @@ fn run_processes(
         // The world waits for its recorder before tick 0: one that failed then would stall
         // it. Once the run goes, the world goes on without a recorder that died, and so does
         // the run, unrecorded from there.
+        // A recorder that dies later is started again (a continuation file from the
+        // world's current tick), up to RECORDER_RESTARTS times.
         if let Some(s) = launch.recorder.as_mut().and_then(|r| r.poll()) {
-            if !s.success() && !stop.load(Ordering::Relaxed) && recording_incomplete.is_none() {
+            if !s.success() && !stop.load(Ordering::Relaxed) && !recording.given_up {
                 if !started {
                     launch.stop_all(libc::SIGTERM, Duration::from_secs(3));
                     bail!("the recorder exited with {s} before the run started; see its message above (or run with --no-record)");
                 }
-                bar.suspend(|| {
-                    eprintln!("swarm: the recorder exited with {s} near tick {tick}; the run goes on unrecorded")
-                });
-                recording_incomplete =
-                    Some(format!("the recorder exited with {s} near tick {tick}"));
+                let why = format!("the recorder exited with {s} near tick {tick}");
+                let next = match trace {
+                    Some(first) if recording.continuations.len() < RECORDER_RESTARTS => {
+                        file::create_unique(first).ok().map(|(p, _)| p)
+                    }
+                    _ => None,
+                };
+                match next {
+                    Some(next) => {
+                        launch.restart_recorder(&next)?;
+                        bar.suspend(|| {
+                            eprintln!(
+                                "swarm: {why}; a new recorder continues the trace in {}",
+                                next.display()
+                            )
+                        });
+                        recording
+                            .reasons
+                            .push(format!("{why}, continued in {}", next.display()));
+                        recording.continuations.push(next);
+                    }
+                    None => {
+                        bar.suspend(|| {
+                            eprintln!("swarm: {why}; no recorder restart left, the run goes on unrecorded")
+                        });
+                        recording.reasons.push(format!("{why}, not restarted"));
+                        recording.given_up = true;
+                    }
+                }
             }
         }
         // Under chaos the supervisor follows the world closely (status comes every 16 ticks).
@@ -416,11 +461,13 @@ fn run_processes(
     }
     // The world waited for the recorder's last acknowledgement, so it is (nearly) done.
     if let Some(s) = launch.wait_recorder(Duration::from_secs(10)) {
-        if !s.success() && recording_incomplete.is_none() {
+        if !s.success() && !recording.given_up {
             bar.suspend(|| {
                 eprintln!("swarm: the recorder exited with {s}; the trace may be incomplete")
             });
-            recording_incomplete = Some(format!("the recorder exited with {s}"));
+            recording
+                .reasons
+                .push(format!("the recorder exited with {s} at the end"));
         }
     }
     let text = launch.world_output().unwrap_or_default();
@@ -431,7 +478,24 @@ fn run_processes(
         serde_json::from_str(text.trim()).context("parsing the world's summary")?;
     summary.faults.kills = supervisor.kills();
     summary.faults.log = supervisor.log.clone();
-    Ok(Some((summary, recording_incomplete)))
+    Ok(Some((summary, recording)))
+}
+
+/// What became of a run's recording: every recorder that died, and the continuation files
+/// of those started again.
+#[derive(Debug, Default)]
+struct Recording {
+    reasons: Vec<String>,
+    continuations: Vec<PathBuf>,
+    /// The recorder restarts are used up: the run goes on unrecorded.
+    given_up: bool,
+}
+
+impl Recording {
+    /// Why the recording is incomplete, if it is.
+    fn incomplete(&self) -> Option<String> {
+        (!self.reasons.is_empty()).then(|| self.reasons.join("; "))
+    }
 }
 
 #[cfg(test)]
@@ -450,6 +514,7 @@ mod tests {
             ),
             trace: None,
             recording_incomplete: None,
+            continuations: Vec::new(),
         }
     }
 
