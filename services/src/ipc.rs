@@ -81,6 +81,29 @@ pub fn node(name: &str) -> Result<Node<Ipc>, IpcError> {
     Ok(node)
 }
 
+/// Opens a service that may not be there yet, or not openable for a moment: its creator is
+/// still setting up (the world creates its services one after another), or a dead node's
+/// clean-up is under way. `open` is tried again every 10 ms until it succeeds, `until`
+/// passes or `stop` is set; then its last error is returned.
+pub fn open_waiting<T>(
+    until: std::time::Instant,
+    stop: &std::sync::atomic::AtomicBool,
+    mut open: impl FnMut() -> Result<T, IpcError>,
+) -> Result<T, IpcError> {
+    loop {
+        match open() {
+            Ok(v) => return Ok(v),
+            Err(e)
+                if std::time::Instant::now() >= until
+                    || stop.load(std::sync::atomic::Ordering::Relaxed) =>
+            {
+                return Err(e)
+            }
+            Err(_) => std::thread::sleep(std::time::Duration::from_millis(10)),
+        }
+    }
+}
+
 fn service_name(name: &str) -> Result<ServiceName, IpcError> {
     name.try_into()
         .map_err(|e| IpcError::new("invalid service name", name, e))
@@ -370,6 +393,27 @@ where
         CallbackProgression::Continue
     });
     alive
+}
+
+/// The pid of a live process with a node named `name` (a world of the same run prefix,
+/// say), if there is one. Dead nodes do not count.
+pub fn live_node_pid(name: &str) -> Option<i32> {
+    use iceoryx2::node::NodeView;
+    // As in `node`: iceoryx2's warning that no config file exists is noise here.
+    set_log_level_from_env_or(LogLevel::Error);
+    let mut pid = None;
+    let _ = Node::<Ipc>::list(Config::global_config(), |state| {
+        if let NodeState::Alive(view) = state {
+            if let Some(d) = view.details() {
+                if d.name().as_str() == name {
+                    pid = Some(d.process_id().value());
+                    return CallbackProgression::Stop;
+                }
+            }
+        }
+        CallbackProgression::Continue
+    });
+    pid
 }
 
 /// Process ids of the live processes that publish on `service` (the owner of a block, the

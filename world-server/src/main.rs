@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::time::Duration;
 use swarmlab_services::names::RunPrefix;
 use swarmlab_world_server::flags::ScenarioFlags;
-use swarmlab_world_server::server::{serve, ServerOptions};
+use swarmlab_world_server::server::{serve, ServerError, ServerOptions};
 
 /// Serves a swarmlab arena: publishes sensor frames, collects robot commands, steps the
 /// world, tick by tick.
@@ -72,7 +72,13 @@ fn main() -> ExitCode {
         Ok(_) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("world-server: {e:#}");
-            ExitCode::FAILURE
+            let in_use = e.chain().any(|c| {
+                matches!(
+                    c.downcast_ref::<ServerError>(),
+                    Some(ServerError::RunInUse { .. })
+                )
+            });
+            ExitCode::from(if in_use { 2 } else { 1 })
         }
     }
 }
@@ -85,7 +91,9 @@ fn run_server(opts: &ServerOptions, args: &Args) -> anyhow::Result<bool> {
             .with_context(|| format!("writing the summary to {}", path.display()))?;
     }
     if args.json {
-        println!("{json}");
+        // A reader that is gone (a killed launcher) is no reason to fail: ignore the error.
+        use std::io::Write;
+        let _ = writeln!(std::io::stdout(), "{json}");
     }
     Ok(summary.aborted)
 }

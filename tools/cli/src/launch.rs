@@ -1,14 +1,21 @@
 //! The launcher: starts a run's world-server, robot-agent and recorder processes (binaries
 //! found next to this executable, children from [`swarmlab_proc`]), watches them, and on
 //! drop stops every one still running (SIGTERM, then SIGKILL after a grace) and reaps it, so
-//! no run leaks a process.
+//! no run leaks a process. It writes no file of its own: the scenario travels on the
+//! children's command lines and the summary on the world's standard output, so there is no
+//! scratch folder to guess, race for or leave behind.
 
 use anyhow::Context;
+use iceoryx2::prelude::Node;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus, Stdio};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use swarmlab_proc::{find_binary, Options, Proc};
+use swarmlab_services::ipc::{self, Ipc, Side};
 use swarmlab_services::names::RunPrefix;
+use swarmlab_services::Config;
 
 /// The processes of one run.
 pub struct Launch {
@@ -21,7 +28,12 @@ pub struct Launch {
     /// The recorder (`swarm record`), when the run is recorded.
     pub recorder: Option<Proc>,
     agent_bin: PathBuf,
-    scratch: PathBuf,
+    /// `swarm`, to start recorders with.
+    swarm_bin: PathBuf,
+    /// The scenario, for recorders.
+    scenario_toml: String,
+    /// Reads the world's standard output (its summary, as JSON) to its end.
+    world_out: Option<JoinHandle<Vec<u8>>>,
 }
 
 /// Starts a child that dies with its parent (SIGTERM on the launcher's death), so a killed
@@ -29,8 +41,18 @@ pub struct Launch {
 /// so a Ctrl-C there does not reach it (the recorder: it must outlive the world to finish
 /// the trace).
 fn spawn(role: String, program: &Path, args: &[String], own_group: bool) -> anyhow::Result<Proc> {
+    spawn_with(role, program, args, own_group, Stdio::inherit())
+}
+
+fn spawn_with(
+    role: String,
+    program: &Path,
+    args: &[String],
+    own_group: bool,
+    stdout: Stdio,
+) -> anyhow::Result<Proc> {
     let mut cmd = Command::new(program);
-    cmd.args(args).stdin(Stdio::null());
+    cmd.args(args).stdin(Stdio::null()).stdout(stdout);
     Ok(Proc::spawn(
         role,
         cmd,
@@ -38,80 +60,190 @@ fn spawn(role: String, program: &Path, args: &[String], own_group: bool) -> anyh
     )?)
 }
 
+/// The world-server flags that give exactly `config` (every field, so no file is needed and
+/// no default of another version applies).
+fn scenario_flags(config: &Config) -> Vec<String> {
+    let s = config.to_scenario();
+    let mut out = Vec::new();
+    let mut put = |flag: &str, v: Option<String>| {
+        if let Some(v) = v {
+            out.push(format!("--{flag}"));
+            out.push(v);
+        }
+    };
+    put("robots", s.robots.map(|v| v.to_string()));
+    put("pucks", s.pucks.map(|v| v.to_string()));
+    put("steps", s.steps.map(|v| v.to_string()));
+    put("agents", s.agents.map(|v| v.to_string()));
+    put("model", s.model);
+    put("queue-len", s.queue_len.map(|v| v.to_string()));
+    put("seed", Some(config.seed.to_string()));
+    put("schedule", s.schedule);
+    put("deadline-ms", s.deadline_ms.map(|v| v.to_string()));
+    put("arena-radius", s.arena_radius.map(|v| v.to_string()));
+    put("ratio-own", s.ratio_own);
+    put("ratio-rule", s.ratio_rule);
+    put("shot-push", s.shot_push);
+    put("queue-fill", s.queue_fill);
+    put("thresholds", s.thresholds);
+    out
+}
+
+/// Another run is live under the run prefix: refused before anything of it was touched.
+#[derive(Debug, thiserror::Error)]
+#[error("run prefix '{run}' is in use by a live run{}; choose another --run-prefix", pid.map(|p| format!(" (world-server pid {p})")).unwrap_or_default())]
+pub struct RunInUse {
+    /// The run prefix.
+    pub run: String,
+    /// The live world's process, when known.
+    pub pid: Option<i32>,
+}
+
+/// Refuses a run prefix that a live world (or a live `swarm run`) holds.
+pub fn check_prefix_free(run: &RunPrefix) -> Result<(), RunInUse> {
+    if let Some(pid) = ipc::live_node_pid(&run.node("world")) {
+        return Err(RunInUse {
+            run: run.to_string(),
+            pid: Some(pid),
+        });
+    }
+    if ipc::live_node_pid(&run.node("swarm-run")).is_some() {
+        return Err(RunInUse {
+            run: run.to_string(),
+            pid: None,
+        });
+    }
+    Ok(())
+}
+
+/// Waits until `world` publishes the run's information (it then holds every service of the
+/// prefix), or exits: exit code 2 there is a prefix that a live run holds.
+fn wait_until_owned(world: &mut Proc, run: &RunPrefix, node: &Node<Ipc>) -> anyhow::Result<()> {
+    let pid = world.pid() as i32;
+    loop {
+        if let Some(s) = world.poll() {
+            if s.code() == Some(2) {
+                return Err(RunInUse {
+                    run: run.to_string(),
+                    pid: None,
+                }
+                .into());
+            }
+            anyhow::bail!(
+                "the world-server exited with {s} while setting up; see its message above"
+            );
+        }
+        if let Ok(info) = ipc::info_service(node, run, 0, Side::Open) {
+            if ipc::publisher_pids(node, &info).contains(&pid) {
+                return Ok(());
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
 impl Launch {
-    /// Starts the world-server with `config` and `agents` robot-agent processes.
-    pub fn start(run: RunPrefix, config: &swarmlab_services::Config) -> anyhow::Result<Launch> {
-        Launch::start_recorded(run, config, None)
+    /// Starts the world-server with `config` and `agents` robot-agent processes; `node` is
+    /// the launcher's own, to watch the world with.
+    pub fn start(run: RunPrefix, config: &Config, node: &Node<Ipc>) -> anyhow::Result<Launch> {
+        Launch::start_recorded(run, config, None, node)
     }
 
-    /// [`Launch::start`], and when `trace` is given, first a recorder (`swarm record`, this
+    /// [`Launch::start`], and when `trace` is given, a recorder (`swarm record`, this
     /// executable) writing to that file (created empty by the caller); the world then waits
-    /// for the recorder before tick 0, so no tick is lost.
+    /// for the recorder before tick 0, so no tick is lost. Nothing is written outside the
+    /// trace: the scenario goes to every process on its command line, and the world's
+    /// summary comes back on its standard output.
     pub fn start_recorded(
         run: RunPrefix,
-        config: &swarmlab_services::Config,
+        config: &Config,
         trace: Option<&Path>,
+        node: &Node<Ipc>,
     ) -> anyhow::Result<Launch> {
         let world_bin = find_binary("world-server")?;
         let agent_bin = find_binary("robot-agent")?;
-        let scratch = std::env::temp_dir().join(format!("swarmlab-{run}"));
-        std::fs::create_dir_all(&scratch)
-            .with_context(|| format!("creating {}", scratch.display()))?;
-        let config_path = scratch.join("scenario.toml");
-        std::fs::write(&config_path, config.to_toml())
-            .with_context(|| format!("writing {}", config_path.display()))?;
-        let recorder = match trace {
-            Some(path) => {
+        // The world first, and nothing else until it owns the run prefix: a recorder or an
+        // agent started beside a world that lost the prefix to a live run would join that
+        // run.
+        let mut world_args = vec!["--run".into(), run.to_string(), "--json".into()];
+        world_args.extend(scenario_flags(config));
+        if trace.is_some() {
+            world_args.push("--expect-recorder".into());
+        }
+        let mut world = spawn_with(
+            "world-server".into(),
+            &world_bin,
+            &world_args,
+            false,
+            Stdio::piped(),
+        )?;
+        let world_out = world.child_mut().stdout.take().map(|mut out| {
+            std::thread::spawn(move || {
+                let mut buf = Vec::new();
+                let _ = out.read_to_end(&mut buf);
+                buf
+            })
+        });
+        wait_until_owned(&mut world, &run, node)?;
+        let swarm_bin = match trace {
+            Some(_) => {
                 let exe = std::env::current_exe().context("locating the swarm executable")?;
-                let swarm = if exe.file_name().is_some_and(|n| n == "swarm") {
+                if exe.file_name().is_some_and(|n| n == "swarm") {
                     exe
                 } else {
                     find_binary("swarm")?
-                };
-                Some(spawn(
-                    "recorder".into(),
-                    &swarm,
-                    &[
-                        "record".into(),
-                        "--run".into(),
-                        run.to_string(),
-                        "--out".into(),
-                        path.display().to_string(),
-                        "--scenario".into(),
-                        config_path.display().to_string(),
-                        "--claimed".into(),
-                        "--quiet".into(),
-                    ],
-                    true,
-                )?)
+                }
             }
-            None => None,
+            None => PathBuf::new(),
         };
-        let mut world_args = vec![
-            "--run".into(),
-            run.to_string(),
-            "--config".into(),
-            config_path.display().to_string(),
-            "--summary-out".into(),
-            scratch.join("summary.json").display().to_string(),
-        ];
-        if recorder.is_some() {
-            world_args.push("--expect-recorder".into());
-        }
-        let world = spawn("world-server".into(), &world_bin, &world_args, false)?;
         let mut launch = Launch {
             run,
             world,
             agents: Vec::new(),
-            recorder,
+            recorder: None,
             agent_bin,
-            scratch,
+            swarm_bin,
+            scenario_toml: config.to_toml(),
+            world_out,
         };
+        if let Some(path) = trace {
+            launch.recorder = Some(launch.spawn_recorder(path, false)?);
+        }
         for k in 0..config.agents as usize {
             let agent = launch.spawn_agent(k)?;
             launch.agents.push(agent);
         }
         Ok(launch)
+    }
+
+    /// Starts a recorder writing to `out` (created empty by the caller); `resume`: attached
+    /// to the run going on, from its current tick (a continuation after a recorder died).
+    fn spawn_recorder(&self, out: &Path, resume: bool) -> anyhow::Result<Proc> {
+        let mut args: Vec<String> = vec![
+            "record".into(),
+            "--run".into(),
+            self.run.to_string(),
+            "--out".into(),
+            out.display().to_string(),
+            "--scenario-toml".into(),
+            self.scenario_toml.clone(),
+            "--claimed".into(),
+            "--quiet".into(),
+        ];
+        if resume {
+            args.push("--resume".into());
+        }
+        spawn("recorder".into(), &self.swarm_bin, &args, true)
+    }
+
+    /// Starts a new recorder, after the last one died, that writes a continuation of the
+    /// trace to `out` (created empty by the caller) from the world's current tick.
+    pub fn restart_recorder(&mut self, out: &Path) -> anyhow::Result<()> {
+        if let Some(old) = self.recorder.as_mut() {
+            old.kill();
+        }
+        self.recorder = Some(self.spawn_recorder(out, true)?);
+        Ok(())
     }
 
     fn spawn_agent(&self, k: usize) -> anyhow::Result<Proc> {
@@ -135,9 +267,12 @@ impl Launch {
         Ok(())
     }
 
-    /// Where the world-server writes its summary.
-    pub fn summary_path(&self) -> PathBuf {
-        self.scratch.join("summary.json")
+    /// What the world-server printed on its standard output (its summary as JSON, or
+    /// nothing when it stopped before it had one), once it has exited; `None` when already
+    /// taken.
+    pub fn world_output(&mut self) -> Option<String> {
+        let out = self.world_out.take()?.join().unwrap_or_default();
+        Some(String::from_utf8_lossy(&out).into_owned())
     }
 
     /// Signals every process still running, waits up to `grace`, then kills the rest.
@@ -214,6 +349,36 @@ impl Drop for Launch {
     fn drop(&mut self) {
         self.stop_all(libc::SIGTERM, Duration::from_secs(2));
         self.wait_recorder(Duration::from_secs(2));
-        let _ = std::fs::remove_dir_all(&self.scratch);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+    use swarmlab_world_server::flags::ScenarioFlags;
+
+    #[derive(Parser)]
+    struct Flags {
+        #[command(flatten)]
+        scenario: ScenarioFlags,
+    }
+
+    #[test]
+    fn the_world_gets_every_field_of_the_scenario() {
+        // Every field off its default, readings included: the flags must give it back whole.
+        let config = swarmlab_services::Scenario::from_toml(
+            "robots = 6\npucks = 11\nsteps = 77\nagents = 3\nmodel = \"ratio\"\nqueue_len = 5\n\
+             seed = \"18446744073709551615\"\nschedule = \"0:0.2,40:0.9\"\ndeadline_ms = 50\n\
+             arena_radius = 7.5\nratio_own = \"queue\"\nratio_rule = \"probabilistic\"\n\
+             shot_push = \"closest\"\nqueue_fill = \"held\"\nthresholds = \"equal\"\n",
+        )
+        .unwrap()
+        .validate()
+        .unwrap();
+        let args = scenario_flags(&config);
+        let parsed =
+            Flags::try_parse_from(std::iter::once("world-server".to_string()).chain(args)).unwrap();
+        assert_eq!(parsed.scenario.resolve().unwrap(), config);
     }
 }

@@ -47,8 +47,11 @@ pub struct Recording<'a> {
     pub run: RunPrefix,
     /// The trace file [default: `runs/<model>-seed<seed>-<time>.mcap`].
     pub out: Option<PathBuf>,
-    /// The run's scenario file; without it the scenario comes from the world.
+    /// The run's scenario file; without it (or `scenario_toml`) the scenario comes from the
+    /// world.
     pub scenario: Option<PathBuf>,
+    /// The run's scenario as TOML text (takes the place of `scenario`).
+    pub scenario_toml: Option<String>,
     /// Attach to a run already going and start the file at its current tick.
     pub resume: bool,
     /// How long to wait for the world's services.
@@ -180,6 +183,13 @@ pub fn record(opts: &Recording, stop: &AtomicBool) -> Result<Recorded, RecorderE
     let until = Instant::now() + opts.connect_timeout;
     let node = ipc::node(&run.node("recorder"))?;
     let (config, source) = match &opts.scenario {
+        None if opts.scenario_toml.is_some() => {
+            let text = opts.scenario_toml.as_deref().unwrap_or_default();
+            let config = Scenario::from_toml(text)
+                .and_then(|s| s.validate().map_err(|e| e.to_string()))
+                .map_err(|e| RecorderError::Scenario(format!("the scenario given: {e}")))?;
+            (config, "launcher".to_string())
+        }
         Some(path) => (
             Scenario::from_file(path)
                 .and_then(|s| s.validate())
@@ -320,7 +330,7 @@ fn scenario_from_world(
                     agents: Some(info.agents as i64),
                     steps: Some(info.steps as i64),
                     queue_len: Some(info.queue_len as i64),
-                    seed: Some(info.seed),
+                    seed: Some(info.seed.into()),
                     model: Some(model.name().into()),
                     ..Scenario::default()
                 }
@@ -376,32 +386,44 @@ fn open_ports(
         }
         let _ = node.wait(Duration::from_millis(10));
     };
+    // The world creates its services one after another (`trace/wake` after the ones above):
+    // every one is waited for, within the same time.
     let sub_err = |name: String| move |e| ipc::IpcError::new("cannot subscribe to", &name, e);
     let robots = robots_service
         .subscriber_builder()
         .create()
         .map_err(sub_err(run.trace_robots()))?;
-    let pucks = ipc::trace_pucks_service(node, run, config.robots, Side::Open)?
-        .subscriber_builder()
-        .create()
-        .map_err(sub_err(run.trace_pucks()))?;
-    let events = ipc::trace_events_service(node, run, config.robots, Side::Open)?
-        .subscriber_builder()
-        .create()
-        .map_err(sub_err(run.trace_events()))?;
-    let acks = ipc::recorder_ack_service(node, run, Side::Open)?
-        .publisher_builder()
-        .create()
-        .map_err(|e| ipc::IpcError::new("cannot create publisher on", &run.recorder_ack(), e))?;
-    let wake = ipc::world_wake_service(node, run, 1, Side::Open)?
-        .notifier_builder()
-        .default_event_id(ipc::EVENT_COMMANDS)
-        .create()
-        .map_err(|e| ipc::IpcError::new("cannot create notifier on", &run.world_wake(), e))?;
-    let samples = ipc::trace_wake_service(node, run, Side::Open)?
-        .listener_builder()
-        .create()
-        .map_err(|e| ipc::IpcError::new("cannot listen on", &run.trace_wake(), e))?;
+    let pucks = ipc::open_waiting(until, stop, || {
+        ipc::trace_pucks_service(node, run, config.robots, Side::Open)
+    })?
+    .subscriber_builder()
+    .create()
+    .map_err(sub_err(run.trace_pucks()))?;
+    let events = ipc::open_waiting(until, stop, || {
+        ipc::trace_events_service(node, run, config.robots, Side::Open)
+    })?
+    .subscriber_builder()
+    .create()
+    .map_err(sub_err(run.trace_events()))?;
+    let acks = ipc::open_waiting(until, stop, || {
+        ipc::recorder_ack_service(node, run, Side::Open)
+    })?
+    .publisher_builder()
+    .create()
+    .map_err(|e| ipc::IpcError::new("cannot create publisher on", &run.recorder_ack(), e))?;
+    let wake = ipc::open_waiting(until, stop, || {
+        ipc::world_wake_service(node, run, 1, Side::Open)
+    })?
+    .notifier_builder()
+    .default_event_id(ipc::EVENT_COMMANDS)
+    .create()
+    .map_err(|e| ipc::IpcError::new("cannot create notifier on", &run.world_wake(), e))?;
+    let samples = ipc::open_waiting(until, stop, || {
+        ipc::trace_wake_service(node, run, Side::Open)
+    })?
+    .listener_builder()
+    .create()
+    .map_err(|e| ipc::IpcError::new("cannot listen on", &run.trace_wake(), e))?;
     Ok(Ports {
         robots,
         pucks,

@@ -2,7 +2,7 @@
 //! the in-process engine), ending with the summary.
 
 use crate::launch::Launch;
-use crate::supervise::{ChaosPlan, RestartPolicy, Supervisor};
+use crate::supervise::{ChaosPlan, RestartPolicy, Supervisor, EXHAUSTED};
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -94,6 +94,40 @@ pub struct RunReport {
     pub summary: RunSummary,
     /// The trace file, when the run was recorded.
     pub trace: Option<PathBuf>,
+    /// Why the recording is incomplete, when it is (a recorder failed).
+    pub recording_incomplete: Option<String>,
+    /// Continuations of the trace, written by recorders started again after one died.
+    pub continuations: Vec<PathBuf>,
+}
+
+/// Times `swarm run` starts a recorder again after one died mid-run; after that, the run
+/// goes on unrecorded.
+pub const RECORDER_RESTARTS: usize = 3;
+
+impl RunReport {
+    /// The faults the run ended with, unresolved, one phrase each: agents lost and not
+    /// restored, agents out of restarts, an incomplete recording. Empty for a clean run.
+    pub fn unresolved_faults(&self) -> Vec<String> {
+        let f = &self.summary.faults;
+        let mut out = Vec::new();
+        let offline = f.agents_lost.saturating_sub(f.restarts);
+        if offline > 0 {
+            out.push(format!(
+                "{offline} agent block{} lost and not restored",
+                if offline == 1 { "" } else { "s" }
+            ));
+        }
+        for r in f.log.iter().filter(|r| r.action == EXHAUSTED) {
+            out.push(format!(
+                "robot-agent {} ran out of restarts at tick {}",
+                r.agent, r.tick
+            ));
+        }
+        if let Some(why) = &self.recording_incomplete {
+            out.push(format!("the recording is incomplete ({why})"));
+        }
+        out
+    }
 }
 
 impl std::ops::Deref for RunReport {
@@ -131,6 +165,11 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         },
         None => RunPrefix::unique("run"),
     };
+    if !args.in_process {
+        if let Err(e) = crate::launch::check_prefix_free(&run) {
+            return Ok(Outcome::BadInput(e.to_string()));
+        }
+    }
     let trace = if args.no_record {
         None
     } else {
@@ -144,6 +183,8 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         )
     };
     let bar = progress_bar(config.steps, args.json);
+    let mut recording_incomplete = None;
+    let mut continuations = Vec::new();
     let (summary, trace) = if args.in_process {
         let mut engine = Engine::new(&config)?;
         match trace {
@@ -161,19 +202,31 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
     } else {
         let path = trace.map(|(path, _)| path);
         match run_processes(run, &config, &stop, &bar, path.as_deref(), &mut supervisor) {
-            Ok(Some(s)) => (s, path),
+            Ok(Some((s, recording))) => {
+                recording_incomplete = recording.incomplete();
+                continuations = recording.continuations;
+                (s, path)
+            }
             Ok(None) => {
                 remove_if_empty(path.as_deref());
                 return Ok(Outcome::Interrupted);
             }
             Err(e) => {
                 remove_if_empty(path.as_deref());
+                if let Some(in_use) = e.downcast_ref::<crate::launch::RunInUse>() {
+                    return Ok(Outcome::BadInput(in_use.to_string()));
+                }
                 return Err(e);
             }
         }
     };
     bar.finish_and_clear();
-    Ok(Outcome::Done(Box::new(RunReport { summary, trace })))
+    Ok(Outcome::Done(Box::new(RunReport {
+        summary,
+        trace,
+        recording_incomplete,
+        continuations,
+    })))
 }
 
 /// Removes a trace file the recorder never wrote to.
@@ -243,6 +296,13 @@ pub fn print(report: &RunReport, json: bool) -> anyhow::Result<()> {
                 "trace".into(),
                 serde_json::Value::String(trace.display().to_string()),
             );
+            if !report.continuations.is_empty() {
+                let files = report.continuations.iter();
+                obj.insert(
+                    "trace_continuations".into(),
+                    files.map(|p| p.display().to_string()).collect(),
+                );
+            }
         }
         println!("{}", serde_json::to_string(&v)?);
     } else {
@@ -251,6 +311,9 @@ pub fn print(report: &RunReport, json: bool) -> anyhow::Result<()> {
         print!("{text}");
         if let Some(trace) = &report.trace {
             println!("trace: {}", trace.display());
+        }
+        for more in &report.continuations {
+            println!("trace continued in: {}", more.display());
         }
     }
     Ok(())
@@ -277,13 +340,17 @@ fn run_processes(
     bar: &ProgressBar,
     trace: Option<&Path>,
     supervisor: &mut Supervisor,
-) -> anyhow::Result<Option<RunSummary>> {
-    let mut launch = Launch::start_recorded(run.clone(), config, trace)?;
+) -> anyhow::Result<Option<(RunSummary, Recording)>> {
+    let node = ipc::node(&run.node("swarm-run"))?;
+    let mut launch = Launch::start_recorded(run.clone(), config, trace, &node)?;
     let chaos = supervisor.active();
     // Agents whose early exit was reported (block, pid): each exit is said once.
     let mut reported: Vec<(usize, u32)> = Vec::new();
     let mut tick = 0;
-    let node = ipc::node(&run.node("swarm-run"))?;
+    // Whether the world left its set-up (its status said so).
+    let mut started = false;
+    // What became of the recording.
+    let mut recording = Recording::default();
     let mut status = None;
     let world_status = loop {
         if stop.load(Ordering::Relaxed) {
@@ -301,6 +368,7 @@ fn run_processes(
             while let Ok(Some(sample)) = sub.receive() {
                 let st = *sample.payload();
                 tick = st.tick;
+                started |= RunState::from_wire(st.state) != RunState::Waiting;
                 bar.set_position(st.tick);
                 if RunState::from_wire(st.state) == RunState::Waiting {
                     bar.set_message("waiting for agents");
@@ -313,7 +381,21 @@ fn run_processes(
             }
         }
         if !stop.load(Ordering::Relaxed) {
+            let seen = supervisor.log.len();
             supervisor.on_tick(tick, &mut launch)?;
+            for r in supervisor.log[seen..]
+                .iter()
+                .filter(|r| r.action == EXHAUSTED)
+            {
+                let k = r.agent as usize;
+                bar.suspend(|| {
+                    eprintln!(
+                        "swarm: robot-agent {k} crashed at tick {} with no restart left; \
+                         its robots stay offline",
+                        r.tick
+                    )
+                });
+            }
         }
         for (k, a) in launch.agents.iter_mut().enumerate().filter(|_| !chaos) {
             if let Some(s) = a.poll() {
@@ -323,11 +405,46 @@ fn run_processes(
                 }
             }
         }
-        // The world waits for its recorder before tick 0: one that failed would stall it.
+        // The world waits for its recorder before tick 0: one that failed then would stall
+        // it. Once the run goes, the world goes on without a recorder that died, and so does
+        // the run, unrecorded from there.
+        // A recorder that dies later is started again (a continuation file from the
+        // world's current tick), up to RECORDER_RESTARTS times.
         if let Some(s) = launch.recorder.as_mut().and_then(|r| r.poll()) {
-            if !s.success() && !stop.load(Ordering::Relaxed) {
-                launch.stop_all(libc::SIGTERM, Duration::from_secs(3));
-                bail!("the recorder exited with {s} before the run ended; see its message above (or run with --no-record)");
+            if !s.success() && !stop.load(Ordering::Relaxed) && !recording.given_up {
+                if !started {
+                    launch.stop_all(libc::SIGTERM, Duration::from_secs(3));
+                    bail!("the recorder exited with {s} before the run started; see its message above (or run with --no-record)");
+                }
+                let why = format!("the recorder exited with {s} near tick {tick}");
+                let next = match trace {
+                    Some(first) if recording.continuations.len() < RECORDER_RESTARTS => {
+                        file::create_unique(first).ok().map(|(p, _)| p)
+                    }
+                    _ => None,
+                };
+                match next {
+                    Some(next) => {
+                        launch.restart_recorder(&next)?;
+                        bar.suspend(|| {
+                            eprintln!(
+                                "swarm: {why}; a new recorder continues the trace in {}",
+                                next.display()
+                            )
+                        });
+                        recording
+                            .reasons
+                            .push(format!("{why}, continued in {}", next.display()));
+                        recording.continuations.push(next);
+                    }
+                    None => {
+                        bar.suspend(|| {
+                            eprintln!("swarm: {why}; no recorder restart left, the run goes on unrecorded")
+                        });
+                        recording.reasons.push(format!("{why}, not restarted"));
+                        recording.given_up = true;
+                    }
+                }
             }
         }
         // Under chaos the supervisor follows the world closely (status comes every 16 ticks).
@@ -344,21 +461,88 @@ fn run_processes(
     }
     // The world waited for the recorder's last acknowledgement, so it is (nearly) done.
     if let Some(s) = launch.wait_recorder(Duration::from_secs(10)) {
-        if !s.success() {
+        if !s.success() && !recording.given_up {
             bar.suspend(|| {
                 eprintln!("swarm: the recorder exited with {s}; the trace may be incomplete")
             });
+            recording
+                .reasons
+                .push(format!("the recorder exited with {s} at the end"));
         }
     }
-    let path = launch.summary_path();
-    if interrupted && !path.exists() {
+    let text = launch.world_output().unwrap_or_default();
+    if interrupted && text.trim().is_empty() {
         return Ok(None);
     }
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("reading the world's summary {}", path.display()))?;
     let mut summary: RunSummary =
-        serde_json::from_str(&text).context("parsing the world's summary")?;
+        serde_json::from_str(text.trim()).context("parsing the world's summary")?;
     summary.faults.kills = supervisor.kills();
     summary.faults.log = supervisor.log.clone();
-    Ok(Some(summary))
+    Ok(Some((summary, recording)))
+}
+
+/// What became of a run's recording: every recorder that died, and the continuation files
+/// of those started again.
+#[derive(Debug, Default)]
+struct Recording {
+    reasons: Vec<String>,
+    continuations: Vec<PathBuf>,
+    /// The recorder restarts are used up: the run goes on unrecorded.
+    given_up: bool,
+}
+
+impl Recording {
+    /// Why the recording is incomplete, if it is.
+    fn incomplete(&self) -> Option<String> {
+        (!self.reasons.is_empty()).then(|| self.reasons.join("; "))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use swarmlab_services::summary::FaultLog;
+
+    fn report() -> RunReport {
+        let engine = Engine::new(&Config::default()).unwrap();
+        RunReport {
+            summary: swarmlab_world_server::summary::summarise(
+                engine.world(),
+                "multi-process",
+                20,
+                0.0,
+            ),
+            trace: None,
+            recording_incomplete: None,
+            continuations: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_clean_run_has_no_unresolved_fault() {
+        let mut r = report();
+        assert!(r.unresolved_faults().is_empty());
+        // Lost and restored again: resolved.
+        r.summary.faults.agents_lost = 2;
+        r.summary.faults.restarts = 2;
+        assert!(r.unresolved_faults().is_empty());
+    }
+
+    #[test]
+    fn lost_agents_exhausted_restarts_and_a_cut_recording_are_unresolved() {
+        let mut r = report();
+        r.summary.faults.agents_lost = 3;
+        r.summary.faults.restarts = 1;
+        r.summary.faults.log.push(FaultLog {
+            tick: 77,
+            action: EXHAUSTED.into(),
+            agent: 4,
+        });
+        r.recording_incomplete = Some("the recorder exited with signal 9".into());
+        let f = r.unresolved_faults();
+        assert_eq!(f.len(), 3, "{f:?}");
+        assert_eq!(f[0], "2 agent blocks lost and not restored");
+        assert_eq!(f[1], "robot-agent 4 ran out of restarts at tick 77");
+        assert!(f[2].contains("recording is incomplete"), "{f:?}");
+    }
 }
