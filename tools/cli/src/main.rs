@@ -50,7 +50,7 @@ fn main() -> ExitCode {
                 if stop.load(Ordering::Relaxed) {
                     ExitCode::from(command::EXIT_INTERRUPTED)
                 } else {
-                    ExitCode::FAILURE
+                    ExitCode::from(command::exit_code_of(&e))
                 }
             }
         },

@@ -4,7 +4,7 @@
 //! and set beside the paper's figures in `comparison.md`. `--sweep red-share` runs Fig. 6
 //! instead: a fixed red share from 0 % to 100 % over 1000 steps.
 
-use crate::command::ablation;
+use crate::command::{ablation, usage, Usage};
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::BTreeMap;
@@ -33,7 +33,8 @@ pub struct ExperimentArgs {
     /// Models, comma-separated.
     #[arg(long, default_value = "ratio,history1,history2,noqueue")]
     pub models: String,
-    /// Runs at a time (each is 22 processes; the machine has 2 cores).
+    /// Runs at a time (a multi-process run is a world-server, a recorder and one process per
+    /// agent block).
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
     /// Folder for the tables and figures.
@@ -81,12 +82,14 @@ const PAPER_RELATIVE: [(&str, &str, &str); 3] = [
     ("noqueue", "many times more", "many times more"),
 ];
 
-fn parse_models(s: &str) -> anyhow::Result<Vec<Model>> {
+fn parse_models(s: &str) -> Result<Vec<Model>, Usage> {
     s.split(',')
         .filter(|m| !m.trim().is_empty())
         .map(|m| {
-            Model::parse(m).with_context(|| {
-                format!("model '{m}' is not one of ratio, history1, history2, noqueue")
+            Model::parse(m).ok_or_else(|| {
+                Usage(format!(
+                    "--models: '{m}' is not one of ratio, history1, history2, noqueue"
+                ))
             })
         })
         .collect()
@@ -519,30 +522,30 @@ fn run_ablation(
 pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
     let models = parse_models(&args.models)?;
     if models.is_empty() {
-        bail!("--models names no model");
+        usage!("--models names no model");
     }
     let sweep = match args.sweep.as_deref() {
         None => false,
         Some("red-share") => true,
-        Some(other) => bail!("--sweep {other}: the only sweep is red-share"),
+        Some(other) => usage!("--sweep {other}: the only sweep is red-share"),
     };
     let runs = args.runs.unwrap_or(if sweep { 5 } else { 20 });
     if runs == 0 {
-        bail!("--runs must be at least 1");
+        usage!("--runs must be at least 1");
     }
     let axes = args
         .ablation
         .iter()
         .map(|a| ablation::parse_axis(a))
         .collect::<Result<Vec<_>, _>>()
-        .map_err(anyhow::Error::msg)?;
+        .map_err(Usage)?;
     for (i, a) in axes.iter().enumerate() {
         if axes[..i].iter().any(|b| b.key == a.key) {
-            bail!("--ablation names {} twice", a.key);
+            usage!("--ablation names {} twice", a.key);
         }
     }
     if !axes.is_empty() && sweep {
-        bail!("--ablation and --sweep do not go together");
+        usage!("--ablation and --sweep do not go together");
     }
     let now = SystemTime::now()
         .duration_since(UNIX_EPOCH)

@@ -15,3 +15,26 @@ pub const EXIT_FAULTS: u8 = 3;
 pub const EXIT_BAD_INPUT: u8 = 2;
 /// Exit code after an interrupt (Ctrl-C, SIGTERM).
 pub const EXIT_INTERRUPTED: u8 = 130;
+
+/// A usage error found after clap's parsing (a bad value in a list, flags that do not go
+/// together): the verb exits with [`EXIT_BAD_INPUT`], like clap's own errors.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct Usage(pub String);
+
+/// Fails with a [`Usage`] error.
+macro_rules! usage {
+    ($($arg:tt)*) => {
+        return Err($crate::command::Usage(format!($($arg)*)).into())
+    };
+}
+pub(crate) use usage;
+
+/// The exit code for a verb's error: [`EXIT_BAD_INPUT`] for a usage error, 1 otherwise.
+pub fn exit_code_of(e: &anyhow::Error) -> u8 {
+    if e.downcast_ref::<Usage>().is_some() {
+        EXIT_BAD_INPUT
+    } else {
+        1
+    }
+}
