@@ -4,7 +4,7 @@
 //! the per-model means with 95 % intervals, with the trace's health (truncation, gaps).
 
 use crate::run::RunAnalysis;
-use crate::{AnalyzeError, ModelSummary};
+use crate::{phase_reached, AnalyzeError, MeanCi, ModelSummary};
 use std::fmt::Write;
 use std::path::Path;
 use swarmlab_services::RunSummary;
@@ -19,7 +19,20 @@ pub fn summary_json(runs: &[RunAnalysis], models: &[ModelSummary]) -> serde_json
 }
 
 fn pct(x: f64) -> String {
-    format!("{:.1} %", x * 100.0)
+    if x.is_finite() {
+        format!("{:.1} %", x * 100.0)
+    } else {
+        "–".into()
+    }
+}
+
+/// A share with its interval in percent, "–" without a sample.
+fn pct_ci(x: &MeanCi) -> String {
+    match x.n {
+        0 => "–".into(),
+        1 => format!("{:.1} %", x.mean * 100.0),
+        _ => format!("{:.1} ± {:.1} %", x.mean * 100.0, x.ci95 * 100.0),
+    }
 }
 
 /// How a summary is rendered: text tables for a terminal, or Markdown for a file.
@@ -151,7 +164,12 @@ pub fn render_summary(s: &RunSummary, format: Format, out: &mut String) {
             .iter()
             .enumerate()
             .map(|(i, p)| {
-                let mean = s.red_robot_share.per_phase_mean.get(i).copied();
+                let mean = s
+                    .red_robot_share
+                    .per_phase_mean
+                    .get(i)
+                    .copied()
+                    .filter(|_| phase_reached(s, i));
                 vec![
                     (i + 1).to_string(),
                     p.start.to_string(),
@@ -215,7 +233,7 @@ pub fn run_markdown(r: &RunAnalysis, out: &mut String) {
     let _ = writeln!(out, "\nWandering: {} robot-ticks.", t.wandering_robot_ticks);
     if let Some(s) = t.first_phase_red_foraged_share {
         let p = c.schedule.phases()[0].red_share;
-        let theory = p * p / (p * p + (1.0 - p) * (1.0 - p));
+        let theory = crate::encounter::paper_theory(p);
         let _ = writeln!(
             out,
             "Red among pucks foraged in phase 1: {} (p²/(p²+q²) = {}).",
@@ -223,6 +241,7 @@ pub fn run_markdown(r: &RunAnalysis, out: &mut String) {
             pct(theory)
         );
     }
+    encounters_markdown(r, out);
     let gaps: u64 = t.gaps.iter().map(|g| g.missing as u64).sum();
     let _ = writeln!(
         out,
@@ -249,6 +268,96 @@ pub fn run_markdown(r: &RunAnalysis, out: &mut String) {
     );
 }
 
+/// One run's encounter rates per phase as a Markdown table.
+fn encounters_markdown(r: &RunAnalysis, out: &mut String) {
+    let e = &r.encounters;
+    if e.phases.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "\nCamera shots replayed from the trace (a shot covers {:.2} m², pucks lie in {:.0} m²): \
+         per phase, the share of shots that see a red / a green puck (all robots), the share of \
+         each colour's robots' shots that see their own colour, and the red share of foraged \
+         pucks measured and predicted.\n",
+        e.camera_area, e.puck_area
+    );
+    let _ = writeln!(
+        out,
+        "| phase | red pucks p | red robots ρ | shots | see red | see green | red robots see red | green robots see green | red foraged | p²/(p²+q²) | ρp/(ρp+(1−ρ)q) | encounter model |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    for p in &e.phases {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            p.phase,
+            pct(p.puck_red_share),
+            pct(p.red_robot_share),
+            p.all.shots,
+            pct(p.all.sees[0]),
+            pct(p.all.sees[1]),
+            pct(p.sees_own[0]),
+            pct(p.sees_own[1]),
+            p.foraged_red_share.map_or("–".into(), pct),
+            pct(p.paper),
+            pct(p.linear),
+            pct(p.encounter),
+        );
+    }
+}
+
+/// Per model, the red share of foraged pucks in each phase: measured, the paper's theory,
+/// and what the measured encounter rates predict, as Markdown.
+pub fn encounters_by_model_markdown(models: &[ModelSummary], out: &mut String) {
+    if models.iter().all(|m| m.encounters.is_empty()) {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "## Red share of foraged pucks: measured and predicted (mean ± 95 % CI over runs)\n\n         e_r, e_g: the share of camera shots (all robots) that see at least one red / green \
+         puck; ρ: the mean share of red robots; encounter model: ρ·e_r / (ρ·e_r + (1 − ρ)·e_g); \
+         k: the exponent with p^k / (p^k + q^k) equal to the measured share (the paper's is 2).\n"
+    );
+    let _ = writeln!(
+        out,
+        "| model | phase | red pucks p | runs | red robots ρ | e_r | e_g | red foraged (measured) | p²/(p²+q²) | ρp/(ρp+(1−ρ)q) | encounter model | measured − encounter | k |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    for m in models {
+        for e in &m.encounters {
+            let diff = if e.foraged_red_share.n > 0 && e.encounter.n > 0 {
+                format!(
+                    "{:+.1} pp",
+                    (e.foraged_red_share.mean - e.encounter.mean) * 100.0
+                )
+            } else {
+                "–".into()
+            };
+            let k = match e.fitted_exponent.n {
+                0 => "–".into(),
+                _ => format!("{:.2}", e.fitted_exponent),
+            };
+            let _ = writeln!(
+                out,
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                m.model,
+                e.phase,
+                pct(e.puck_red_share),
+                e.runs,
+                pct_ci(&e.red_robot_share),
+                pct_ci(&e.sees[0]),
+                pct_ci(&e.sees[1]),
+                pct_ci(&e.foraged_red_share),
+                pct(e.paper),
+                pct_ci(&e.linear),
+                pct_ci(&e.encounter),
+                diff,
+                k
+            );
+        }
+    }
+    let _ = writeln!(out);
+}
+
 /// The per-model table as Markdown.
 pub fn models_markdown(models: &[ModelSummary], out: &mut String) {
     let _ = writeln!(out, "## By model (mean ± 95 % CI over runs)\n");
@@ -260,7 +369,7 @@ pub fn models_markdown(models: &[ModelSummary], out: &mut String) {
         let phases = m
             .red_share_per_phase
             .iter()
-            .map(|x| format!("{:.1} ± {:.1} %", x.mean * 100.0, x.ci95 * 100.0))
+            .map(pct_ci)
             .collect::<Vec<_>>()
             .join(", ");
         let _ = writeln!(
@@ -295,6 +404,7 @@ pub fn write(
     let mut md = String::from("# swarmlab trace analysis\n\n");
     if runs.len() > 1 {
         models_markdown(models, &mut md);
+        encounters_by_model_markdown(models, &mut md);
     }
     if !figures.is_empty() {
         let _ = writeln!(md, "## Figures\n");

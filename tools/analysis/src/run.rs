@@ -3,13 +3,14 @@
 //! tick by tick, rejections from the events), the time series the plots draw, and what the
 //! trace itself tells about its health (truncation, gaps, events that disagree with counters).
 
+use crate::encounter::{self, Encounters};
 use crate::AnalyzeError;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use swarmlab_services::summary::{fold, red_share, Agents, PhaseShares, RobotTally};
-use swarmlab_services::{Behaviour, RunSummary};
-use swarmlab_trace::messages::{EventJson, RobotJson};
+use swarmlab_services::{Behaviour, Color, RunSummary};
+use swarmlab_trace::messages::{EventJson, PuckJson, RobotJson};
 use swarmlab_trace::read::{Gap, Trace};
 
 /// Per-tick series of one run, index `k` = the state after `first_tick + k` steps.
@@ -25,6 +26,50 @@ pub struct Series {
     pub red_share: Vec<f64>,
     /// Robots that wandered in the step that led here.
     pub wandering: Vec<u32>,
+}
+
+/// The arena at one tick (the paper's Fig. 1): every robot and every puck.
+#[derive(Debug, Clone, Default)]
+pub struct Snapshot {
+    /// The tick.
+    pub tick: u64,
+    /// Robots: centre x, y (m), heading (rad), colour.
+    pub robots: Vec<(f64, f64, f64, Color)>,
+    /// Pucks on the floor: x, y (m), colour.
+    pub pucks: Vec<(f64, f64, Color)>,
+}
+
+impl Snapshot {
+    /// The state at `tick` (the last tick at or before it; the trace's last without one).
+    pub fn of(trace: &Trace, tick: Option<u64>) -> Option<Snapshot> {
+        let at = |t: u64| t <= tick.unwrap_or(u64::MAX);
+        let robots = trace.robots.iter().rev().find(|m| at(m.tick))?;
+        let pucks: &[PuckJson] = trace
+            .pucks
+            .iter()
+            .rev()
+            .find(|m| m.tick <= robots.tick)
+            .map_or(&[], |m| &m.pucks);
+        Some(Snapshot {
+            tick: robots.tick,
+            robots: robots
+                .robots
+                .iter()
+                .map(|r| (r.x as f64, r.y as f64, r.heading as f64, r.color))
+                .collect(),
+            pucks: pucks
+                .iter()
+                .map(|p| (p.x as f64, p.y as f64, p.color))
+                .collect(),
+        })
+    }
+}
+
+/// Choices of an analysis beyond the trace itself.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Options {
+    /// The tick of the arena snapshot (Fig. 1); the trace's last tick when `None`.
+    pub snapshot_tick: Option<u64>,
 }
 
 /// What the trace says about itself (beyond `swarm run --json`'s keys).
@@ -79,9 +124,15 @@ pub struct RunAnalysis {
     pub summary: RunSummary,
     /// The trace's own health (named apart from `swarm run --json`'s `trace`, its path).
     pub recording: TraceInfo,
+    /// What the cameras saw, shot by shot, and the share of red among foraged pucks it
+    /// predicts, per schedule phase (see [`crate::encounter`]).
+    pub encounters: Encounters,
     /// Per-tick series (for plots; not in `summary.json`).
     #[serde(skip)]
     pub series: Series,
+    /// The arena at one tick (for Fig. 1; not in `summary.json`).
+    #[serde(skip)]
+    pub snapshot: Option<Snapshot>,
 }
 
 impl std::ops::Deref for RunAnalysis {
@@ -104,8 +155,13 @@ fn tally(r: &RobotJson) -> RobotTally {
     }
 }
 
-/// Analyses a trace.
+/// Analyses a trace (the arena snapshot at its last tick).
 pub fn analyse(trace: &Trace) -> Result<RunAnalysis, AnalyzeError> {
+    analyse_with(trace, Options::default())
+}
+
+/// Analyses a trace with `options`.
+pub fn analyse_with(trace: &Trace, options: Options) -> Result<RunAnalysis, AnalyzeError> {
     let config = trace.config()?;
     let (first, last) = match (trace.robots.first(), trace.robots.last()) {
         (Some(f), Some(l)) => (f, l),
@@ -203,6 +259,7 @@ pub fn analyse(trace: &Trace) -> Result<RunAnalysis, AnalyzeError> {
     summary.agents = Agents { processes };
     summary.ticks_per_second = end.and_then(|e| e.get("ticks_per_second")?.parse().ok());
     summary.commands_rejected = rejected;
+    let encounters = encounter::measure(trace, &config, &series);
     Ok(RunAnalysis {
         summary,
         recording: TraceInfo {
@@ -228,6 +285,8 @@ pub fn analyse(trace: &Trace) -> Result<RunAnalysis, AnalyzeError> {
             first_phase_red_foraged_share: first_phase_share,
             scenario_source: trace.scenario.get("scenario_source").cloned(),
         },
+        encounters,
         series,
+        snapshot: Snapshot::of(trace, options.snapshot_tick),
     })
 }

@@ -4,7 +4,7 @@
 //! numbers of the per-tick topics are checked for gaps. A message that does not decode is
 //! skipped and counted; the first such error (topic, tick, column) is kept.
 
-use crate::messages::{EventsIn, RobotsIn};
+use crate::messages::{EventsIn, PucksIn, RobotsIn};
 use crate::TICK_NS;
 use mcap::read::parse_record;
 use mcap::records::Record;
@@ -61,6 +61,9 @@ pub struct Trace {
     pub robots: Vec<RobotsIn>,
     /// `/events`, in file order.
     pub events: Vec<EventsIn>,
+    /// `/pucks`, in file order: the puck set at the first tick and at every tick where it
+    /// changed (in between, the last message holds).
+    pub pucks: Vec<PucksIn>,
     /// Messages per topic.
     pub messages: BTreeMap<String, u64>,
     /// Sequence gaps on the per-tick topics.
@@ -192,6 +195,13 @@ fn scan(buf: &[u8], trace: &mut Trace) {
                         None
                     }
                     Err(e) => Some(format!("{e} {}", whence())),
+                },
+                "/pucks" => match serde_json::from_slice::<PucksIn>(&data) {
+                    Ok(m) => {
+                        trace.pucks.push(m);
+                        None
+                    }
+                    Err(e) => Some(format!("/pucks message: {e} {}", whence())),
                 },
                 "/events" => match serde_json::from_slice::<EventsIn>(&data) {
                     Ok(m) => {

@@ -18,6 +18,10 @@ pub struct AnalyzeArgs {
     /// Write no figures.
     #[arg(long)]
     pub no_plots: bool,
+    /// The tick of the arena snapshot (Fig. 1, from the first trace); its last tick if not
+    /// given, the last tick at or before it otherwise.
+    #[arg(long, value_name = "TICK")]
+    pub snapshot_tick: Option<u64>,
 }
 
 /// What an analysis produced.
@@ -33,12 +37,20 @@ pub struct Analyzed {
 
 /// Reads and analyses every file; errors are collected per file.
 pub fn analyse_files(files: &[PathBuf]) -> (Vec<RunAnalysis>, Vec<String>) {
+    analyse_files_with(files, analysis::Options::default())
+}
+
+/// [`analyse_files`] with analysis options (the snapshot tick).
+pub fn analyse_files_with(
+    files: &[PathBuf],
+    options: analysis::Options,
+) -> (Vec<RunAnalysis>, Vec<String>) {
     let mut runs = Vec::new();
     let mut failed = Vec::new();
     for f in files {
         match analysis::read_trace(f)
             .map_err(analysis::AnalyzeError::from)
-            .and_then(|t| analysis::analyse(&t))
+            .and_then(|t| analysis::analyse_with(&t, options))
         {
             Ok(r) => runs.push(r),
             Err(e) => failed.push(e.to_string()),
@@ -49,7 +61,10 @@ pub fn analyse_files(files: &[PathBuf]) -> (Vec<RunAnalysis>, Vec<String>) {
 
 /// Runs `swarm analyze`.
 pub fn run(args: &AnalyzeArgs) -> anyhow::Result<Analyzed> {
-    let (runs, failed) = analyse_files(&args.files);
+    let options = analysis::Options {
+        snapshot_tick: args.snapshot_tick,
+    };
+    let (runs, failed) = analyse_files_with(&args.files, options);
     for f in &failed {
         eprintln!("swarm analyze: {f}");
     }
