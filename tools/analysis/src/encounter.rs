@@ -26,7 +26,7 @@
 use crate::run::Series;
 use serde::Serialize;
 use swarmlab_services::consts::{CAMERA_FOV, CAMERA_MAX_PUCKS, CAMERA_RANGE, PUCK_WALL_MARGIN};
-use swarmlab_services::{Color, Config};
+use swarmlab_services::{Color, Config, Model};
 use swarmlab_trace::messages::{PuckJson, RobotJson};
 use swarmlab_trace::read::Trace;
 
@@ -188,9 +188,23 @@ pub struct PhaseEncounters {
     pub fitted_exponent: Option<f64>,
 }
 
+/// A check of the replay against what the robots themselves reported: the no-queue model's
+/// stimulus is the colour share of the pucks in its latest shot, so in a `noqueue` trace
+/// every replayed shot must give the shares the robot reported (to the trace's rounding).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct ReplayCheck {
+    /// Shots compared.
+    pub shots: u64,
+    /// Shots whose replayed shares equal the reported ones (within 10⁻³).
+    pub matching: u64,
+}
+
 /// A trace's encounters, per reached schedule phase.
 #[derive(Debug, Clone, Serialize)]
 pub struct Encounters {
+    /// For a `noqueue` trace: the replay checked against the robots' own reports.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub replay_check: Option<ReplayCheck>,
     /// The area one shot covers, m².
     pub camera_area: f64,
     /// The area pucks are placed in, m².
@@ -225,6 +239,7 @@ pub fn measure(trace: &Trace, config: &Config, series: &Series) -> Encounters {
     let mut states = vec![0u64; n];
     let mut puck_at = 0usize;
     let empty: Vec<PuckJson> = Vec::new();
+    let mut check = (config.model == Model::NoQueue).then(ReplayCheck::default);
     for w in trace.robots.windows(2) {
         let (before, after) = (&w[0], &w[1]);
         let t = before.tick;
@@ -253,6 +268,16 @@ pub fn measure(trace: &Trace, config: &Config, series: &Series) -> Encounters {
                 continue;
             }
             let seen = in_view(b.x as f64, b.y as f64, b.heading as f64, pucks);
+            if let Some(check) = check.as_mut().filter(|_| a.shots == b.shots + 1) {
+                let total = (seen[0] + seen[1]).max(1) as f64;
+                let expect = seen.map(|n| n as f64 / total);
+                check.shots += 1;
+                check.matching += expect
+                    .iter()
+                    .zip(a.shares)
+                    .all(|(e, r)| (e - r as f64).abs() < 1e-3)
+                    as u64;
+            }
             tallies[phase][0].add(seen, floor);
             tallies[phase][1 + b.color.index()].add(seen, floor);
         }
@@ -319,6 +344,7 @@ pub fn measure(trace: &Trace, config: &Config, series: &Series) -> Encounters {
         });
     }
     Encounters {
+        replay_check: check,
         camera_area: CAMERA_AREA,
         puck_area,
         phases: out,
@@ -400,8 +426,9 @@ mod tests {
     /// Two robots over three ticks: robot 0 (red, at the origin facing +x) shoots at ticks 0
     /// and 2, robot 1 (green, facing +y) at tick 0 only; a red puck at (3, 0) and a green
     /// one at (0, 3); at tick 2 the red puck has moved out of view.
-    fn tiny() -> (Trace, Config) {
+    fn tiny(model: Model) -> (Trace, Config) {
         let config = swarmlab_services::Scenario {
+            model: Some(model.name().into()),
             robots: Some(2),
             pucks: Some(2),
             steps: Some(3),
@@ -412,19 +439,26 @@ mod tests {
         .validate()
         .unwrap();
         let up = std::f32::consts::FRAC_PI_2;
-        let state = |tick, shots: [u32; 2]| RobotsIn {
+        // What a no-queue robot reports after each shot: the colour shares of its pucks.
+        let state = |tick, shots: [u32; 2], shares: [[f32; 2]; 2]| RobotsIn {
             tick,
             robots: vec![
-                robot(0, Color::Red, 0.0, 0.0, 0.0, shots[0]),
-                robot(1, Color::Green, 0.0, 0.0, up, shots[1]),
+                RobotJson {
+                    shares: shares[0],
+                    ..robot(0, Color::Red, 0.0, 0.0, 0.0, shots[0])
+                },
+                RobotJson {
+                    shares: shares[1],
+                    ..robot(1, Color::Green, 0.0, 0.0, up, shots[1])
+                },
             ],
         };
         let trace = Trace {
             robots: vec![
-                state(0, [0, 0]),
-                state(1, [1, 1]),
-                state(2, [1, 1]),
-                state(3, [2, 1]),
+                state(0, [0, 0], [[0.0; 2]; 2]),
+                state(1, [1, 1], [[1.0, 0.0], [0.0, 1.0]]),
+                state(2, [1, 1], [[1.0, 0.0], [0.0, 1.0]]),
+                state(3, [2, 1], [[0.0, 0.0], [0.0, 1.0]]),
             ],
             pucks: vec![
                 PucksIn {
@@ -449,7 +483,7 @@ mod tests {
 
     #[test]
     fn shots_replayed_from_a_tiny_trace() {
-        let (trace, config) = tiny();
+        let (trace, config) = tiny(Model::History2);
         let series = Series {
             first_tick: 0,
             foraged: vec![[0, 0], [1, 0], [1, 1], [1, 3]],
@@ -479,6 +513,25 @@ mod tests {
         assert_eq!(p.pucks_on_floor, [1.0, 1.0]);
         assert!((p.poisson_lambda[0] - CAMERA_AREA / e.puck_area).abs() < 1e-12);
         assert_eq!(p.fitted_exponent, None, "p = ½ fits no exponent");
+        assert_eq!(e.replay_check, None, "checked for no-queue traces only");
+    }
+
+    #[test]
+    fn a_no_queue_trace_checks_the_replay_against_the_reports() {
+        let (mut trace, config) = tiny(Model::NoQueue);
+        let series = Series::default();
+        let e = measure(&trace, &config, &series);
+        assert_eq!(
+            e.replay_check,
+            Some(ReplayCheck {
+                shots: 3,
+                matching: 3
+            })
+        );
+        // A robot that reported something else than its shot shows.
+        trace.robots[3].robots[0].shares = [0.5, 0.5];
+        let e = measure(&trace, &config, &series);
+        assert_eq!(e.replay_check.map(|c| c.matching), Some(2));
     }
 
     #[test]

@@ -52,7 +52,8 @@ pub enum AnalyzeError {
     },
 }
 
-/// A mean with the half-width of its 95 % confidence interval (Student's t).
+/// A mean with the half-width of its 95 % confidence interval (Student's t). Displayed as
+/// `mean ± half-width` from three samples on, as the mean alone below.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct MeanCi {
     /// Mean.
@@ -95,7 +96,8 @@ impl MeanCi {
 impl std::fmt::Display for MeanCi {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let p = f.precision().unwrap_or(1);
-        if self.n > 1 {
+        // Below three samples a t-interval says nothing (t = 12.7 for two): the mean alone.
+        if self.n >= 3 {
             write!(f, "{:.p$} ± {:.p$}", self.mean, self.ci95)
         } else {
             write!(f, "{:.p$}", self.mean)

@@ -869,6 +869,24 @@ pub fn schedule_text(c: &Config, last: u64) -> String {
     parts.join(", ")
 }
 
+/// The schedule, one legend note line per phase the runs reached.
+fn schedule_notes(c: &Config, last: u64) -> Vec<String> {
+    let phases = c.schedule.phases();
+    let mut notes = vec!["red pucks:".to_string()];
+    for (i, p) in phases.iter().enumerate() {
+        if p.start >= last && i > 0 {
+            break;
+        }
+        let end = phases.get(i + 1).map_or(c.steps, |n| n.start).min(last);
+        notes.push(format!(
+            "  {:.0} %, ticks {}–{end}",
+            p.red_share * 100.0,
+            p.start
+        ));
+    }
+    notes
+}
+
 /// The schedule's red share as a step line over the ticks the runs reached (a phase never
 /// reached is not drawn).
 fn schedule_line(c: &Config, last: u64) -> Vec<(f64, f64)> {
@@ -1049,6 +1067,11 @@ pub fn paper_figures(runs: &[RunAnalysis], dir: &Path) -> Result<Vec<PathBuf>, A
     let steps = steps_text(runs);
     let notes = band_note(runs);
     let sched = schedule_text(c, last);
+    let with_schedule: Vec<String> = notes
+        .iter()
+        .cloned()
+        .chain(schedule_notes(c, last))
+        .collect();
     let panel = |title: String, y: &str, curves: Vec<Curve>, integer: bool| Panel {
         title,
         x_label: "tick".into(),
@@ -1057,7 +1080,11 @@ pub fn paper_figures(runs: &[RunAnalysis], dir: &Path) -> Result<Vec<PathBuf>, A
         x_integer: true,
         y_integer: integer,
         y_limits: Some(if integer { COUNT } else { SHARE }),
-        notes: notes.clone(),
+        notes: if integer {
+            with_schedule.clone()
+        } else {
+            notes.clone()
+        },
         ..Panel::default()
     };
     let mut written = Vec::new();

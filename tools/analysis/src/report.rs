@@ -30,7 +30,7 @@ fn pct(x: f64) -> String {
 fn pct_ci(x: &MeanCi) -> String {
     match x.n {
         0 => "–".into(),
-        1 => format!("{:.1} %", x.mean * 100.0),
+        1 | 2 => format!("{:.1} %", x.mean * 100.0),
         _ => format!("{:.1} ± {:.1} %", x.mean * 100.0, x.ci95 * 100.0),
     }
 }
@@ -304,6 +304,14 @@ fn encounters_markdown(r: &RunAnalysis, out: &mut String) {
             pct(p.encounter),
         );
     }
+    if let Some(c) = e.replay_check {
+        let _ = writeln!(
+            out,
+            "\nReplay check (no-queue model, whose stimulus is the colour share of its latest \
+             shot): {} of {} replayed shots give the shares the robots reported.",
+            c.matching, c.shots
+        );
+    }
 }
 
 /// Per model, the red share of foraged pucks in each phase: measured, the paper's theory,
@@ -314,7 +322,9 @@ pub fn encounters_by_model_markdown(models: &[ModelSummary], out: &mut String) {
     }
     let _ = writeln!(
         out,
-        "## Red share of foraged pucks: measured and predicted (mean ± 95 % CI over runs)\n\n         e_r, e_g: the share of camera shots (all robots) that see at least one red / green \
+        "## Red share of foraged pucks: measured and predicted (mean ± 95 % CI over runs; \
+         the mean alone below 3 runs)\n\n\
+         e_r, e_g: the share of camera shots (all robots) that see at least one red / green \
          puck; ρ: the mean share of red robots; encounter model: ρ·e_r / (ρ·e_r + (1 − ρ)·e_g); \
          k: the exponent with p^k / (p^k + q^k) equal to the measured share (the paper's is 2).\n"
     );
@@ -360,7 +370,10 @@ pub fn encounters_by_model_markdown(models: &[ModelSummary], out: &mut String) {
 
 /// The per-model table as Markdown.
 pub fn models_markdown(models: &[ModelSummary], out: &mut String) {
-    let _ = writeln!(out, "## By model (mean ± 95 % CI over runs)\n");
+    let _ = writeln!(
+        out,
+        "## By model (mean ± 95 % CI over runs; the mean alone below 3 runs)\n"
+    );
     let _ = writeln!(
         out,
         "| model | runs | foraged red | foraged green | changes to red | changes to green | red robots per phase | wandering |\n|---|---:|---:|---:|---:|---:|---|---:|"
