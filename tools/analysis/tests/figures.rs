@@ -18,7 +18,7 @@ fn trace(model: Model, seed: u64) -> Trace {
         steps: Some(60),
         agents: Some(1),
         model: Some(model.name().into()),
-        seed: Some(seed),
+        seed: Some(seed.into()),
         schedule: Some("0:0.3,30:0.8,50:0.5".into()),
         ..Scenario::default()
     }

@@ -613,14 +613,13 @@ const PAPER: [(&str, &str); 2] = [
     ("history2", "22.3 % / 22.3 %"),
 ];
 
-fn pct(m: &MeanCi) -> String {
-    if m.n == 0 {
-        return "–".into();
-    }
-    if m.n > 1 {
-        format!("{:.1} ± {:.1} %", m.mean * 100.0, m.ci95 * 100.0)
-    } else {
-        format!("{:.1} %", m.mean * 100.0)
+/// A share with its interval as a percentage: "–" for no sample, the mean alone below three
+/// (as the tables' other figures), mean ± half-width from three on.
+pub(crate) fn pct(m: &MeanCi) -> String {
+    match m.n {
+        0 => "–".into(),
+        1 | 2 => format!("{:.1} %", m.mean * 100.0),
+        _ => format!("{:.1} ± {:.1} %", m.mean * 100.0, m.ci95 * 100.0),
     }
 }
 

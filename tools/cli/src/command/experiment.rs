@@ -4,7 +4,8 @@
 //! and set beside the paper's figures in `comparison.md`. `--sweep red-share` runs Fig. 6
 //! instead: a fixed red share from 0 % to 100 % over 1000 steps.
 
-use crate::command::{ablation, usage, Usage};
+use crate::command::ablation::{self, pct};
+use crate::command::{usage, Usage};
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::BTreeMap;
@@ -210,9 +211,6 @@ fn rel(a: &MeanCi, b: &MeanCi) -> String {
     )
 }
 
-fn pct(m: &MeanCi) -> String {
-    format!("{:.1} ± {:.1} %", m.mean * 100.0, m.ci95 * 100.0)
-}
 
 /// The comparison with the paper, as Markdown.
 pub fn comparison_markdown(models: &[ModelSummary], runs: &[RunAnalysis], note: &str) -> String {
@@ -303,6 +301,13 @@ pub fn comparison_markdown(models: &[ModelSummary], runs: &[RunAnalysis], note: 
                 pct(&m.first_phase_red_foraged_share)
             );
         }
+    }
+    // The encounter rates measured from the traces, and what they predict (a subsection
+    // here).
+    let mut enc = String::new();
+    report::encounters_by_model_markdown(models, &mut enc);
+    if let Some(rest) = enc.strip_prefix("## ") {
+        let _ = write!(md, "\n### {rest}");
     }
     md
 }
@@ -647,7 +652,7 @@ pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
                 points.push(p);
             }
         }
-        let figures = plot::sweep_figure(&points, &args.out)?;
+        let figures = plot::sweep_figure_runs(&analysed, &args.out)?;
         std::fs::write(args.out.join("sweep.md"), &table)
             .with_context(|| format!("writing {}", args.out.join("sweep.md").display()))?;
         generated = format!("## Fig. 6: red-share sweep\n\n{note}\n\n{table}\n");

@@ -1,0 +1,152 @@
+//! Fig. 1: an arena snapshot from a trace (wall, robots with heading, pucks).
+
+use super::*;
+use super::{GREEN, RED};
+use crate::run::{RunAnalysis, Snapshot};
+use crate::AnalyzeError;
+use plotters::coord::Shift;
+use std::path::{Path, PathBuf};
+use swarmlab_services::Color as Colour;
+
+/// Fig. 1: the arena at one tick of one run.
+pub(crate) fn draw_snapshot<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    run: &RunAnalysis,
+    snap: &Snapshot,
+) -> Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let c = &run.config;
+    let red_pucks = snap.pucks.iter().filter(|p| p.2 == Colour::Red).count();
+    let red_robots = snap.robots.iter().filter(|r| r.3 == Colour::Red).count();
+    let title = format!(
+        "Fig. 1: {}, seed {}, tick {} of {}",
+        c.model, c.seed, snap.tick, c.steps
+    );
+    let (w, _) = root.dim_in_pixel();
+    let (plot, legend) = root.split_horizontally(w.saturating_sub(LEGEND_WIDTH));
+    let inner = plot.titled(&title, ("sans-serif", 17)).map_err(e)?;
+    let (margin, xl, yl) = (10u32, 36u32, 48u32);
+    let (iw, ih) = inner.dim_in_pixel();
+    let pw = iw.saturating_sub(2 * margin + yl).max(1) as f64;
+    let ph = ih.saturating_sub(2 * margin + xl).max(1) as f64;
+    let r = c.arena_radius;
+    let half = r + 0.4;
+    // Equal aspect: one metre is as many pixels across as up.
+    let (hx, hy) = if pw >= ph {
+        (half * pw / ph, half)
+    } else {
+        (half, half * ph / pw)
+    };
+    let xt = nice_ticks(-hx, hx, true);
+    let yt = nice_ticks(-hy, hy, true);
+    let mut chart = ChartBuilder::on(&inner)
+        .margin(margin)
+        .x_label_area_size(xl)
+        .y_label_area_size(yl)
+        .build_cartesian_2d(Axis::new(-hx, hx, xt), Axis::new(-hy, hy, yt))
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .label_style(("sans-serif", 12))
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .light_line_style(WHITE.mix(0.0))
+        .bold_line_style(BLACK.mix(0.05))
+        .draw()
+        .map_err(e)?;
+    let circle = |rad: f64| -> Vec<(f64, f64)> {
+        (0..=360)
+            .map(|k| {
+                let a = (k as f64).to_radians();
+                (rad * a.cos(), rad * a.sin())
+            })
+            .collect()
+    };
+    stroke(&chart, &circle(r), BLACK, 2, LineStyle::Solid)?;
+    let margin_r = (r - swarmlab_services::consts::PUCK_WALL_MARGIN).max(0.0);
+    stroke(&chart, &circle(margin_r), GREY, 1, LineStyle::Dotted)?;
+    let px_per_m = pw / (2.0 * hx);
+    let rr = (swarmlab_services::consts::ROBOT_RADIUS * px_per_m)
+        .round()
+        .max(4.0) as i32;
+    let area = chart.plotting_area();
+    let pixels = area.strip_coord_spec();
+    let base = area.get_base_pixel();
+    let at = |x: f64, y: f64| {
+        let p = area.map_coordinate(&(x, y));
+        (p.0 - base.0, p.1 - base.1)
+    };
+    let colour = |c: Colour| if c == Colour::Red { RED } else { GREEN };
+    for &(x, y, col) in &snap.pucks {
+        pixels
+            .draw(&Circle::new(at(x, y), 3, colour(col).filled()))
+            .map_err(e)?;
+    }
+    let mark = swarmlab_services::consts::ROBOT_RADIUS * 3.0;
+    for &(x, y, h, col) in &snap.robots {
+        let p = at(x, y);
+        pixels
+            .draw(&Circle::new(p, rr, colour(col).filled()))
+            .map_err(e)?;
+        pixels
+            .draw(&Circle::new(p, rr, BLACK.stroke_width(1)))
+            .map_err(e)?;
+        let tip = at(x + mark * h.cos(), y + mark * h.sin());
+        pixels
+            .draw(&PathElement::new(vec![p, tip], BLACK.stroke_width(2)))
+            .map_err(e)?;
+    }
+    let entries = vec![
+        (
+            format!("robot foraging red ({red_robots})"),
+            Sample::Mark(RED, Marker::Circle, false),
+        ),
+        (
+            format!("robot foraging green ({})", snap.robots.len() - red_robots),
+            Sample::Mark(GREEN, Marker::Circle, false),
+        ),
+        (format!("red puck ({red_pucks})"), Sample::Dot(RED)),
+        (
+            format!("green puck ({})", snap.pucks.len() - red_pucks),
+            Sample::Dot(GREEN),
+        ),
+        (
+            format!("wall (r = {r:.2} m)"),
+            Sample::Line(BLACK, LineStyle::Solid, false),
+        ),
+        (
+            "pucks lie inside".into(),
+            Sample::Line(GREY, LineStyle::Dotted, false),
+        ),
+    ];
+    let notes = vec![
+        "black tick: heading".to_string(),
+        format!(
+            "robots drawn to scale ({:.2} m)",
+            2.0 * swarmlab_services::consts::ROBOT_RADIUS
+        ),
+        format!(
+            "puck share now: {:.0} % red",
+            100.0 * c.schedule.phases()[c.schedule.phase_of(snap.tick.saturating_sub(1))].red_share
+        ),
+    ];
+    draw_legend(&legend, 60, &entries, &notes)?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Fig. 1: the arena snapshot of `run` as `fig1-arena.png` and `.svg` (nothing without one).
+pub fn arena_figure(run: &RunAnalysis, dir: &Path) -> Result<Vec<PathBuf>, AnalyzeError> {
+    let Some(snap) = &run.snapshot else {
+        return Ok(Vec::new());
+    };
+    render_with(
+        dir,
+        "fig1-arena",
+        (640 + LEGEND_WIDTH, 640),
+        |a| draw_snapshot(a, run, snap),
+        |a| draw_snapshot(a, run, snap),
+    )
+}
