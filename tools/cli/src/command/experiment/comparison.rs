@@ -1,0 +1,126 @@
+//! The comparison with the paper, as Markdown.
+
+use super::*;
+use crate::command::ablation::pct;
+use swarmlab_analysis::{report, MeanCi, ModelSummary, RunAnalysis};
+
+/// Paper values quoted in the comparison (task changes relative to the ratio model).
+pub(crate) const PAPER_RELATIVE: [(&str, &str, &str); 3] = [
+    ("history1", "65.2 %", "63.5 %"),
+    ("history2", "22.3 %", "22.3 %"),
+    ("noqueue", "many times more", "many times more"),
+];
+
+pub(crate) fn rel(a: &MeanCi, b: &MeanCi) -> String {
+    if b.mean <= 0.0 {
+        return "–".into();
+    }
+    let r = a.mean / b.mean;
+    let ra = if a.mean > 0.0 { a.ci95 / a.mean } else { 0.0 };
+    let rb = b.ci95 / b.mean;
+    format!(
+        "{:.1} ± {:.1} %",
+        r * 100.0,
+        r * (ra * ra + rb * rb).sqrt() * 100.0
+    )
+}
+
+/// The comparison with the paper, as Markdown.
+pub fn comparison_markdown(models: &[ModelSummary], runs: &[RunAnalysis], note: &str) -> String {
+    let mut md = String::new();
+    let ratio = models.iter().find(|m| m.model == "ratio");
+    let _ = writeln!(md, "{note}\n");
+    let _ = writeln!(
+        md,
+        "### Task changes relative to the ratio model\n\n| model | runs | changes to red | changes to green | ours, red | ours, green | paper, red | paper, green |\n|---|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    for m in models {
+        let (ours_r, ours_g) = match ratio {
+            Some(r) => (
+                rel(&m.changes_to_red, &r.changes_to_red),
+                rel(&m.changes_to_green, &r.changes_to_green),
+            ),
+            None => ("–".into(), "–".into()),
+        };
+        let (pr, pg) = PAPER_RELATIVE
+            .iter()
+            .find(|p| p.0 == m.model)
+            .map(|p| (p.1, p.2))
+            .unwrap_or(("100 %", "100 %"));
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.1} | {:.1} | {} | {} | {} | {} |",
+            m.model, m.runs, m.changes_to_red, m.changes_to_green, ours_r, ours_g, pr, pg
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n### Pucks foraged (paper: \"foraged steadily with the similar rate in all methods\")\n\n| model | red | green | total |\n|---|---:|---:|---:|"
+    );
+    for m in models {
+        let total = MeanCi {
+            mean: m.foraged_red.mean + m.foraged_green.mean,
+            ..MeanCi::default()
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {:.1} | {:.1} | {:.1} |",
+            m.model, m.foraged_red, m.foraged_green, total.mean
+        );
+    }
+    let targets: Vec<f64> = runs
+        .first()
+        .map(|r| r.red_robot_share.per_phase_target.clone())
+        .unwrap_or_default();
+    let _ = write!(
+        md,
+        "\n### Red-robot share per phase: mean share and mean |share − puck share|\n\n| model |"
+    );
+    for t in &targets {
+        let _ = write!(md, " share ({:.0} % red pucks) | error |", t * 100.0);
+    }
+    let _ = write!(md, "\n|---|");
+    for _ in &targets {
+        let _ = write!(md, "---:|---:|");
+    }
+    let _ = writeln!(md);
+    for m in models {
+        let _ = write!(md, "| {} |", m.model);
+        for (s, e) in m
+            .red_share_per_phase
+            .iter()
+            .zip(&m.red_share_error_per_phase)
+        {
+            let _ = write!(md, " {} | {} |", pct(s), pct(e));
+        }
+        let _ = writeln!(md);
+    }
+    if let Some(p) = runs
+        .first()
+        .map(|r| r.config.schedule.phases()[0].red_share)
+    {
+        let theory = p * p / (p * p + (1.0 - p) * (1.0 - p));
+        let _ = writeln!(
+            md,
+            "\n### Red among the pucks foraged in the first phase ({:.0} % red; theory p²/(p²+q²) = {:.1} %)\n\n| model | ours |\n|---|---:|",
+            p * 100.0,
+            theory * 100.0
+        );
+        for m in models {
+            let _ = writeln!(
+                md,
+                "| {} | {} |",
+                m.model,
+                pct(&m.first_phase_red_foraged_share)
+            );
+        }
+    }
+    // The encounter rates measured from the traces, and what they predict (a subsection
+    // here).
+    let mut enc = String::new();
+    report::encounters_by_model_markdown(models, &mut enc);
+    if let Some(rest) = enc.strip_prefix("## ") {
+        let _ = write!(md, "\n### {rest}");
+    }
+    md
+}
