@@ -830,3 +830,24 @@ fn the_row_form_of_earlier_traces_still_reads() {
     bad["robots"][1]["color"] = serde_json::json!(7);
     assert_eq!(decode(&bad).unwrap_err().column(), Some("robots"));
 }
+
+#[test]
+fn a_trace_from_before_the_readings_reads_as_it_was_recorded() {
+    // The scenario of a trace written before the reading keys existed: no ratio_own or
+    // ratio_rule, recorded when the ratio model pushed its own colour and switched
+    // probabilistically (today's defaults are none and step).
+    let old = "robots = 20\npucks = 50\nsteps = 3000\nagents = 20\nmodel = \"ratio\"\n\
+               queue_len = 20\nseed = 1\nschedule = \"0:0.3,1000:0.8,2000:0.5\"\n\
+               deadline_ms = 1000\narena_radius = 10.01\n";
+    let mut trace = crate::read::Trace::default();
+    trace.scenario.insert("scenario_toml".into(), old.into());
+    let c = trace.config().unwrap();
+    assert_eq!(c.readings, swarmlab_services::readings::BEFORE_KEYS);
+    assert_ne!(c.readings, swarmlab_services::Readings::default());
+    // A trace that names its readings keeps them.
+    let mut now = crate::read::Trace::default();
+    let mut cfg = c.clone();
+    cfg.readings = swarmlab_services::Readings::default();
+    now.scenario.insert("scenario_toml".into(), cfg.to_toml());
+    assert_eq!(now.config().unwrap().readings, cfg.readings);
+}
