@@ -56,6 +56,7 @@ fn main() -> ExitCode {
         let stop = stop.clone();
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
     }
+    swarmlab_services::ipc::watch_stop(stop.clone());
     let opts = AgentOptions {
         run,
         select,
@@ -66,6 +67,8 @@ fn main() -> ExitCode {
     match drive(&opts) {
         Ok(AgentExit::Finished) => ExitCode::SUCCESS,
         Ok(AgentExit::Stopped) => ExitCode::from(130),
+        // A signal during set-up: node creation and service opens give up on it.
+        Err(_) if opts.stop.load(Ordering::Relaxed) => ExitCode::from(130),
         Err(e) => {
             eprintln!("robot-agent: {e}");
             ExitCode::from(match e {

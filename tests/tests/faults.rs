@@ -31,7 +31,7 @@ fn dead_nodes(run: &str) -> usize {
     use iceoryx2::node::NodeView;
     let ours = format!("swarmlab/{run}/");
     let mut dead = 0;
-    let _ = Node::<ipc::Ipc>::list(Config::global_config(), |state| {
+    let _ = Node::<ipc::Ipc>::list(ipc::config().unwrap(), |state| {
         if let NodeState::Dead(view) = &state {
             let name = view
                 .details()

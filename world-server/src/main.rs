@@ -60,6 +60,7 @@ fn main() -> ExitCode {
         let stop = stop.clone();
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
     }
+    swarmlab_services::ipc::watch_stop(stop.clone());
     let opts = ServerOptions {
         run,
         config,
@@ -70,6 +71,8 @@ fn main() -> ExitCode {
     match run_server(&opts, &args) {
         Ok(aborted) if aborted || stop.load(Ordering::Relaxed) => ExitCode::from(130),
         Ok(_) => ExitCode::SUCCESS,
+        // A signal during set-up: node creation gives up on it.
+        Err(_) if stop.load(Ordering::Relaxed) => ExitCode::from(130),
         Err(e) => {
             eprintln!("world-server: {e:#}");
             let in_use = e.chain().any(|c| {

@@ -41,6 +41,7 @@ fn main() -> ExitCode {
         let stop = stop.clone();
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
     }
+    swarmlab_services::ipc::watch_stop(stop.clone());
     match cli.command {
         Verb::Record(args) => record(&args, stop),
         Verb::Experiment(args) => match command::experiment::run(&args, &stop) {

@@ -65,13 +65,13 @@ pub fn peak_rss(pid: u32) -> Option<u64> {
     status_kb(pid, "VmHWM:")
 }
 
-/// Shared memory of a live process: bytes of iceoryx2 segments mapped (`/dev/shm/iox2_*`,
+/// Shared memory of a live process: bytes of shared-memory segments mapped (`/dev/shm/*`, iceoryx2's
 /// preallocated address space) and resident (`RssShmem`, pages touched).
 pub fn shm(pid: u32) -> Option<(u64, u64)> {
     let maps = std::fs::read_to_string(format!("/proc/{pid}/maps")).ok()?;
     let mapped = maps
         .lines()
-        .filter(|l| l.contains("/dev/shm/iox2_"))
+        .filter(|l| l.contains("/dev/shm/"))
         .filter_map(|l| {
             let (a, b) = l.split_whitespace().next()?.split_once('-')?;
             let a = u64::from_str_radix(a, 16).ok()?;
