@@ -165,6 +165,12 @@ pub fn config() -> Result<&'static Config, IpcError> {
     let root_path = iceoryx2::prelude::Path::new(iox_root.as_bytes())
         .map_err(|e| IpcError::new("invalid iceoryx2 root path", &iox_root, e))?;
     cfg.global.set_root_path(&root_path);
+    // Dead nodes are cleared once per node creation (`node`) and by the world when an agent
+    // dies. iceoryx2 would also clear them on creation (a second scan of every node) and on
+    // every service open (a scan of the service's nodes: with N agents, N opens of services
+    // that have N nodes each, which starves a start of hundreds of agents).
+    cfg.global.node.cleanup_dead_nodes_on_creation = false;
+    cfg.global.service.cleanup_dead_nodes_on_open = false;
     let prefix = file_prefix();
     cfg.global.prefix = FileName::new(prefix.as_bytes())
         .map_err(|e| IpcError::new("invalid iceoryx2 file prefix", &prefix, e))?;

@@ -101,6 +101,28 @@ impl Setup {
         c
     }
 
+    /// `swarm`, to run in the scratch folder with its limit of open file descriptors set to
+    /// `soft` and `hard` (`RLIMIT_NOFILE`, as `ulimit -Sn` / `-Hn` would), for tests of what
+    /// a run needs.
+    pub fn swarm_with_fd_limit(&self, soft: u64, hard: u64) -> Command {
+        use std::os::unix::process::CommandExt;
+        let mut c = self.swarm();
+        // SAFETY: setrlimit is async-signal-safe, and only it runs between fork and exec.
+        unsafe {
+            c.pre_exec(move || {
+                let r = libc::rlimit {
+                    rlim_cur: soft as libc::rlim_t,
+                    rlim_max: hard as libc::rlim_t,
+                };
+                if libc::setrlimit(libc::RLIMIT_NOFILE, &r) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                Ok(())
+            });
+        }
+        c
+    }
+
     /// `world-server --run <prefix>`.
     pub fn world(&self) -> Command {
         let mut c = Command::new(&bins().world);

@@ -10,6 +10,7 @@ use iceoryx2::prelude::Node;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use swarmlab_proc::{find_binary, Options, Proc};
@@ -32,6 +33,8 @@ pub struct Launch {
     swarm_bin: PathBuf,
     /// The scenario, for recorders.
     scenario_toml: String,
+    /// Every child's --connect-timeout, in seconds.
+    connect: String,
     /// Reads the world's standard output (its summary, as JSON) to its end.
     world_out: Option<JoinHandle<Vec<u8>>>,
 }
@@ -116,10 +119,27 @@ pub fn check_prefix_free(run: &RunPrefix) -> Result<(), RunInUse> {
     Ok(())
 }
 
+/// How the launcher starts a run.
+pub struct Start<'a> {
+    /// The trace, when the run is recorded (created empty by the caller).
+    pub trace: Option<&'a Path>,
+    /// How long the set-up may take (each child's --connect-timeout too).
+    pub connect_timeout: Duration,
+    /// Set by a signal handler: the set-up is given up.
+    pub stop: &'a AtomicBool,
+}
+
 /// Waits until `world` publishes the run's information (it then holds every service of the
-/// prefix), or exits: exit code 2 there is a prefix that a live run holds.
-fn wait_until_owned(world: &mut Proc, run: &RunPrefix, node: &Node<Ipc>) -> anyhow::Result<()> {
+/// prefix), or exits: exit code 2 there is a prefix that a live run holds. Gives up after
+/// the connect time-out, or when `stop` is set.
+fn wait_until_owned(
+    world: &mut Proc,
+    run: &RunPrefix,
+    node: &Node<Ipc>,
+    start: &Start,
+) -> anyhow::Result<()> {
     let pid = world.pid() as i32;
+    let until = Instant::now() + start.connect_timeout;
     loop {
         if let Some(s) = world.poll() {
             if s.code() == Some(2) {
@@ -138,34 +158,46 @@ fn wait_until_owned(world: &mut Proc, run: &RunPrefix, node: &Node<Ipc>) -> anyh
                 return Ok(());
             }
         }
+        if start.stop.load(Ordering::Relaxed) {
+            anyhow::bail!("stopped while the world-server was setting up");
+        }
+        if Instant::now() >= until {
+            anyhow::bail!(
+                "the world-server did not set up its services within {:?} (--connect-timeout)",
+                start.connect_timeout
+            );
+        }
         std::thread::sleep(Duration::from_millis(5));
     }
 }
 
 impl Launch {
-    /// Starts the world-server with `config` and `agents` robot-agent processes; `node` is
-    /// the launcher's own, to watch the world with.
-    pub fn start(run: RunPrefix, config: &Config, node: &Node<Ipc>) -> anyhow::Result<Launch> {
-        Launch::start_recorded(run, config, None, node)
-    }
-
-    /// [`Launch::start`], and when `trace` is given, a recorder (`swarm record`, this
-    /// executable) writing to that file (created empty by the caller); the world then waits
-    /// for the recorder before tick 0, so no tick is lost. Nothing is written outside the
-    /// trace: the scenario goes to every process on its command line, and the world's
-    /// summary comes back on its standard output.
+    /// Starts the world-server with `config`, and when `start.trace` is given, a recorder
+    /// (`swarm record`, this executable) writing to that file; the world then waits for the
+    /// recorder before tick 0, so no tick is lost; then the robot-agent processes. `node` is
+    /// the launcher's own, to watch the world with. Nothing is written outside the trace:
+    /// the scenario goes to every process on its command line, and the world's summary
+    /// comes back on its standard output.
     pub fn start_recorded(
         run: RunPrefix,
         config: &Config,
-        trace: Option<&Path>,
+        start: &Start,
         node: &Node<Ipc>,
     ) -> anyhow::Result<Launch> {
+        let trace = start.trace;
+        let connect = format!("{}", start.connect_timeout.as_secs_f64());
         let world_bin = find_binary("world-server")?;
         let agent_bin = find_binary("robot-agent")?;
         // The world first, and nothing else until it owns the run prefix: a recorder or an
         // agent started beside a world that lost the prefix to a live run would join that
         // run.
-        let mut world_args = vec!["--run".into(), run.to_string(), "--json".into()];
+        let mut world_args = vec![
+            "--run".into(),
+            run.to_string(),
+            "--json".into(),
+            "--connect-timeout".into(),
+            connect.clone(),
+        ];
         world_args.extend(scenario_flags(config));
         if trace.is_some() {
             world_args.push("--expect-recorder".into());
@@ -184,7 +216,7 @@ impl Launch {
                 buf
             })
         });
-        wait_until_owned(&mut world, &run, node)?;
+        wait_until_owned(&mut world, &run, node, start)?;
         let swarm_bin = match trace {
             Some(_) => {
                 let exe = std::env::current_exe().context("locating the swarm executable")?;
@@ -204,12 +236,16 @@ impl Launch {
             agent_bin,
             swarm_bin,
             scenario_toml: config.to_toml(),
+            connect,
             world_out,
         };
         if let Some(path) = trace {
             launch.recorder = Some(launch.spawn_recorder(path, false)?);
         }
         for k in 0..config.agents as usize {
+            if start.stop.load(Ordering::Relaxed) {
+                anyhow::bail!("stopped while the agents were starting");
+            }
             let agent = launch.spawn_agent(k)?;
             launch.agents.push(agent);
         }
@@ -229,6 +265,8 @@ impl Launch {
             self.scenario_toml.clone(),
             "--claimed".into(),
             "--quiet".into(),
+            "--connect-timeout".into(),
+            self.connect.clone(),
         ];
         if resume {
             args.push("--resume".into());
@@ -255,6 +293,8 @@ impl Launch {
                 self.run.to_string(),
                 "--agent".into(),
                 k.to_string(),
+                "--connect-timeout".into(),
+                self.connect.clone(),
             ],
             false,
         )

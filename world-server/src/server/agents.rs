@@ -122,14 +122,19 @@ pub(super) struct AgentFaults {
     pub(super) rejoined: u64,
 }
 
-/// Opens the ports of every agent block, in block order.
+/// Opens the ports of every agent block, in block order; gives up when `stop` is set (a
+/// signal while many blocks are being set up).
 pub(super) fn open_ports(
     node: &Node<Ipc>,
     run: &RunPrefix,
     cfg: &Config,
-) -> Result<Vec<AgentPorts>, IpcError> {
+    stop: &std::sync::atomic::AtomicBool,
+) -> Result<Vec<AgentPorts>, ServerError> {
     let mut ports = Vec::with_capacity(cfg.agents as usize);
     for k in 0..cfg.agents {
+        if stop.load(Ordering::Relaxed) {
+            return Err(ServerError::StoppedBeforeStart);
+        }
         ports.push(AgentPorts::open(node, run, cfg, k)?);
     }
     Ok(ports)

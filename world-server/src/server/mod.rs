@@ -118,7 +118,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
         other => other?,
     };
     let mut tracer = TracePorts::open(&node, run, cfg)?;
-    let mut ports = agents::open_ports(&node, run, cfg)?;
+    let mut ports = agents::open_ports(&node, run, cfg, &opts.stop)?;
     run_ports.announce(run, cfg)?;
     run_ports.publish_status(&world, RunState::Waiting, 0);
 

@@ -39,6 +39,10 @@ pub struct RunArgs {
     /// Do not record a trace.
     #[arg(long)]
     pub no_record: bool,
+    /// Seconds the set-up may take: the world's services, every agent and the recorder
+    /// joining (given to each process as its --connect-timeout).
+    #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
+    pub connect_timeout: f64,
     /// Fault injection: kill a random agent process every TICKS ticks.
     #[arg(long, value_name = "TICKS")]
     pub chaos_kill_every: Option<u64>,
@@ -165,7 +169,16 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         },
         None => RunPrefix::unique("run"),
     };
+    if !(args.connect_timeout.is_finite() && args.connect_timeout > 0.0) {
+        return Ok(Outcome::BadInput(
+            "--connect-timeout must be a positive number of seconds".into(),
+        ));
+    }
     if !args.in_process {
+        // What the run needs of the machine, before anything of it starts.
+        if let Err(e) = crate::limits::check(&config) {
+            return Ok(Outcome::BadInput(e.to_string()));
+        }
         if let Err(e) = crate::launch::check_prefix_free(&run) {
             return Ok(Outcome::BadInput(e.to_string()));
         }
@@ -201,7 +214,17 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         }
     } else {
         let path = trace.map(|(path, _)| path);
-        match run_processes(run, &config, &stop, &bar, path.as_deref(), &mut supervisor) {
+        let connect = Duration::from_secs_f64(args.connect_timeout);
+        let procs = run_processes(
+            run,
+            &config,
+            &stop,
+            &bar,
+            path.as_deref(),
+            &mut supervisor,
+            connect,
+        );
+        match procs {
             Ok(Some((s, recording))) => {
                 recording_incomplete = recording.incomplete();
                 continuations = recording.continuations;
@@ -340,9 +363,21 @@ fn run_processes(
     bar: &ProgressBar,
     trace: Option<&Path>,
     supervisor: &mut Supervisor,
+    connect_timeout: Duration,
 ) -> anyhow::Result<Option<(RunSummary, Recording)>> {
-    let node = ipc::node(&run.node("swarm-run"))?;
-    let mut launch = Launch::start_recorded(run.clone(), config, trace, &node)?;
+    let node = match ipc::node(&run.node("swarm-run")) {
+        Err(_) if stop.load(Ordering::Relaxed) => return Ok(None),
+        other => other?,
+    };
+    let started = crate::launch::Start {
+        trace,
+        connect_timeout,
+        stop,
+    };
+    let mut launch = match Launch::start_recorded(run.clone(), config, &started, &node) {
+        Err(_) if stop.load(Ordering::Relaxed) => return Ok(None),
+        other => other?,
+    };
     let chaos = supervisor.active();
     // Agents whose early exit was reported (block, pid): each exit is said once.
     let mut reported: Vec<(usize, u32)> = Vec::new();
