@@ -123,6 +123,14 @@ impl Setup {
         c
     }
 
+    /// `swarm run --run-prefix <prefix>`, to run in the scratch folder; the caller adds the
+    /// run's flags.
+    pub fn swarm_run(&self) -> Command {
+        let mut c = self.swarm();
+        c.args(["run", "--run-prefix", &self.prefix]);
+        c
+    }
+
     /// `world-server --run <prefix>`.
     pub fn world(&self) -> Command {
         let mut c = Command::new(&bins().world);

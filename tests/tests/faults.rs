@@ -130,18 +130,8 @@ fn a_killed_world_ends_every_agent_quickly_and_cleanly() {
         );
     }
     // The next run with the same prefix starts clean.
-    let mut again = t.swarm();
-    again
-        .args([
-            "run",
-            "--json",
-            "--steps",
-            "30",
-            "--agents",
-            "3",
-            "--no-record",
-        ])
-        .args(["--run-prefix", &t.prefix]);
+    let mut again = t.swarm_run();
+    again.args(["--json", "--steps", "30", "--agents", "3", "--no-record"]);
     let out = t.output(again, Duration::from_secs(60));
     assert!(out.status.success(), "{}", stderr(&out));
     assert_eq!(dead_nodes(&t.prefix), 0, "dead nodes are cleaned up");
@@ -244,10 +234,10 @@ fn a_rogue_agents_malformed_commands_are_counted_and_nothing_crashes() {
 fn chaos_kills_and_restarts_agents_and_the_run_completes_with_a_whole_trace() {
     let mut t = setup("chaos");
     let trace = t.path("chaos.mcap");
-    let mut cmd = t.swarm();
-    cmd.args(["run", "--json", "--steps", "1000", "--agents", "5"])
+    let mut cmd = t.swarm_run();
+    cmd.args(["--json", "--steps", "1000", "--agents", "5"])
         .args(["--chaos-kill-every", "100", "--chaos-restart-after", "20"])
-        .args(["--run-prefix", &t.prefix, "--record"])
+        .arg("--record")
         .arg(&trace);
     let out = t.output(cmd, Duration::from_secs(120));
     let s = json(&out);
@@ -296,17 +286,15 @@ fn chaos_kills_and_restarts_agents_and_the_run_completes_with_a_whole_trace() {
 #[test]
 fn swarm_kill_finds_and_kills_one_agent_of_a_running_run() {
     let mut t = setup("cli-kill");
-    let mut cmd = t.swarm();
+    let mut cmd = t.swarm_run();
     cmd.args([
-        "run",
         "--json",
         "--steps",
         "100000000",
         "--agents",
         "2",
         "--no-record",
-    ])
-    .args(["--run-prefix", &t.prefix]);
+    ]);
     let i = t.spawn(cmd);
     assert!(
         t.wait_for_tick(1, Duration::from_secs(30)),

@@ -20,18 +20,8 @@ fn a_local_iceoryx2_config_does_not_move_the_runs_files() {
         ),
     )
     .unwrap();
-    let mut cmd = t.swarm();
-    cmd.args([
-        "run",
-        "--steps",
-        "20",
-        "--agents",
-        "2",
-        "--no-record",
-        "--json",
-        "--run-prefix",
-    ])
-    .arg(&t.prefix);
+    let mut cmd = t.swarm_run();
+    cmd.args(["--steps", "20", "--agents", "2", "--no-record", "--json"]);
     let out = t.output(cmd, Duration::from_secs(120));
     assert!(out.status.success(), "{}", stderr(&out));
     assert_eq!(json(&out)["ticks"].as_u64(), Some(20));

@@ -10,19 +10,11 @@ fn swarm_run(extra: &[&str], test: &str) -> serde_json::Value {
     let mut t = setup(test);
     // Recording is on, as by default: it must not change the trajectory.
     let trace = t.path("run.mcap");
-    let mut cmd = t.swarm();
-    cmd.args([
-        "run",
-        "--json",
-        "--steps",
-        STEPS,
-        "--schedule",
-        "0:0.3,200:0.8",
-    ])
-    .args(["--run-prefix", &t.prefix])
-    .arg("--record")
-    .arg(&trace)
-    .args(extra);
+    let mut cmd = t.swarm_run();
+    cmd.args(["--json", "--steps", STEPS, "--schedule", "0:0.3,200:0.8"])
+        .arg("--record")
+        .arg(&trace)
+        .args(extra);
     let out = t.output(cmd, Duration::from_secs(120));
     assert!(
         out.status.success(),

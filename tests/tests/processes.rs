@@ -109,9 +109,9 @@ fn bad_scenarios_exit_2_naming_the_field_before_anything_starts() {
 fn ctrl_c_stops_every_process_and_the_next_run_starts_clean() {
     let mut t = setup("ctrlc");
     let trace = t.path("ctrlc.mcap");
-    let mut cmd = t.swarm();
-    cmd.args(["run", "--json", "--steps", "100000000", "--agents", "3"])
-        .args(["--run-prefix", &t.prefix, "--record"])
+    let mut cmd = t.swarm_run();
+    cmd.args(["--json", "--steps", "100000000", "--agents", "3"])
+        .arg("--record")
         .arg(&trace);
     let i = t.spawn(cmd);
     let pid = t.pid(i);
@@ -148,18 +148,8 @@ fn ctrl_c_stops_every_process_and_the_next_run_starts_clean() {
         stderr(&analysed)
     );
     // Same prefix again: nothing left behind blocks it.
-    let mut again = t.swarm();
-    again
-        .args([
-            "run",
-            "--json",
-            "--steps",
-            "50",
-            "--agents",
-            "3",
-            "--no-record",
-        ])
-        .args(["--run-prefix", &t.prefix]);
+    let mut again = t.swarm_run();
+    again.args(["--json", "--steps", "50", "--agents", "3", "--no-record"]);
     let out = t.output(again, Duration::from_secs(60));
     assert!(out.status.success(), "{}", stderr(&out));
 }

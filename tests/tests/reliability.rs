@@ -27,22 +27,11 @@ fn the_largest_seed_runs_in_process_and_across_processes() {
     assert_eq!(reference["config"]["seed"].as_u64(), Some(u64::MAX));
 
     // Through processes and a recorder the scenario travels as TOML (a string seed there).
-    let mut procs = t.swarm();
+    let mut procs = t.swarm_run();
     procs
         .args([
-            "run",
-            "--seed",
-            MAX_SEED,
-            "--steps",
-            "20",
-            "--robots",
-            "4",
-            "--agents",
-            "2",
-            "--json",
-            "--run-prefix",
+            "--seed", MAX_SEED, "--steps", "20", "--robots", "4", "--agents", "2", "--json",
         ])
-        .arg(&t.prefix)
         .arg("--record")
         .arg(t.dir.join("max.mcap"));
     let out = t.output(procs, Duration::from_secs(60));
@@ -129,9 +118,8 @@ fn agent_pid(launcher: u32, k: u32) -> Option<u32> {
 #[test]
 fn an_agent_lost_and_not_restarted_exits_3_after_the_whole_run() {
     let mut t = setup("lostagent");
-    let mut cmd = t.swarm();
+    let mut cmd = t.swarm_run();
     cmd.args([
-        "run",
         "--json",
         "--robots",
         "2",
@@ -140,9 +128,7 @@ fn an_agent_lost_and_not_restarted_exits_3_after_the_whole_run() {
         "--steps",
         "50000",
         "--no-record",
-        "--run-prefix",
-    ])
-    .arg(&t.prefix);
+    ]);
     let i = t.spawn(cmd);
     assert!(
         t.wait_for_tick(1, Duration::from_secs(30)),
@@ -282,19 +268,10 @@ fn analysed(t: &mut swarmlab_tests::Setup, trace: &std::path::Path) -> serde_jso
 fn a_recorder_killed_mid_run_is_restarted_with_a_continuation_and_the_run_exits_3() {
     let mut t = setup("recorderdies");
     let trace = t.dir.join("cut.mcap");
-    let mut cmd = t.swarm();
+    let mut cmd = t.swarm_run();
     cmd.args([
-        "run",
-        "--json",
-        "--robots",
-        "2",
-        "--agents",
-        "1",
-        "--steps",
-        "50000",
-        "--run-prefix",
+        "--json", "--robots", "2", "--agents", "1", "--steps", "50000",
     ])
-    .arg(&t.prefix)
     .arg("--record")
     .arg(&trace);
     let i = t.spawn(cmd);
@@ -327,9 +304,8 @@ fn a_recorder_killed_mid_run_is_restarted_with_a_continuation_and_the_run_exits_
 fn recorders_that_keep_dying_are_restarted_three_times_then_the_run_goes_on_unrecorded() {
     let mut t = setup("recorderbudget");
     let trace = t.dir.join("t.mcap");
-    let mut cmd = t.swarm();
+    let mut cmd = t.swarm_run();
     cmd.args([
-        "run",
         "--json",
         "--robots",
         "2",
@@ -337,9 +313,7 @@ fn recorders_that_keep_dying_are_restarted_three_times_then_the_run_goes_on_unre
         "1",
         "--steps",
         "100000000",
-        "--run-prefix",
     ])
-    .arg(&t.prefix)
     .arg("--record")
     .arg(&trace);
     let i = t.spawn(cmd);
@@ -425,23 +399,11 @@ fn a_premade_scratch_folder_with_symlinks_is_neither_written_nor_read() {
     std::os::unix::fs::symlink(&outside, premade.0.join("scenario.toml")).unwrap();
     std::os::unix::fs::symlink(&outside, premade.0.join("summary.json")).unwrap();
     let trace = t.dir.join("own.mcap");
-    let mut cmd = t.swarm();
+    let mut cmd = t.swarm_run();
     cmd.args([
-        "run",
-        "--json",
-        "--robots",
-        "4",
-        "--agents",
-        "2",
-        "--steps",
-        "50",
-        "--seed",
-        "5",
-        "--model",
+        "--json", "--robots", "4", "--agents", "2", "--steps", "50", "--seed", "5", "--model",
         "ratio",
-        "--run-prefix",
     ])
-    .arg(&t.prefix)
     .arg("--record")
     .arg(&trace);
     let out = t.output(cmd, Duration::from_secs(120));
@@ -482,20 +444,11 @@ fn a_premade_scratch_folder_with_symlinks_is_neither_written_nor_read() {
 fn a_second_run_for_a_live_prefix_is_refused_and_the_first_finishes_unharmed() {
     let mut t = setup("sameprefix");
     let first_trace = t.dir.join("a.mcap");
-    let mut first = t.swarm();
+    let mut first = t.swarm_run();
     first
         .args([
-            "run",
-            "--json",
-            "--robots",
-            "4",
-            "--agents",
-            "2",
-            "--steps",
-            "20000",
-            "--run-prefix",
+            "--json", "--robots", "4", "--agents", "2", "--steps", "20000",
         ])
-        .arg(&t.prefix)
         .arg("--record")
         .arg(&first_trace);
     let first = t.spawn(first);
@@ -505,23 +458,11 @@ fn a_second_run_for_a_live_prefix_is_refused_and_the_first_finishes_unharmed() {
     );
 
     let second_trace = t.dir.join("b.mcap");
-    let mut second = t.swarm();
+    let mut second = t.swarm_run();
     second
         .args([
-            "run",
-            "--steps",
-            "500",
-            "--robots",
-            "2",
-            "--agents",
-            "1",
-            "--seed",
-            "9",
-            "--model",
-            "ratio",
-            "--run-prefix",
+            "--steps", "500", "--robots", "2", "--agents", "1", "--seed", "9", "--model", "ratio",
         ])
-        .arg(&t.prefix)
         .arg("--record")
         .arg(&second_trace);
     let out = t.output(second, Duration::from_secs(60));

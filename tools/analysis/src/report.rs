@@ -26,8 +26,9 @@ fn pct(x: f64) -> String {
     }
 }
 
-/// A share with its interval in percent, "–" without a sample.
-fn pct_ci(x: &MeanCi) -> String {
+/// A share with its interval in percent: "–" without a sample, the mean alone below three
+/// samples, mean ± half-width from three on.
+pub fn pct_ci(x: &MeanCi) -> String {
     match x.n {
         0 => "–".into(),
         1 | 2 => format!("{:.1} %", x.mean * 100.0),

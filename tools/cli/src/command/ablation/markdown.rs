@@ -2,7 +2,7 @@
 
 use super::*;
 use std::fmt::Write as _;
-use swarmlab_analysis::MeanCi;
+use swarmlab_analysis::report::pct_ci as pct;
 use swarmlab_services::{Model, Readings};
 
 /// The paper's task changes relative to the ratio model (red, green).
@@ -10,16 +10,6 @@ pub(crate) const PAPER: [(&str, &str); 2] = [
     ("history1", "65.2 % / 63.5 %"),
     ("history2", "22.3 % / 22.3 %"),
 ];
-
-/// A share with its interval as a percentage: "–" for no sample, the mean alone below three
-/// (as the tables' other figures), mean ± half-width from three on.
-pub(crate) fn pct(m: &MeanCi) -> String {
-    match m.n {
-        0 => "–".into(),
-        1 | 2 => format!("{:.1} %", m.mean * 100.0),
-        _ => format!("{:.1} ± {:.1} %", m.mean * 100.0, m.ci95 * 100.0),
-    }
-}
 
 pub(crate) fn rel(v: &VariantResult, model: &str) -> (String, String) {
     v.relative

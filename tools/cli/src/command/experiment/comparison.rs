@@ -1,7 +1,7 @@
 //! The comparison with the paper, as Markdown.
 
 use super::*;
-use crate::command::ablation::pct;
+use swarmlab_analysis::report::pct_ci as pct;
 use swarmlab_analysis::{report, MeanCi, ModelSummary, RunAnalysis};
 
 /// Paper values quoted in the comparison (task changes relative to the ratio model).
