@@ -262,7 +262,15 @@ fn chaos_kills_and_restarts_agents_and_the_run_completes_with_a_whole_trace() {
     assert_eq!(f["kills"], 9, "a kill at ticks 100, 200, ..., 900");
     let log = f["log"].as_array().unwrap();
     let restarts = log.iter().filter(|r| r["action"] == "restart").count();
-    assert!(restarts >= 8, "killed agents come back: {log:?}");
+    // Every kill with time for its restart left before the end is followed by one: the
+    // restart comes 20 ticks after the kill, seen through the world's progress reports
+    // (every 16 ticks), so up to 20 + 2 × 16 ticks. A kill that lands late on a loaded
+    // machine may leave no time for it.
+    let in_time = log
+        .iter()
+        .filter(|r| r["action"] == "kill" && r["tick"].as_u64().unwrap() + 52 < 1000)
+        .count();
+    assert!(restarts >= in_time, "killed agents come back: {log:?}");
     // The world's side: it found killed agents gone and took restarted ones back (how many
     // of each depends on timing: a kill and restart can both fall between two of its checks).
     assert!(f["agents_lost"].as_u64().unwrap() >= 1, "{f}");
