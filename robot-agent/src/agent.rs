@@ -16,12 +16,17 @@ use swarmlab_services::layout;
 use swarmlab_services::names::RunPrefix;
 use swarmlab_services::spin::{Spin, SpinMode};
 use swarmlab_services::state::RESUME_VALID;
+use swarmlab_services::watch::PeerWatch;
 use swarmlab_services::{CommandHeader, Model, Readings, RunInfo};
 
 /// Longest single wait for the world's wake-up: a lost wake-up costs at most this.
 const WAIT_SLICE: Duration = Duration::from_millis(50);
-/// Polling interval while waiting for the world to appear (start-up only).
+/// First polling interval while waiting for the world to appear (start-up only); it doubles
+/// up to [`JOIN_POLL_MAX`], so hundreds of agents started before their world do not keep
+/// the cores busy asking for it.
 const JOIN_POLL: Duration = Duration::from_millis(20);
+/// Longest polling interval while waiting for the world to appear.
+const JOIN_POLL_MAX: Duration = Duration::from_millis(250);
 
 /// Which robots this agent drives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -137,10 +142,13 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
         BlockSelect::Agent(k) => format!("agent-{k}"),
         BlockSelect::Robots(a, b) => format!("robots-{a}-{b}"),
     };
-    let node = ipc::node(&run.node(&spec))?;
+    // Many agents start at once: node creation may take long on a busy machine, and no
+    // agent clears dead nodes unless one holds its block (below).
+    let node = ipc::node_with(&run.node(&spec), opts.connect_timeout, false)?;
 
     // Find the world and learn the run.
     let started = Instant::now();
+    let mut poll = JOIN_POLL;
     let info_service = loop {
         match ipc::info_service(&node, run, 0, Side::Open) {
             Ok(s) => break s,
@@ -148,7 +156,8 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
                 if opts.stop.load(Ordering::Relaxed) {
                     return Ok(AgentExit::Stopped);
                 }
-                std::thread::sleep(JOIN_POLL)
+                std::thread::sleep(poll);
+                poll = (poll * 2).min(JOIN_POLL_MAX);
             }
             Err(e) => {
                 return Err(AgentError::NoWorld {
@@ -203,6 +212,8 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
         layout: layout::describe(info.robots, info.agents),
     })?;
     let block = layout::block(info.robots, info.agents, k);
+    // The world's process, watched without listing every node at each check.
+    let world = PeerWatch::of_publisher(&node, &info_service);
 
     // Every service is waited for within the connect time: a restarted agent can find one
     // not openable for a moment while the dead agent's resources are cleaned up.
@@ -212,21 +223,37 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
     let command_service = ipc::open_waiting(until, stop, || {
         ipc::command_service(&node, run, k, Side::Open)
     })?;
-    let commands = match command_service
-        .publisher_builder()
-        .initial_max_slice_len(block.len())
-        .max_loaned_samples(1)
-        .create()
-    {
-        Ok(p) => p,
-        Err(PublisherCreateError::ExceedsMaxSupportedPublishers) => {
-            return Err(AgentError::AlreadyOwned {
-                first: block.start,
-                last: block.end - 1,
-                run: run.to_string(),
-            })
+    let owned = || AgentError::AlreadyOwned {
+        first: block.start,
+        last: block.end - 1,
+        run: run.to_string(),
+    };
+    let commands = loop {
+        match command_service
+            .publisher_builder()
+            .initial_max_slice_len(block.len())
+            .max_loaned_samples(1)
+            .create()
+        {
+            Ok(p) => break p,
+            // Held by a live agent: refused. Held by a dead one (killed, and this is its
+            // restart): its node is cleared, by this agent or the world, and the block is
+            // claimed again.
+            Err(PublisherCreateError::ExceedsMaxSupportedPublishers) => {
+                if ipc::publisher_alive(&node, &command_service) || Instant::now() >= until {
+                    return Err(owned());
+                }
+                if !ipc::clear_dead_publisher(&node, &command_service) {
+                    std::thread::sleep(Duration::from_millis(10));
+                }
+                if stop.load(Ordering::Relaxed) {
+                    return Ok(AgentExit::Stopped);
+                }
+            }
+            Err(e) => {
+                return Err(IpcError::new("cannot publish on", &run.agent_command(k), e).into())
+            }
         }
-        Err(e) => return Err(IpcError::new("cannot publish on", &run.agent_command(k), e).into()),
     };
     let frames = ipc::open_waiting(until, stop, || {
         ipc::frame_service(&node, run, k, Side::Open)
@@ -389,7 +416,11 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
             last_tick = Some(header.tick);
         }
         if last_frame.elapsed() >= opts.world_timeout {
-            if !ipc::publisher_alive(&node, &info_service) {
+            let alive = match &world {
+                Some(w) => w.alive(&node, &info_service),
+                None => ipc::publisher_alive(&node, &info_service),
+            };
+            if !alive {
                 return Err(AgentError::WorldGone {
                     run: run.to_string(),
                     last_tick,

@@ -313,6 +313,21 @@ fn stopped() -> bool {
 /// [`NODE_CREATION_LIMIT`] or when the stop flag ([`watch_stop`]) is set: a damaged
 /// management segment makes iceoryx2 loop inside the call.
 pub fn node(name: &str) -> Result<Node<Ipc>, IpcError> {
+    node_with(name, NODE_CREATION_LIMIT, true)
+}
+
+/// [`node`] for one of many processes that start at once (an agent): given up after
+/// `limit` (at least [`NODE_CREATION_LIMIT`]: hundreds of agents creating their nodes on a
+/// busy machine take longer than one), and with no clean-up of dead nodes unless `cleanup`
+/// (a clean-up lists every node of the system: 500 agents doing it at start-up read 250,000
+/// node states). An agent cleans up only when a dead node holds its block
+/// ([`clear_dead_publisher`]).
+pub fn node_with(
+    name: &str,
+    limit: std::time::Duration,
+    cleanup: bool,
+) -> Result<Node<Ipc>, IpcError> {
+    let limit = limit.max(NODE_CREATION_LIMIT);
     let cfg = config()?;
     let node_name: NodeName = name
         .try_into()
@@ -328,13 +343,15 @@ pub fn node(name: &str) -> Result<Node<Ipc>, IpcError> {
                 .signal_handling_mode(SignalHandlingMode::Disabled)
                 .create::<Ipc>()
                 .inspect(|node| {
-                    let _ = node.try_cleanup_dead_nodes();
+                    if cleanup {
+                        let _ = node.try_cleanup_dead_nodes();
+                    }
                 })
                 .map_err(|e| format!("{e:?}"));
             let _ = tx.send(node);
         })
         .map_err(|e| IpcError::new("cannot start node creation", name, e))?;
-    let until = std::time::Instant::now() + NODE_CREATION_LIMIT;
+    let until = std::time::Instant::now() + limit;
     loop {
         match rx.recv_timeout(std::time::Duration::from_millis(20)) {
             Ok(Ok(node)) => {
@@ -363,7 +380,7 @@ pub fn node(name: &str) -> Result<Node<Ipc>, IpcError> {
                     what: "node creation did not finish",
                     service: name.to_string(),
                     detail: format!(
-                        "iceoryx2 gave no answer within {NODE_CREATION_LIMIT:?}; its \
+                        "iceoryx2 gave no answer within {limit:?}; its \
                          management segment ({}) may be damaged: when no swarmlab process of \
                          this user runs, remove it and start again",
                         if segments.is_empty() {
@@ -394,13 +411,15 @@ fn restrict_management_segments() {
 
 /// Opens a service that may not be there yet, or not openable for a moment: its creator is
 /// still setting up (the world creates its services one after another), or a dead node's
-/// clean-up is under way. `open` is tried again every 10 ms until it succeeds, `until`
+/// clean-up is under way. `open` is tried again after 10 ms, then at doubling intervals of
+/// at most 100 ms (hundreds of processes may wait at once), until it succeeds, `until`
 /// passes or `stop` is set; then its last error is returned.
 pub fn open_waiting<T>(
     until: std::time::Instant,
     stop: &std::sync::atomic::AtomicBool,
     mut open: impl FnMut() -> Result<T, IpcError>,
 ) -> Result<T, IpcError> {
+    let mut pause = std::time::Duration::from_millis(10);
     loop {
         match open() {
             Ok(v) => return Ok(v),
@@ -410,7 +429,11 @@ pub fn open_waiting<T>(
             {
                 return Err(e)
             }
-            Err(_) => std::thread::sleep(std::time::Duration::from_millis(10)),
+            Err(_) => {
+                let left = until.saturating_duration_since(std::time::Instant::now());
+                std::thread::sleep(pause.min(left));
+                pause = (pause * 2).min(std::time::Duration::from_millis(100));
+            }
         }
     }
 }
@@ -704,6 +727,23 @@ where
         CallbackProgression::Continue
     });
     alive
+}
+
+/// Clears the resources of dead nodes when the only publishers of `service` are dead ones
+/// (a killed agent's, which still holds the block a restarted agent claims); whether it
+/// did.
+pub fn clear_dead_publisher<P, H>(
+    node: &Node<Ipc>,
+    service: &publish_subscribe::PortFactory<Ipc, P, H>,
+) -> bool
+where
+    P: IceoryxSend + Debug + ?Sized,
+    H: Debug + ZeroCopySend,
+{
+    if publisher_alive(node, service) {
+        return false;
+    }
+    node.try_cleanup_dead_nodes().cleanups > 0
 }
 
 /// The pid of a live process with a node named `name` (a world of the same run prefix,

@@ -27,6 +27,7 @@ pub mod spin;
 pub mod state;
 pub mod summary;
 pub mod trace;
+pub mod watch;
 
 pub use color::Color;
 pub use command::{Behaviour, CommandHeader, ModelReport, RobotCommand};

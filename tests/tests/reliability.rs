@@ -504,3 +504,51 @@ fn a_second_run_for_a_live_prefix_is_refused_and_the_first_finishes_unharmed() {
     assert_eq!(a["state_digest"], s["state_digest"]);
     assert_eq!(a["recording"]["truncated"], false);
 }
+
+#[test]
+fn a_recorder_for_another_run_or_scenario_is_refused_before_it_writes() {
+    // A world that waits for its agents (none is started) holds the prefix for as long as
+    // the test needs: it has published its run information and created its services.
+    let mut t = setup("othernonce");
+    let mut world = t.world();
+    world.args(["--robots", "4", "--agents", "2", "--steps", "100"]);
+    world.args(["--connect-timeout", "120"]);
+    let w = t.spawn(world);
+    let other_nonce = t.dir.join("c.mcap");
+    let mut rec = t.swarm();
+    rec.args(["record", "--connect-timeout", "20", "--run", &t.prefix])
+        .args(["--run-nonce", "0", "--out"])
+        .arg(&other_nonce);
+    let out = t.output(rec, Duration::from_secs(60));
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("is not the run to record: its nonce is"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!other_nonce.exists(), "the refused recorder wrote no trace");
+    let scenario = t.dir.join("seed9.toml");
+    std::fs::write(&scenario, "robots = 4\nagents = 2\nsteps = 100\nseed = 9\n").unwrap();
+    let other_seed = t.dir.join("d.mcap");
+    let mut rec = t.swarm();
+    rec.args(["record", "--connect-timeout", "20", "--run", &t.prefix])
+        .arg("--scenario")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&other_seed);
+    let out = t.output(rec, Duration::from_secs(60));
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("the scenario given has seed 9, the world 1"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!other_seed.exists(), "the refused recorder wrote no trace");
+
+    t.signal(w, libc::SIGTERM);
+    let out = t.wait(w, Duration::from_secs(30));
+    assert!(
+        !out.status.success(),
+        "the world never ran: it was stopped while it waited"
+    );
+}

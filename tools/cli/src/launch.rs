@@ -35,6 +35,8 @@ pub struct Launch {
     scenario_toml: String,
     /// Every child's --connect-timeout, in seconds.
     connect: String,
+    /// The run's nonce, from the world's run information: recorders check it.
+    nonce: u64,
     /// Reads the world's standard output (its summary, as JSON) to its end.
     world_out: Option<JoinHandle<Vec<u8>>>,
 }
@@ -131,15 +133,16 @@ pub struct Start<'a> {
 
 /// Waits until `world` publishes the run's information (it then holds every service of the
 /// prefix), or exits: exit code 2 there is a prefix that a live run holds. Gives up after
-/// the connect time-out, or when `stop` is set.
+/// the connect time-out, or when `stop` is set. Returns the run's nonce.
 fn wait_until_owned(
     world: &mut Proc,
     run: &RunPrefix,
     node: &Node<Ipc>,
     start: &Start,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<u64> {
     let pid = world.pid() as i32;
     let until = Instant::now() + start.connect_timeout;
+    let mut info_sub = None;
     loop {
         if let Some(s) = world.poll() {
             if s.code() == Some(2) {
@@ -153,9 +156,23 @@ fn wait_until_owned(
                 "the world-server exited with {s} while setting up; see its message above"
             );
         }
-        if let Ok(info) = ipc::info_service(node, run, 0, Side::Open) {
-            if ipc::publisher_pids(node, &info).contains(&pid) {
-                return Ok(());
+        if info_sub.is_none() {
+            if let Ok(info) = ipc::info_service(node, run, 0, Side::Open) {
+                if ipc::publisher_pids(node, &info).contains(&pid) {
+                    info_sub = Some(
+                        info.subscriber_builder()
+                            .history_request(1)
+                            .create()
+                            .map_err(|e| anyhow::anyhow!("subscribing to {}: {e:?}", run.info()))?,
+                    );
+                }
+            }
+        }
+        // The world publishes its run information once, with history, before it waits for
+        // anyone; it reaches this subscriber once the world updates its connections.
+        if let Some(sub) = &info_sub {
+            if let Ok(Some(sample)) = sub.receive() {
+                return Ok(sample.payload().nonce);
             }
         }
         if start.stop.load(Ordering::Relaxed) {
@@ -216,7 +233,7 @@ impl Launch {
                 buf
             })
         });
-        wait_until_owned(&mut world, &run, node, start)?;
+        let nonce = wait_until_owned(&mut world, &run, node, start)?;
         let swarm_bin = match trace {
             Some(_) => {
                 let exe = std::env::current_exe().context("locating the swarm executable")?;
@@ -237,6 +254,7 @@ impl Launch {
             swarm_bin,
             scenario_toml: config.to_toml(),
             connect,
+            nonce,
             world_out,
         };
         if let Some(path) = trace {
@@ -267,6 +285,8 @@ impl Launch {
             "--quiet".into(),
             "--connect-timeout".into(),
             self.connect.clone(),
+            "--run-nonce".into(),
+            format!("{:x}", self.nonce),
         ];
         if resume {
             args.push("--resume".into());

@@ -12,7 +12,7 @@ use swarmlab_services::Config;
 
 /// File descriptors the world-server holds for each agent block (measured: the descriptors
 /// in `/proc/<world>/fd` grow by this much per block; see BENCHMARKS.md).
-pub const WORLD_FDS_PER_AGENT: u64 = 21;
+pub const WORLD_FDS_PER_AGENT: u64 = 22;
 /// File descriptors the world-server holds whatever the agent count (its own services, the
 /// trace's, standard streams: about 50 measured), with room to spare.
 pub const WORLD_FDS_BASE: u64 = 96;

@@ -60,6 +60,9 @@ pub struct Recording<'a> {
     pub scene: bool,
     /// `out` was created (empty) by the launcher for this recorder: write it as it is.
     pub claimed: bool,
+    /// The nonce of the run this recorder is for (from the world's run information, as the
+    /// launcher read it): a world with another is another run, and is not recorded.
+    pub nonce: Option<u64>,
     /// Called once the file is open, with its path.
     pub started: &'a dyn Fn(&Path),
 }
@@ -82,6 +85,17 @@ pub enum RecorderError {
         what: &'static str,
         /// The last error, if any.
         detail: String,
+    },
+    /// The world under the run prefix is not the run this recorder was started for, or
+    /// does not run the scenario the recorder was given.
+    #[error(
+        "the world of run prefix '{run}' is not the run to record: {why}; nothing was recorded"
+    )]
+    OtherRun {
+        /// The run prefix.
+        run: String,
+        /// What differs.
+        why: String,
     },
     /// A stop (signal) came before the recording started.
     #[error("stopped {0}")]
@@ -182,6 +196,7 @@ pub fn record(opts: &Recording, stop: &AtomicBool) -> Result<Recorded, RecorderE
     let run = &opts.run;
     let until = Instant::now() + opts.connect_timeout;
     let node = ipc::node(&run.node("recorder"))?;
+    let mut info = InfoWatch::open(&node, run, until, stop)?;
     let (config, source) = match &opts.scenario {
         None if opts.scenario_toml.is_some() => {
             let text = opts.scenario_toml.as_deref().unwrap_or_default();
@@ -198,9 +213,13 @@ pub fn record(opts: &Recording, stop: &AtomicBool) -> Result<Recorded, RecorderE
                 })?,
             "file".to_string(),
         ),
-        None => scenario_from_world(&node, run, until, stop)?,
+        None => scenario_from_world(&node, run, &mut info, until, stop)?,
     };
     let ports = open_ports(&node, run, &config, until, stop)?;
+    // The services just opened are the world's whose run information is checked here: one
+    // world per prefix holds them, and it publishes that information before them.
+    check_run(&node, run, &config, opts.nonce, &mut info, until, stop)?;
+    drop(info);
     let first_tick = if opts.resume {
         current_tick(&node, run, stop).unwrap_or(0)
     } else {
@@ -279,11 +298,11 @@ fn finish_file(out: BufWriter<File>) -> std::io::Result<()> {
 fn scenario_from_world(
     node: &Node<Ipc>,
     run: &RunPrefix,
+    info_watch: &mut InfoWatch,
     until: Instant,
     stop: &AtomicBool,
 ) -> Result<(Config, String), RecorderError> {
     let mut scenario_sub = None;
-    let mut info_sub = None;
     let mut info_seen: Option<(RunInfo, Instant)> = None;
     loop {
         if stop.load(Ordering::Relaxed) {
@@ -296,11 +315,6 @@ fn scenario_from_world(
                 .ok()
                 .and_then(|s| s.subscriber_builder().history_request(1).create().ok());
         }
-        if info_sub.is_none() {
-            info_sub = ipc::info_service(node, run, 1, Side::Open)
-                .ok()
-                .and_then(|s| s.subscriber_builder().history_request(1).create().ok());
-        }
         if let Some(sub) = &scenario_sub {
             if let Ok(Some(sample)) = sub.receive() {
                 let text = sample.payload().as_str().to_string();
@@ -310,10 +324,8 @@ fn scenario_from_world(
                 return Ok((config, "scenario service".into()));
             }
         }
-        if let Some(sub) = &info_sub {
-            if let Ok(Some(sample)) = sub.receive() {
-                info_seen.get_or_insert((*sample.payload(), Instant::now()));
-            }
+        if let Some(info) = info_watch.poll() {
+            info_seen.get_or_insert((info, Instant::now()));
         }
         // The scenario's history reaches a late subscriber only if the world updates its
         // connections; give it a moment after the run information came, then make do.
@@ -353,6 +365,130 @@ fn scenario_from_world(
             });
         }
         let _ = node.wait(Duration::from_millis(10));
+    }
+}
+
+/// The world's run information, through one subscriber kept for the whole set-up. (A
+/// subscriber made anew just after another was dropped can take its slot before the world
+/// has seen the change, and then never gets the history: seen in half of the tries.)
+struct InfoWatch {
+    sub: Subscriber<Ipc, RunInfo, ()>,
+    seen: Option<RunInfo>,
+}
+
+impl InfoWatch {
+    /// Subscribes to the run information, waiting for the world to create its service.
+    fn open(
+        node: &Node<Ipc>,
+        run: &RunPrefix,
+        until: Instant,
+        stop: &AtomicBool,
+    ) -> Result<Self, RecorderError> {
+        let service =
+            ipc::open_waiting(until, stop, || ipc::info_service(node, run, 1, Side::Open))
+                .map_err(|e| {
+                    if stop.load(Ordering::Relaxed) {
+                        RecorderError::Stopped("before the world came up")
+                    } else {
+                        RecorderError::NoWorld {
+                            run: run.to_string(),
+                            what: "came up",
+                            detail: format!(": {e}"),
+                        }
+                    }
+                })?;
+        let sub = service
+            .subscriber_builder()
+            .history_request(1)
+            .create()
+            .map_err(|e| ipc::IpcError::new("cannot subscribe to", &run.info(), e))?;
+        Ok(Self { sub, seen: None })
+    }
+
+    /// The latest run information received so far.
+    fn poll(&mut self) -> Option<RunInfo> {
+        while let Ok(Some(sample)) = self.sub.receive() {
+            self.seen = Some(*sample.payload());
+        }
+        self.seen
+    }
+}
+
+/// Checks that the world serving `run` runs `config` (the fields its run information
+/// carries) and, when given, has the run's `nonce`, before any file is written: a trace never
+/// claims another run's scenario.
+fn check_run(
+    node: &Node<Ipc>,
+    run: &RunPrefix,
+    config: &Config,
+    nonce: Option<u64>,
+    info_watch: &mut InfoWatch,
+    until: Instant,
+    stop: &AtomicBool,
+) -> Result<(), RecorderError> {
+    let info = loop {
+        if let Some(info) = info_watch.poll() {
+            break info;
+        }
+        if stop.load(Ordering::Relaxed) {
+            return Err(RecorderError::Stopped(
+                "before the world's run information came",
+            ));
+        }
+        if Instant::now() >= until {
+            return Err(RecorderError::NoWorld {
+                run: run.to_string(),
+                what: "published its run information",
+                detail: String::new(),
+            });
+        }
+        let _ = node.wait(Duration::from_millis(5));
+    };
+    let other = |why: String| {
+        Err(RecorderError::OtherRun {
+            run: run.to_string(),
+            why,
+        })
+    };
+    if let Some(n) = nonce {
+        if info.nonce != n {
+            return other(format!(
+                "its nonce is {:016x}, the run's {n:016x} (another world took the prefix)",
+                info.nonce
+            ));
+        }
+    }
+    let fields = [
+        ("robots", u64::from(config.robots), u64::from(info.robots)),
+        ("agents", config.agents.into(), info.agents.into()),
+        ("steps", config.steps, info.steps),
+        ("seed", config.seed, info.seed),
+        ("queue_len", config.queue_len.into(), info.queue_len.into()),
+        ("model", config.model.to_wire().into(), info.model.into()),
+    ];
+    for (key, ours, world) in fields {
+        if ours != world {
+            return other(format!(
+                "the scenario given has {key} {}, the world {}",
+                shown(key, ours),
+                shown(key, world)
+            ));
+        }
+    }
+    if config.readings.to_wire() != info.readings {
+        return other("the scenario given has other readings than the world's".into());
+    }
+    Ok(())
+}
+
+/// A run-information field as a person reads it: models by name.
+fn shown(key: &str, v: u64) -> String {
+    match key {
+        "model" => u8::try_from(v)
+            .ok()
+            .and_then(Model::from_wire)
+            .map_or_else(|| v.to_string(), |m| m.name().to_string()),
+        _ => v.to_string(),
     }
 }
 

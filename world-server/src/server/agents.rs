@@ -20,6 +20,7 @@ use swarmlab_services::frame::FRAME_FINAL;
 use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
 use swarmlab_services::names::RunPrefix;
 use swarmlab_services::state::RESUME_VALID;
+use swarmlab_services::watch::PeerWatch;
 use swarmlab_services::{
     CommandHeader, Config, ControllerState, FrameHeader, ResumeHeader, RobotCommand, RobotFrame,
     RobotId, TraceEvent, TraceEventKind,
@@ -40,6 +41,9 @@ pub(super) struct AgentPorts {
     pub(super) fresh: bool,
     /// Found dead while the world waited for this tick's commands.
     gone: bool,
+    /// The process of the agent that said the last hello, taken at the first liveness
+    /// check after it: asking it costs a `poll`, not a listing of every node.
+    owner: Option<PeerWatch>,
 }
 
 impl AgentPorts {
@@ -85,7 +89,19 @@ impl AgentPorts {
             answered: false,
             fresh: false,
             gone: false,
+            owner: None,
         })
+    }
+
+    /// Whether the process that drives this block still runs.
+    fn owner_alive(&mut self, node: &Node<Ipc>) -> bool {
+        if self.owner.is_none() {
+            self.owner = PeerWatch::of_publisher(node, &self.command_service);
+        }
+        match &self.owner {
+            Some(w) => w.alive(node, &self.command_service),
+            None => false,
+        }
     }
 
     /// The trace event `kind` (joined, left, deadline missed) of this port's block `k`.
@@ -97,7 +113,9 @@ impl AgentPorts {
     /// them (`valid`), so a restarted agent resumes each robot where it left off.
     /// The states are those of the commands in the world's command array, which keeps the
     /// state of the last well-formed command of each robot.
-    fn answer_hello(&self, commands: &[RobotCommand], tick: u64, valid: bool) {
+    fn answer_hello(&mut self, commands: &[RobotCommand], tick: u64, valid: bool) {
+        // A new owner: its process is looked up at the next liveness check.
+        self.owner = None;
         let commands = &commands[self.block.start as usize..self.block.end as usize];
         if let Ok(mut sample) = self.resume.loan_slice_uninit(commands.len()) {
             for (slot, c) in sample.payload_mut().iter_mut().zip(commands) {
@@ -313,7 +331,7 @@ pub(super) fn rejoin(
 /// nothing more is awaited from it).
 pub(super) fn mark_dead(node: &Node<Ipc>, ports: &mut [AgentPorts]) {
     for p in ports.iter_mut().filter(|p| !p.answered) {
-        if !ipc::publisher_alive(node, &p.command_service) {
+        if !p.owner_alive(node) {
             p.gone = true;
             p.answered = true;
         }
@@ -335,7 +353,7 @@ pub(super) fn settle_unanswered(
         if p.answered && !p.gone {
             continue;
         }
-        if !p.gone && ipc::publisher_alive(node, &p.command_service) {
+        if !p.gone && p.owner_alive(node) {
             for id in p.block.clone() {
                 world.count_missed(RobotId(id));
             }

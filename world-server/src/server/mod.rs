@@ -119,7 +119,9 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     };
     let mut tracer = TracePorts::open(&node, run, cfg)?;
     let mut ports = agents::open_ports(&node, run, cfg, &opts.stop)?;
-    run_ports.announce(run, cfg)?;
+    // Drawn from the system's randomness, not the seed: two runs of one seed differ in it.
+    let nonce = rand::random::<u64>();
+    run_ports.announce(run, cfg, nonce)?;
     run_ports.publish_status(&world, RunState::Waiting, 0);
 
     // The commands the next step applies; each keeps the controller state of its robot's

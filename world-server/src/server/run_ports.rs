@@ -76,7 +76,12 @@ impl RunPorts {
     }
 
     /// Publishes the run's info, which agents wait for.
-    pub(super) fn announce(&self, run: &RunPrefix, cfg: &Config) -> Result<(), IpcError> {
+    pub(super) fn announce(
+        &self,
+        run: &RunPrefix,
+        cfg: &Config,
+        nonce: u64,
+    ) -> Result<(), IpcError> {
         self.info
             .send_copy(RunInfo {
                 protocol: PROTOCOL_VERSION,
@@ -88,6 +93,7 @@ impl RunPorts {
                 model: cfg.model.to_wire(),
                 readings: cfg.readings.to_wire(),
                 pad: [0; 2],
+                nonce,
             })
             .map_err(|e| IpcError::new("cannot publish on", &run.info(), e))?;
         Ok(())

@@ -40,12 +40,20 @@ pub struct RecordArgs {
     /// `--out` was created (empty) by the launcher for this recorder: write it as it is.
     #[arg(long, hide = true)]
     pub claimed: bool,
+    /// The nonce of the run to record (hex, from the world's run information): a world of
+    /// the prefix with another one is another run and is refused. `swarm run` passes it.
+    #[arg(long, value_name = "HEX", value_parser = parse_nonce)]
+    pub run_nonce: Option<u64>,
     /// CPU priority: `normal` competes like any process; `idle` runs the recorder only on
     /// cores nothing else wants (Linux SCHED_IDLE), so it never preempts the world or an
     /// agent, but on a machine busy with other work it starves and the world waits for it
     /// (a process cannot leave SCHED_IDLE again without privileges). For a dedicated machine.
     #[arg(long, value_enum, default_value_t = Priority::Normal)]
     pub priority: Priority,
+}
+
+fn parse_nonce(s: &str) -> Result<u64, String> {
+    u64::from_str_radix(s, 16).map_err(|e| format!("not a hexadecimal u64 ({e})"))
 }
 
 /// The recorder's CPU priority.
@@ -105,6 +113,7 @@ pub fn run(args: &RecordArgs, stop: &AtomicBool) -> anyhow::Result<Recorded> {
             connect_timeout: Duration::from_secs_f64(args.connect_timeout),
             scene: !args.no_scene,
             claimed: args.claimed,
+            nonce: args.run_nonce,
             started: &started,
         },
         stop,
