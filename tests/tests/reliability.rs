@@ -552,3 +552,65 @@ fn a_recorder_for_another_run_or_scenario_is_refused_before_it_writes() {
         "the world never ran: it was stopped while it waited"
     );
 }
+
+/// A tmpfs of `kib` KiB mounted on `dir` for the test's life (root only), unmounted on drop.
+struct TinyDisk(std::path::PathBuf);
+
+impl TinyDisk {
+    fn mount(dir: std::path::PathBuf, kib: u32) -> Option<TinyDisk> {
+        std::fs::create_dir_all(&dir).ok()?;
+        let ok = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={kib}k"), "tmpfs"])
+            .arg(&dir)
+            .status()
+            .is_ok_and(|s| s.success());
+        ok.then_some(TinyDisk(dir))
+    }
+}
+
+impl Drop for TinyDisk {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_full_disk_stops_the_recording_with_a_message_and_the_run_goes_on() {
+    let mut t = setup("diskfull");
+    let Some(disk) = TinyDisk::mount(t.dir.join("tiny"), 200) else {
+        eprintln!("skipped: mounting a 200 KiB tmpfs needs root (CI runs as root)");
+        return;
+    };
+    let trace = disk.0.join("t.mcap");
+    let mut cmd = t.swarm_run();
+    cmd.args([
+        "--json", "--robots", "20", "--agents", "2", "--steps", "3000",
+    ])
+    .arg("--record")
+    .arg(&trace);
+    let out = t.output(cmd, Duration::from_secs(300));
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    let s = json(&out);
+    assert_eq!(s["ticks"], 3000, "the simulation went on to its end");
+    let err = stderr(&out);
+    assert!(
+        err.contains("t.mcap is full (No space left on device")
+            && err.contains("the recording stopped, the run goes on unrecorded"),
+        "{err}"
+    );
+    assert!(
+        s["trace_continuations"].is_null(),
+        "no restart on a full disk: {s}"
+    );
+    let rec = &s["recording"];
+    assert_eq!(rec["complete"], false, "{s}");
+    let files = rec["files"].as_array().unwrap();
+    assert_eq!(files.len(), 1, "{s}");
+    assert_eq!(files[0]["truncated"], true, "{s}");
+    assert_eq!(files[0]["first_tick"], 0, "{s}");
+    assert!(files[0]["last_tick"].as_u64().unwrap() < 3000, "{s}");
+    // What was written before the disk filled still analyses.
+    let a = analysed(&mut t, &trace);
+    assert_eq!(a["recording"]["truncated"], true);
+    assert_eq!(a["recording"]["last_tick"], files[0]["last_tick"]);
+}

@@ -156,9 +156,19 @@ fn record(args: &command::record::RecordArgs, stop: Arc<AtomicBool>) -> ExitCode
                 }
             }
         }
-        Err(e) => {
-            eprintln!("swarm record: {e:#}");
-            ExitCode::FAILURE
-        }
+        Err(e) => match command::record::disk_full(&e) {
+            Some((path, why)) => {
+                eprintln!(
+                    "swarm record: the file system of {} is full ({why}): the recording stopped \
+                     there; what was written reads as a truncated trace",
+                    path.display()
+                );
+                ExitCode::from(command::EXIT_DISK_FULL)
+            }
+            None => {
+                eprintln!("swarm record: {e:#}");
+                ExitCode::FAILURE
+            }
+        },
     }
 }

@@ -15,6 +15,9 @@ pub const EXIT_FAULTS: u8 = 3;
 pub const EXIT_BAD_INPUT: u8 = 2;
 /// Exit code after an interrupt (Ctrl-C, SIGTERM).
 pub const EXIT_INTERRUPTED: u8 = 130;
+/// Exit code of `swarm record` when the trace's file system is full: a new recorder would
+/// fail the same way, so `swarm run` does not start one.
+pub const EXIT_DISK_FULL: u8 = 4;
 
 /// A usage error found after clap's parsing (a bad value in a list, flags that do not go
 /// together): the verb exits with [`EXIT_BAD_INPUT`], like clap's own errors.

@@ -56,6 +56,24 @@ fn parse_nonce(s: &str) -> Result<u64, String> {
     u64::from_str_radix(s, 16).map_err(|e| format!("not a hexadecimal u64 ({e})"))
 }
 
+/// The I/O error at the root of `e`, when it is a full file system (or quota): the trace's
+/// path and the system's message.
+pub fn disk_full(e: &anyhow::Error) -> Option<(PathBuf, String)> {
+    use swarmlab_trace::recorder::RecorderError;
+    let path = match e.downcast_ref::<RecorderError>()? {
+        RecorderError::Write { path, .. } | RecorderError::Io { path, .. } => path.clone(),
+        _ => return None,
+    };
+    e.chain()
+        .filter_map(|c| c.downcast_ref::<std::io::Error>())
+        .find(|io| {
+            io.kind() == std::io::ErrorKind::StorageFull
+                || io.kind() == std::io::ErrorKind::QuotaExceeded
+                || matches!(io.raw_os_error(), Some(libc::ENOSPC | libc::EDQUOT))
+        })
+        .map(|io| (path, io.to_string()))
+}
+
 /// The recorder's CPU priority.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Priority {

@@ -227,7 +227,12 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         match procs {
             Ok(Some((s, recording))) => {
                 recording_incomplete = recording.incomplete();
+                // A continuation whose recorder started as the run ended holds nothing.
                 continuations = recording.continuations;
+                continuations.retain(|p| {
+                    remove_if_empty(Some(p));
+                    p.exists()
+                });
                 (s, path)
             }
             Ok(None) => {
@@ -250,6 +255,35 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         recording_incomplete,
         continuations,
     })))
+}
+
+/// What was recorded: whether the recording is complete and, when it is not, each file
+/// (the trace and its continuations) with the ticks it holds, whether it was cut and the
+/// samples it lost (read back from the files).
+fn recording_json(trace: &Path, report: &RunReport) -> serde_json::Value {
+    let Some(why) = &report.recording_incomplete else {
+        return serde_json::json!({
+            "complete": true,
+            "files": [{ "path": trace.display().to_string() }],
+        });
+    };
+    let files: Vec<serde_json::Value> = std::iter::once(trace)
+        .chain(report.continuations.iter().map(PathBuf::as_path))
+        .map(|p| match swarmlab_trace::read::read_trace(p) {
+            Ok(t) => serde_json::json!({
+                "path": p.display().to_string(),
+                "first_tick": t.robots.first().map(|r| r.tick),
+                "last_tick": t.robots.last().map(|r| r.tick),
+                "truncated": t.truncated,
+                "gaps": t.gaps.len(),
+            }),
+            Err(e) => serde_json::json!({
+                "path": p.display().to_string(),
+                "unreadable": e.to_string(),
+            }),
+        })
+        .collect();
+    serde_json::json!({ "complete": false, "incomplete": why, "files": files })
 }
 
 /// Removes a trace file the recorder never wrote to.
@@ -326,6 +360,7 @@ pub fn print(report: &RunReport, json: bool) -> anyhow::Result<()> {
                     files.map(|p| p.display().to_string()).collect(),
                 );
             }
+            obj.insert("recording".into(), recording_json(trace, &report));
         }
         println!("{}", serde_json::to_string(&v)?);
     } else {
@@ -452,7 +487,10 @@ fn run_processes(
                     bail!("the recorder exited with {s} before the run started; see its message above (or run with --no-record)");
                 }
                 let why = format!("the recorder exited with {s} near tick {tick}");
+                let full = s.code() == Some(super::EXIT_DISK_FULL.into());
                 let next = match trace {
+                    // A full disk fails a new recorder the same way: none is started.
+                    _ if full => None,
                     Some(first) if recording.continuations.len() < RECORDER_RESTARTS => {
                         file::create_unique(first).ok().map(|(p, _)| p)
                     }
@@ -471,6 +509,16 @@ fn run_processes(
                             .reasons
                             .push(format!("{why}, continued in {}", next.display()));
                         recording.continuations.push(next);
+                    }
+                    None if full => {
+                        let why = format!("the trace's disk is full near tick {tick}");
+                        bar.suspend(|| {
+                            eprintln!(
+                                "swarm: {why}; the recording stopped, the run goes on unrecorded"
+                            )
+                        });
+                        recording.reasons.push(format!("{why}, recording stopped"));
+                        recording.given_up = true;
                     }
                     None => {
                         bar.suspend(|| {
