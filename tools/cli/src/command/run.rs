@@ -360,7 +360,7 @@ pub fn print(report: &RunReport, json: bool) -> anyhow::Result<()> {
                     files.map(|p| p.display().to_string()).collect(),
                 );
             }
-            obj.insert("recording".into(), recording_json(trace, &report));
+            obj.insert("recording".into(), recording_json(trace, report));
         }
         println!("{}", serde_json::to_string(&v)?);
     } else {
