@@ -58,7 +58,7 @@ fn decide(c: &mut Criterion) {
     let mut g = c.benchmark_group("controller_decide");
     g.measurement_time(Duration::from_secs(3));
     g.throughput(Throughput::Elements(fs.len() as u64));
-    for model in Model::ALL {
+    for &model in Model::ALL {
         let mut ctl = Controller::new(3, 1, model, 20, Color::Red);
         let mut cmd = RobotCommand::default();
         g.bench_function(BenchmarkId::new("frames_4096", model.name()), |b| {

@@ -3,7 +3,7 @@
 //! avoid, grasp, approach and wander — with every random draw from the robot's own stream.
 
 use crate::grasp::Reach;
-use crate::models::{AnyModel, Shot, TaskModel};
+use crate::models::{AnyModel, Shot};
 use crate::{avoidance, grasp, wander};
 use rand::Rng;
 use std::f64::consts::{PI, TAU};
@@ -138,9 +138,12 @@ impl Controller {
         if shot {
             self.next_shot_at = frame.odometry + SHOT_DISTANCE;
             self.shots = self.shots.saturating_add(1);
-            self.color =
-                self.model
-                    .on_shot(&Shot::of(frame), self.color, self.thresholds, &mut self.rng);
+            self.color = self.model.on_shot(
+                &Shot::of(frame),
+                self.color,
+                &mut self.thresholds,
+                &mut self.rng,
+            );
             self.refresh_model_state();
         }
         let m = self.behave(frame);

@@ -68,7 +68,7 @@ mod resume_tests {
     #[test]
     fn a_resumed_controller_continues_exactly() {
         for r in readings() {
-            for model in Model::ALL {
+            for &model in Model::ALL {
                 let fs = frames(300);
                 let new = || Controller::with_readings(3, 42, model, 20, &r, Color::Green);
                 let mut whole = new();
@@ -92,7 +92,7 @@ mod resume_tests {
         use swarmlab_services::readings::KEYS;
         let fs = frames(300);
         let off = readings()[1];
-        for model in Model::ALL {
+        for &model in Model::ALL {
             let run = |r: &Readings| {
                 let mut c = Controller::with_readings(3, 42, model, 20, r, Color::Green);
                 fs.iter().map(|f| c.decide(f)).collect::<Vec<_>>()
@@ -116,7 +116,7 @@ mod resume_tests {
     fn the_state_sent_every_tick_is_a_full_export() {
         // The model's part is exported at shots only; every tick's state must still equal
         // an export of the whole controller made from scratch.
-        for model in Model::ALL {
+        for &model in Model::ALL {
             let mut c = Controller::new(3, 42, model, 20, Color::Green);
             let mut shots = 0;
             for f in frames(300) {
@@ -245,7 +245,7 @@ mod tests {
     #[test]
     fn thresholds_depend_on_seed_and_robot_not_model() {
         let t = |robot, seed, model| Controller::new(robot, seed, model, 20, R).thresholds();
-        for m in Model::ALL {
+        for &m in Model::ALL {
             assert_eq!(t(4, 1, m), t(4, 1, Model::History1));
         }
         assert_ne!(t(4, 1, Model::History1), t(5, 1, Model::History1));
@@ -308,7 +308,7 @@ mod tests {
 
     #[test]
     fn same_seed_same_commands() {
-        for m in Model::ALL {
+        for &m in Model::ALL {
             let a = run(2, 9, m);
             assert_eq!(a, run(2, 9, m), "{m}");
             // The script exercises every behaviour.

@@ -18,6 +18,7 @@ pub mod ids;
 pub mod info;
 pub mod ipc;
 pub mod layout;
+pub mod models;
 pub mod names;
 pub mod readings;
 pub mod rejection;

@@ -2,6 +2,7 @@
 //! flags, every field optional) is merged and validated once into a [`Config`]; a bad value
 //! fails there, naming its field, before any process starts.
 
+pub use crate::models::Model;
 use crate::readings::{QueueFill, RatioOwn, RatioRule, Readings, ShotPush, Thresholds};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -10,61 +11,6 @@ use std::path::{Path, PathBuf};
 pub const PAPER_ARENA_RADIUS: f64 = 10.01;
 /// The paper's puck-colour schedule: 30 % red, then 80 %, then 50 %, 1000 steps each.
 pub const PAPER_SCHEDULE: &str = "0:0.3,1000:0.8,2000:0.5";
-
-/// The task-allocation model a robot uses to pick its colour.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Model {
-    /// Jones and Mataric (2003): compare observed puck and robot colour shares.
-    Ratio,
-    /// Eq. (2): share of each colour among the last N observations; eq. (1) S/θ.
-    History1,
-    /// Eq. (3): the average of the last N History1 estimates.
-    History2,
-    /// History1 on the current camera shot alone.
-    NoQueue,
-}
-
-impl Model {
-    /// All models, in the order tables list them.
-    pub const ALL: [Model; 4] = [
-        Model::Ratio,
-        Model::History1,
-        Model::History2,
-        Model::NoQueue,
-    ];
-
-    /// The model's name as flags and files spell it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Model::Ratio => "ratio",
-            Model::History1 => "history1",
-            Model::History2 => "history2",
-            Model::NoQueue => "noqueue",
-        }
-    }
-
-    /// Parses a model name.
-    pub fn parse(s: &str) -> Option<Model> {
-        Model::ALL.into_iter().find(|m| m.name() == s.trim())
-    }
-
-    /// The model's byte in [`crate::RunInfo`].
-    pub fn to_wire(self) -> u8 {
-        self as u8
-    }
-
-    /// Decodes a model byte.
-    pub fn from_wire(b: u8) -> Option<Model> {
-        Model::ALL.get(b as usize).copied()
-    }
-}
-
-impl std::fmt::Display for Model {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
 
 /// One phase of the puck-colour schedule.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -349,12 +295,8 @@ impl Scenario {
         };
         let model = match &self.model {
             None => Model::History2,
-            Some(m) => Model::parse(m).ok_or_else(|| {
-                field(
-                    "model",
-                    format!("'{m}' is not one of ratio, history1, history2, noqueue"),
-                )
-            })?,
+            Some(m) => Model::parse(m)
+                .ok_or_else(|| field("model", format!("'{m}' is not one of {}", Model::names())))?,
         };
         let queue_len = count("queue_len", self.queue_len, 20, 1, 4096)? as u32;
         let seed = match &self.seed {

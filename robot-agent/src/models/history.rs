@@ -3,10 +3,10 @@
 //! (eq. 2 on the current shot alone), each scored by eq. (1) against the robot's thresholds.
 
 use super::queue::{ColorQueue, CountRing};
-use super::{respond, Estimate, Shot, TaskModel};
+use super::{respond, Estimate, ModelSetup, Shot, TaskModel};
 use swarmlab_services::readings::{QueueFill, ShotPush};
 use swarmlab_services::seed::SimRng;
-use swarmlab_services::Color;
+use swarmlab_services::{Color, ControllerState};
 
 /// Eq. (2): `S_j = count_j / N` over a queue of the last N puck colours seen. The divisor is
 /// the capacity N even while the queue is still filling, as the equation is written
@@ -44,11 +44,25 @@ impl History1 {
 }
 
 impl TaskModel for History1 {
+    fn build(setup: &ModelSetup<'_>) -> History1 {
+        let r = setup.readings;
+        History1::with(setup.queue_len, r.shot_push, r.queue_fill)
+    }
+
+    fn export(&self, out: &mut ControllerState) -> bool {
+        self.queue.export().map(|q| out.queue = q).is_some()
+    }
+
+    fn import(&mut self, s: &ControllerState) {
+        self.queue.import(&s.queue);
+        self.estimate = Estimate::of_state(s);
+    }
+
     fn on_shot(
         &mut self,
         shot: &Shot<'_>,
         current: Color,
-        thresholds: [f64; 2],
+        thresholds: &mut [f64; 2],
         _rng: &mut SimRng,
     ) -> Color {
         self.queue.push_pucks(shot.pucks, self.push);
@@ -56,7 +70,7 @@ impl TaskModel for History1 {
             QueueFill::Zeros => Color::ALL.map(|c| self.queue.share_of_capacity(c)),
             QueueFill::Held => Color::ALL.map(|c| self.queue.share_of_len(c).unwrap_or(0.0)),
         };
-        let (scores, choice) = respond(shares, thresholds, current);
+        let (scores, choice) = respond(shares, *thresholds, current);
         self.estimate = Estimate { shares, scores };
         choice
     }
@@ -102,11 +116,33 @@ impl History2 {
 }
 
 impl TaskModel for History2 {
+    fn build(setup: &ModelSetup<'_>) -> History2 {
+        let r = setup.readings;
+        History2::with(setup.queue_len, r.shot_push, r.queue_fill)
+    }
+
+    fn export(&self, out: &mut ControllerState) -> bool {
+        match self.queue.export() {
+            Some(q) => {
+                out.queue = q;
+                self.past.export(&mut out.past, &mut out.past_len)
+            }
+            None => false,
+        }
+    }
+
+    fn import(&mut self, s: &ControllerState) {
+        self.queue.import(&s.queue);
+        let n = (s.past_len as usize).min(s.past.len());
+        self.past.import(&s.past[..n]);
+        self.estimate = Estimate::of_state(s);
+    }
+
     fn on_shot(
         &mut self,
         shot: &Shot<'_>,
         current: Color,
-        thresholds: [f64; 2],
+        thresholds: &mut [f64; 2],
         _rng: &mut SimRng,
     ) -> Color {
         self.queue.push_pucks(shot.pucks, self.push);
@@ -119,7 +155,7 @@ impl TaskModel for History2 {
             }
             QueueFill::Held => self.past.mean_share_of_held(),
         };
-        let (scores, choice) = respond(shares, thresholds, current);
+        let (scores, choice) = respond(shares, *thresholds, current);
         self.estimate = Estimate { shares, scores };
         choice
     }
@@ -154,11 +190,23 @@ impl NoQueue {
 }
 
 impl TaskModel for NoQueue {
+    fn build(setup: &ModelSetup<'_>) -> NoQueue {
+        NoQueue::with(setup.readings.shot_push)
+    }
+
+    fn export(&self, _out: &mut ControllerState) -> bool {
+        true
+    }
+
+    fn import(&mut self, s: &ControllerState) {
+        self.estimate = Estimate::of_state(s);
+    }
+
     fn on_shot(
         &mut self,
         shot: &Shot<'_>,
         current: Color,
-        thresholds: [f64; 2],
+        thresholds: &mut [f64; 2],
         _rng: &mut SimRng,
     ) -> Color {
         let mut counts = [0u32; 2];
@@ -177,7 +225,7 @@ impl TaskModel for NoQueue {
             return current;
         }
         let shares = counts.map(|k| k as f64 / total as f64);
-        let (scores, choice) = respond(shares, thresholds, current);
+        let (scores, choice) = respond(shares, *thresholds, current);
         self.estimate = Estimate { shares, scores };
         choice
     }
@@ -198,13 +246,13 @@ mod tests {
         (a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12
     }
 
-    fn shoot(m: &mut impl TaskModel, seen: &[Color], current: Color, theta: [f64; 2]) -> Color {
+    fn shoot(m: &mut impl TaskModel, seen: &[Color], current: Color, mut theta: [f64; 2]) -> Color {
         let ps = pucks(seen);
         let shot = Shot {
             pucks: &ps,
             robots: &[],
         };
-        m.on_shot(&shot, current, theta, &mut robot_stream(0, 0))
+        m.on_shot(&shot, current, &mut theta, &mut robot_stream(0, 0))
     }
 
     #[test]

@@ -1,6 +1,9 @@
 //! Task-allocation models: what one camera shot does to a robot's colour — the paper's
 //! response-threshold models (eq. 1–3: History1, History2, NoQueue) and the ratio model it
-//! compares with — behind one small trait, dispatched through [`AnyModel`].
+//! compares with. This is the extension point: each model is a [`TaskModel`] in a file of its
+//! own, and one line in the model registry (`swarmlab_services::for_each_model!`) gives it a
+//! name, a wire byte and a variant of [`AnyModel`], the static dispatch generated here (see
+//! `docs/extending.md`).
 
 pub mod history;
 pub mod queue;
@@ -41,21 +44,63 @@ pub struct Estimate {
     pub scores: [f64; 2],
 }
 
+/// What a model is built from: the run's settings, as every agent learns them from the world.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelSetup<'a> {
+    /// Task queue length N (already clamped to 1..=[`crate::controller::MAX_QUEUE_LEN`]).
+    pub queue_len: usize,
+    /// The run's readings of what the paper leaves open.
+    pub readings: &'a Readings,
+}
+
 /// A task-allocation model: fed every camera shot, it says which colour to forage next.
+///
+/// A model is deterministic: whatever it draws comes from `rng`, in a fixed order, so the
+/// same frames give the same choices in any process layout. It allocates only in
+/// [`TaskModel::build`]. Its state travels in every command ([`ControllerState`]): the
+/// controller calls [`TaskModel::export`] after every shot, the world keeps the latest copy,
+/// and an agent started again calls [`TaskModel::import`] on a freshly built model, which
+/// must then behave exactly as the one that exported it.
 pub trait TaskModel {
+    /// The model at the start of a run (queues allocated here, once).
+    fn build(setup: &ModelSetup<'_>) -> Self
+    where
+        Self: Sized;
+
     /// Takes in one shot and returns the colour the robot forages from now on. `current` is
-    /// the colour before the shot, `thresholds` the robot's θ `[red, green]`; any random draw
-    /// comes from `rng`, in a fixed order.
+    /// the colour before the shot, `thresholds` the robot's θ `[red, green]` (a model that
+    /// learns may change them: they are part of the robot's state, exported and resumed with
+    /// it); any random draw comes from `rng`, in a fixed order.
     fn on_shot(
         &mut self,
         shot: &Shot<'_>,
         current: Color,
-        thresholds: [f64; 2],
+        thresholds: &mut [f64; 2],
         rng: &mut SimRng,
     ) -> Color;
 
     /// The internals at the latest shot.
     fn estimate(&self) -> Estimate;
+
+    /// Writes the model's own state (queues, counts) into `out`; `false` when it does not
+    /// fit (a queue longer than [`swarmlab_services::state::RESUME_QUEUE_MAX`]): such a
+    /// robot starts fresh when its agent is restarted. The estimate, the thresholds, the
+    /// colour and the random stream are written by the controller, not here.
+    fn export(&self, out: &mut ControllerState) -> bool;
+
+    /// Restores what [`TaskModel::export`] wrote, and the estimate (see
+    /// [`Estimate::of_state`]), into a model just built by [`TaskModel::build`].
+    fn import(&mut self, state: &ControllerState);
+}
+
+impl Estimate {
+    /// The estimate a [`ControllerState`] carries.
+    pub fn of_state(s: &ControllerState) -> Estimate {
+        Estimate {
+            shares: [s.estimate[0], s.estimate[1]],
+            scores: [s.estimate[2], s.estimate[3]],
+        }
+    }
 }
 
 /// Eq. (1) and the choice it drives: the scores `P_j = S_j / θ_j`, and the colour with the
@@ -72,129 +117,83 @@ pub fn respond(shares: [f64; 2], thresholds: [f64; 2], current: Color) -> ([f64;
     (scores, choice)
 }
 
-/// One of the four models, chosen at start-up; static dispatch, no allocation per shot.
-#[derive(Debug, Clone)]
-pub enum AnyModel {
-    /// Jones and Mataric (2003).
-    Ratio(Ratio),
-    /// Eq. (2).
-    History1(History1),
-    /// Eq. (3).
-    History2(History2),
-    /// Eq. (2) on the current shot alone.
-    NoQueue(NoQueue),
+/// Defines [`AnyModel`], one variant per registered model, from the model registry.
+macro_rules! define_any_model {
+    ($( $(#[$doc:meta])* $variant:ident, $name:literal, $path:path; )*) => {
+        /// One of the registered models, chosen at start-up; static dispatch, no allocation
+        /// per shot.
+        #[derive(Debug, Clone)]
+        pub enum AnyModel {
+            $( $(#[$doc])* $variant($path), )*
+        }
+
+        impl AnyModel {
+            /// Model `model` under `setup` (queues are allocated here, once).
+            pub fn build(model: Model, setup: &ModelSetup<'_>) -> AnyModel {
+                match model {
+                    $(Model::$variant => AnyModel::$variant(<$path as TaskModel>::build(setup)),)*
+                }
+            }
+
+            /// Which model this is.
+            pub fn model(&self) -> Model {
+                match self {
+                    $(AnyModel::$variant(_) => Model::$variant,)*
+                }
+            }
+
+            /// Writes the model's estimate and own state into `out` (see
+            /// [`TaskModel::export`]); `false` when they do not fit.
+            pub fn export(&self, out: &mut ControllerState) -> bool {
+                let e = self.estimate();
+                out.estimate = [e.shares[0], e.shares[1], e.scores[0], e.scores[1]];
+                match self {
+                    $(AnyModel::$variant(m) => m.export(out),)*
+                }
+            }
+
+            /// Restores what [`AnyModel::export`] wrote.
+            pub fn import(&mut self, s: &ControllerState) {
+                match self {
+                    $(AnyModel::$variant(m) => m.import(s),)*
+                }
+            }
+
+            /// See [`TaskModel::on_shot`].
+            pub fn on_shot(
+                &mut self,
+                shot: &Shot<'_>,
+                current: Color,
+                thresholds: &mut [f64; 2],
+                rng: &mut SimRng,
+            ) -> Color {
+                match self {
+                    $(AnyModel::$variant(m) => m.on_shot(shot, current, thresholds, rng),)*
+                }
+            }
+
+            /// See [`TaskModel::estimate`].
+            pub fn estimate(&self) -> Estimate {
+                match self {
+                    $(AnyModel::$variant(m) => m.estimate(),)*
+                }
+            }
+        }
+    };
 }
 
+swarmlab_services::for_each_model!(define_any_model);
+
 impl AnyModel {
-    /// Model `model` with task queue length `queue_len` under the run's `readings` (queues
-    /// are allocated here, once).
+    /// Model `model` with task queue length `queue_len` under the run's `readings`.
     pub fn new(model: Model, queue_len: usize, readings: &Readings) -> AnyModel {
-        let r = readings;
-        match model {
-            Model::Ratio => AnyModel::Ratio(Ratio::with(
+        AnyModel::build(
+            model,
+            &ModelSetup {
                 queue_len,
-                r.ratio_own,
-                r.ratio_rule,
-                r.shot_push,
-            )),
-            Model::History1 => {
-                AnyModel::History1(History1::with(queue_len, r.shot_push, r.queue_fill))
-            }
-            Model::History2 => {
-                AnyModel::History2(History2::with(queue_len, r.shot_push, r.queue_fill))
-            }
-            Model::NoQueue => AnyModel::NoQueue(NoQueue::with(r.shot_push)),
-        }
-    }
-
-    /// Which model this is.
-    pub fn model(&self) -> Model {
-        match self {
-            AnyModel::Ratio(_) => Model::Ratio,
-            AnyModel::History1(_) => Model::History1,
-            AnyModel::History2(_) => Model::History2,
-            AnyModel::NoQueue(_) => Model::NoQueue,
-        }
-    }
-}
-
-impl AnyModel {
-    /// Writes the model's queues and estimate into `out`; `false` when they do not fit a
-    /// [`ControllerState`] (queue longer than its limit).
-    pub fn export(&self, out: &mut ControllerState) -> bool {
-        let e = self.estimate();
-        out.estimate = [e.shares[0], e.shares[1], e.scores[0], e.scores[1]];
-        match self {
-            AnyModel::Ratio(m) => match (m.pucks.export(), m.robots.export()) {
-                (Some(p), Some(r)) => {
-                    out.queue = p;
-                    out.robot_queue = r;
-                    true
-                }
-                _ => false,
+                readings,
             },
-            AnyModel::History1(m) => m.queue.export().map(|q| out.queue = q).is_some(),
-            AnyModel::History2(m) => match m.queue.export() {
-                Some(q) => {
-                    out.queue = q;
-                    m.past.export(&mut out.past, &mut out.past_len)
-                }
-                None => false,
-            },
-            AnyModel::NoQueue(_) => true,
-        }
-    }
-
-    /// Restores the queues and estimate written by [`AnyModel::export`].
-    pub fn import(&mut self, s: &ControllerState) {
-        let estimate = Estimate {
-            shares: [s.estimate[0], s.estimate[1]],
-            scores: [s.estimate[2], s.estimate[3]],
-        };
-        match self {
-            AnyModel::Ratio(m) => {
-                m.pucks.import(&s.queue);
-                m.robots.import(&s.robot_queue);
-                m.estimate = estimate;
-            }
-            AnyModel::History1(m) => {
-                m.queue.import(&s.queue);
-                m.estimate = estimate;
-            }
-            AnyModel::History2(m) => {
-                m.queue.import(&s.queue);
-                let n = (s.past_len as usize).min(s.past.len());
-                m.past.import(&s.past[..n]);
-                m.estimate = estimate;
-            }
-            AnyModel::NoQueue(m) => m.estimate = estimate,
-        }
-    }
-}
-
-impl TaskModel for AnyModel {
-    fn on_shot(
-        &mut self,
-        shot: &Shot<'_>,
-        current: Color,
-        thresholds: [f64; 2],
-        rng: &mut SimRng,
-    ) -> Color {
-        match self {
-            AnyModel::Ratio(m) => m.on_shot(shot, current, thresholds, rng),
-            AnyModel::History1(m) => m.on_shot(shot, current, thresholds, rng),
-            AnyModel::History2(m) => m.on_shot(shot, current, thresholds, rng),
-            AnyModel::NoQueue(m) => m.on_shot(shot, current, thresholds, rng),
-        }
-    }
-
-    fn estimate(&self) -> Estimate {
-        match self {
-            AnyModel::Ratio(m) => m.estimate(),
-            AnyModel::History1(m) => m.estimate(),
-            AnyModel::History2(m) => m.estimate(),
-            AnyModel::NoQueue(m) => m.estimate(),
-        }
+        )
     }
 }
 
@@ -271,7 +270,7 @@ mod tests {
 
     #[test]
     fn dispatch_names_the_model() {
-        for m in Model::ALL {
+        for &m in Model::ALL {
             assert_eq!(AnyModel::new(m, 4, &Readings::default()).model(), m);
         }
     }

@@ -22,11 +22,11 @@
 //! `scores = [p_red − r_red, p_green − r_green]`.
 
 use super::queue::ColorQueue;
-use super::{Estimate, Shot, TaskModel};
+use super::{Estimate, ModelSetup, Shot, TaskModel};
 use rand::Rng;
 use swarmlab_services::readings::{RatioOwn, RatioRule, ShotPush};
 use swarmlab_services::seed::SimRng;
-use swarmlab_services::Color;
+use swarmlab_services::{Color, ControllerState};
 
 /// The ratio model's two queues, its readings and its last estimate.
 #[derive(Debug, Clone)]
@@ -90,11 +90,33 @@ impl Ratio {
 }
 
 impl TaskModel for Ratio {
+    fn build(setup: &ModelSetup<'_>) -> Ratio {
+        let r = setup.readings;
+        Ratio::with(setup.queue_len, r.ratio_own, r.ratio_rule, r.shot_push)
+    }
+
+    fn export(&self, out: &mut ControllerState) -> bool {
+        match (self.pucks.export(), self.robots.export()) {
+            (Some(p), Some(r)) => {
+                out.queue = p;
+                out.robot_queue = r;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    fn import(&mut self, s: &ControllerState) {
+        self.pucks.import(&s.queue);
+        self.robots.import(&s.robot_queue);
+        self.estimate = Estimate::of_state(s);
+    }
+
     fn on_shot(
         &mut self,
         shot: &Shot<'_>,
         current: Color,
-        _thresholds: [f64; 2],
+        _thresholds: &mut [f64; 2],
         rng: &mut SimRng,
     ) -> Color {
         self.pucks.push_pucks(shot.pucks, self.push);
@@ -151,7 +173,7 @@ mod tests {
             pucks: &ps,
             robots: &rs,
         };
-        m.on_shot(&shot, current, [0.5, 0.5], rng)
+        m.on_shot(&shot, current, &mut [0.5, 0.5], rng)
     }
 
     /// The reading the first tests work by hand: own colour pushed, probabilistic switch.

@@ -62,7 +62,7 @@ pub(crate) fn sweep_render(
 ) -> Result<Vec<PathBuf>, AnalyzeError> {
     let mut wander = Vec::new();
     let mut changes = Vec::new();
-    for m in swarmlab_services::Model::ALL {
+    for &m in swarmlab_services::Model::ALL {
         let pts: Vec<&SweepSeries> = series.iter().filter(|p| p.0 == m.name()).collect();
         if pts.is_empty() {
             continue;

@@ -71,11 +71,8 @@ pub(crate) fn parse_models(s: &str) -> Result<Vec<Model>, Usage> {
     s.split(',')
         .filter(|m| !m.trim().is_empty())
         .map(|m| {
-            Model::parse(m).ok_or_else(|| {
-                Usage(format!(
-                    "--models: '{m}' is not one of ratio, history1, history2, noqueue"
-                ))
-            })
+            Model::parse(m)
+                .ok_or_else(|| Usage(format!("--models: '{m}' is not one of {}", Model::names())))
         })
         .collect()
 }
