@@ -1,6 +1,7 @@
 //! The robot-agent loop: joins a run over iceoryx2, claims one block of robots (its command
 //! service admits a single publisher, so a second claimant is refused), and answers every
-//! tick's frames with its controllers' commands, written in place into a loaned sample.
+//! tick's frames with its controllers' commands, written in place into a loaned sample. The
+//! controllers are the paper's ([`drive`]) or anyone's [`Brain`] ([`drive_with`]).
 
 use crate::controller::Controller;
 use iceoryx2::port::publisher::PublisherCreateError;
@@ -16,7 +17,9 @@ use swarmlab_services::layout;
 use swarmlab_services::names::RunPrefix;
 use swarmlab_services::spin::{Spin, SpinMode};
 use swarmlab_services::state::RESUME_VALID;
-use swarmlab_services::{CommandHeader, Model, Readings, RunInfo};
+use swarmlab_services::{
+    Color, CommandHeader, ControllerState, Model, Readings, RobotCommand, RobotFrame, RunInfo,
+};
 
 /// Longest single wait for the world's wake-up: a lost wake-up costs at most this.
 const WAIT_SLICE: Duration = Duration::from_millis(50);
@@ -35,6 +38,8 @@ pub enum BlockSelect {
 /// How to join a run.
 #[derive(Debug, Clone)]
 pub struct AgentOptions {
+    /// The program's name, which prefixes what it prints.
+    pub name: &'static str,
     /// The run prefix the world serves under.
     pub run: RunPrefix,
     /// The robots to drive.
@@ -130,8 +135,66 @@ pub enum AgentError {
     },
 }
 
-/// Joins the run and drives the block's robots until the world finishes.
+/// One robot's decision-maker, driven by the agent loop: one frame in, one command out, every
+/// tick. The command's `state` is what the world keeps for the robot and hands back when the
+/// agent is restarted ([`RobotStart::resume`]); set its `valid` to 1 to be resumed.
+pub trait Brain {
+    /// This tick's command from this tick's frame (its `tick` and `robot` are the frame's).
+    fn decide(&mut self, frame: &RobotFrame) -> RobotCommand;
+}
+
+impl Brain for Controller {
+    fn decide(&mut self, frame: &RobotFrame) -> RobotCommand {
+        Controller::decide(self, frame)
+    }
+}
+
+/// What a robot's [`Brain`] is started from.
+#[derive(Debug, Clone, Copy)]
+pub struct RobotStart<'a> {
+    /// The robot's id.
+    pub robot: u32,
+    /// The run, as the world announced it (seed, robots, steps, queue length, ...).
+    pub info: &'a RunInfo,
+    /// The run's task-allocation model.
+    pub model: Model,
+    /// The run's readings.
+    pub readings: &'a Readings,
+    /// The robot's colour at the start of the run.
+    pub initial: Color,
+    /// The state of the robot's last well-formed command, when this agent takes over a
+    /// block from one that died (a valid state only: its `valid` is 1).
+    pub resume: Option<&'a ControllerState>,
+}
+
+impl Controller {
+    /// The paper's controller for `start`: resumed from the world's copy of its state when
+    /// there is one, else fresh.
+    pub fn start(s: &RobotStart<'_>) -> Controller {
+        let (seed, queue_len) = (s.info.seed, s.info.queue_len);
+        s.resume
+            .and_then(|state| {
+                Controller::resume(s.robot, seed, s.model, queue_len, s.readings, state)
+            })
+            .unwrap_or_else(|| {
+                Controller::with_readings(s.robot, seed, s.model, queue_len, s.readings, s.initial)
+            })
+    }
+}
+
+/// Joins the run and drives the block's robots with the paper's controllers until the world
+/// finishes.
 pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
+    drive_with(opts, Controller::start)
+}
+
+/// Joins the run and drives the block's robots with the brains `start` makes, one per robot
+/// in id order, until the world finishes: the lockstep, the hello, the resume and the
+/// shutdown are this loop's.
+pub fn drive_with<B: Brain>(
+    opts: &AgentOptions,
+    mut start: impl FnMut(&RobotStart<'_>) -> B,
+) -> Result<AgentExit, AgentError> {
     let run = &opts.run;
     let spec = match opts.select {
         BlockSelect::Agent(k) => format!("agent-{k}"),
@@ -272,7 +335,7 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
     // The world answers with the block's controller states: its copies of the last states
     // a previous agent sent (a restart), or nothing valid (a fresh start).
     let until = Instant::now() + opts.connect_timeout;
-    let controllers: Vec<Controller> = loop {
+    let controllers: Vec<B> = loop {
         if let Ok(Some(sample)) = resume.receive() {
             let valid = sample.user_header().flags & RESUME_VALID != 0;
             let states = sample.payload();
@@ -283,38 +346,26 @@ pub fn drive(opts: &AgentOptions) -> Result<AgentExit, AgentError> {
                 });
             }
             let mut resumed = 0;
-            let ctls: Vec<Controller> = block
+            let ctls: Vec<B> = block
                 .clone()
                 .zip(states)
                 .map(|(id, state)| {
-                    let again = valid
-                        .then(|| {
-                            Controller::resume(
-                                id,
-                                info.seed,
-                                model,
-                                info.queue_len,
-                                &readings,
-                                state,
-                            )
-                        })
-                        .flatten();
-                    resumed += again.is_some() as u32;
-                    again.unwrap_or_else(|| {
-                        Controller::with_readings(
-                            id,
-                            info.seed,
-                            model,
-                            info.queue_len,
-                            &readings,
-                            initial_color(id, info.robots),
-                        )
+                    let resume = (valid && state.valid == 1).then_some(state);
+                    resumed += resume.is_some() as u32;
+                    start(&RobotStart {
+                        robot: id,
+                        info: &info,
+                        model,
+                        readings: &readings,
+                        initial: initial_color(id, info.robots),
+                        resume,
                     })
                 })
                 .collect();
             if valid {
                 eprintln!(
-                    "robot-agent: robots {}-{}: resumed {resumed} controllers at tick {}",
+                    "{}: robots {}-{}: resumed {resumed} controllers at tick {}",
+                    opts.name,
                     block.start,
                     block.end - 1,
                     sample.user_header().tick

@@ -8,9 +8,11 @@
 
 pub mod agent;
 pub mod avoidance;
+pub mod cli;
 pub mod controller;
 pub mod grasp;
 pub mod models;
 pub mod wander;
 
+pub use agent::{Brain, RobotStart};
 pub use controller::Controller;

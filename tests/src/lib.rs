@@ -19,6 +19,8 @@ pub struct Bins {
     pub world: PathBuf,
     /// `robot-agent`.
     pub agent: PathBuf,
+    /// `my_agent`, the example agent binary of one's own (`robot-agent/examples/my_agent.rs`).
+    pub my_agent: PathBuf,
 }
 
 /// Builds the binaries (a no-op when they are up to date) with the profile of this test
@@ -46,6 +48,8 @@ pub fn bins() -> &'static Bins {
             "swarmlab-robot-agent",
             "-p",
             "swarmlab-cli",
+            "--example",
+            "my_agent",
         ])
         .arg("--target-dir")
         .arg(&target_dir)
@@ -59,6 +63,7 @@ pub fn bins() -> &'static Bins {
             swarm: profile_dir.join("swarm"),
             world: profile_dir.join("world-server"),
             agent: profile_dir.join("robot-agent"),
+            my_agent: profile_dir.join("examples").join("my_agent"),
         }
     })
 }
@@ -141,6 +146,14 @@ impl Setup {
     /// `robot-agent --run <prefix> --agent k`.
     pub fn agent(&self, k: u32) -> Command {
         let mut c = Command::new(&bins().agent);
+        c.args(["--run", &self.prefix, "--agent", &k.to_string()])
+            .current_dir(&self.dir);
+        c
+    }
+
+    /// `my_agent --run <prefix> --agent k`: the example agent binary of one's own.
+    pub fn my_agent(&self, k: u32) -> Command {
+        let mut c = Command::new(&bins().my_agent);
         c.args(["--run", &self.prefix, "--agent", &k.to_string()])
             .current_dir(&self.dir);
         c
