@@ -14,6 +14,7 @@ use swarmlab_services::frame::{FRAME_FINAL, FRAME_SPIN};
 use swarmlab_services::info::PROTOCOL_VERSION;
 use swarmlab_services::ipc::{self, IpcError, Side};
 use swarmlab_services::layout;
+use swarmlab_services::models::AdaptiveParams;
 use swarmlab_services::names::RunPrefix;
 use swarmlab_services::spin::{Spin, SpinMode};
 use swarmlab_services::state::RESUME_VALID;
@@ -171,13 +172,14 @@ impl Controller {
     /// The paper's controller for `start`: resumed from the world's copy of its state when
     /// there is one, else fresh.
     pub fn start(s: &RobotStart<'_>) -> Controller {
-        let (seed, queue_len) = (s.info.seed, s.info.queue_len);
+        let (seed, queue_len, r) = (s.info.seed, s.info.queue_len, s.readings);
+        let adaptive = AdaptiveParams::from_wire(s.info.adaptive);
         s.resume
             .and_then(|state| {
-                Controller::resume(s.robot, seed, s.model, queue_len, s.readings, state)
+                Controller::resume_with(s.robot, seed, s.model, queue_len, r, adaptive, state)
             })
             .unwrap_or_else(|| {
-                Controller::with_readings(s.robot, seed, s.model, queue_len, s.readings, s.initial)
+                Controller::with_params(s.robot, seed, s.model, queue_len, r, adaptive, s.initial)
             })
     }
 }

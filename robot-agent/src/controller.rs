@@ -3,11 +3,12 @@
 //! avoid, grasp, approach and wander — with every random draw from the robot's own stream.
 
 use crate::grasp::Reach;
-use crate::models::{AnyModel, Shot};
+use crate::models::{AnyModel, ModelSetup, Shot};
 use crate::{avoidance, grasp, wander};
 use rand::Rng;
 use std::f64::consts::{PI, TAU};
 use swarmlab_services::consts::SHOT_DISTANCE;
+use swarmlab_services::models::AdaptiveParams;
 use swarmlab_services::readings::Thresholds;
 use swarmlab_services::seed::{robot_stream, SimRng};
 use swarmlab_services::{
@@ -79,12 +80,13 @@ impl Controller {
     /// The controller of robot `robot` in the run `config` describes (its seed, model, queue
     /// length, readings and the robot's initial colour).
     pub fn of_config(config: &Config, robot: u32) -> Controller {
-        Controller::with_readings(
+        Controller::with_params(
             robot,
             config.seed,
             config.model,
             config.queue_len,
             &config.readings,
+            config.adaptive,
             swarmlab_services::color::initial_color(robot, config.robots),
         )
     }
@@ -100,6 +102,20 @@ impl Controller {
         readings: &Readings,
         initial: Color,
     ) -> Controller {
+        let adaptive = AdaptiveParams::default();
+        Controller::with_params(robot, seed, model, queue_len, readings, adaptive, initial)
+    }
+
+    /// As [`Controller::with_readings`], with the adaptive model's parameters `adaptive`.
+    pub fn with_params(
+        robot: u32,
+        seed: u64,
+        model: Model,
+        queue_len: u32,
+        readings: &Readings,
+        adaptive: AdaptiveParams,
+        initial: Color,
+    ) -> Controller {
         let mut rng = robot_stream(seed, robot);
         let drawn = draw_threshold(&mut rng);
         let red = match readings.thresholds {
@@ -112,7 +128,14 @@ impl Controller {
             color: initial,
             thresholds: [red, 1.0 - red],
             rng,
-            model: AnyModel::new(model, queue_len, readings),
+            model: AnyModel::build(
+                model,
+                &ModelSetup {
+                    queue_len,
+                    readings,
+                    adaptive,
+                },
+            ),
             next_shot_at: 0.0,
             shots: 0,
             model_state: ControllerState::default(),
@@ -193,11 +216,26 @@ impl Controller {
         readings: &Readings,
         state: &ControllerState,
     ) -> Option<Controller> {
+        let adaptive = AdaptiveParams::default();
+        Controller::resume_with(robot, seed, model, queue_len, readings, adaptive, state)
+    }
+
+    /// As [`Controller::resume`], with the adaptive model's parameters `adaptive`.
+    pub fn resume_with(
+        robot: u32,
+        seed: u64,
+        model: Model,
+        queue_len: u32,
+        readings: &Readings,
+        adaptive: AdaptiveParams,
+        state: &ControllerState,
+    ) -> Option<Controller> {
         if state.valid != 1 {
             return None;
         }
         let color = Color::from_wire(state.color)?;
-        let mut c = Controller::with_readings(robot, seed, model, queue_len, readings, color);
+        let mut c =
+            Controller::with_params(robot, seed, model, queue_len, readings, adaptive, color);
         c.rng
             .set_word_pos(state.rng_word_pos[0] as u128 | (state.rng_word_pos[1] as u128) << 64);
         c.thresholds = state.thresholds;

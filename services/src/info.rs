@@ -6,8 +6,8 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this protocol; an agent refuses a world with another. 2: frames carry
 /// `FRAME_SPIN`, the world wakes the recorder on `trace/wake`. 3: `RunInfo` carries the
-/// run's readings.
-pub const PROTOCOL_VERSION: u32 = 3;
+/// run's readings. 4: `RunInfo` carries the adaptive model's parameters.
+pub const PROTOCOL_VERSION: u32 = 4;
 
 /// What every agent needs to know about the run, from the world.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
@@ -32,6 +32,8 @@ pub struct RunInfo {
     pub readings: [u8; 5],
     /// Padding, always zero.
     pub pad: [u8; 2],
+    /// The adaptive model's parameters (see [`crate::models::AdaptiveParams::to_wire`]).
+    pub adaptive: [f64; 4],
 }
 
 /// Phase of a run, as the world reports it.

@@ -171,7 +171,7 @@ impl Readings {
         match key {
             "ratio_own" | "ratio_rule" => model == Model::Ratio,
             "shot_push" | "thresholds" => true,
-            "queue_fill" => matches!(model, Model::History1 | Model::History2),
+            "queue_fill" => matches!(model, Model::History1 | Model::History2 | Model::Adaptive),
             _ => false,
         }
     }

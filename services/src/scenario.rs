@@ -2,7 +2,7 @@
 //! flags, every field optional) is merged and validated once into a [`Config`]; a bad value
 //! fails there, naming its field, before any process starts.
 
-pub use crate::models::Model;
+pub use crate::models::{AdaptiveParams, Model};
 use crate::readings::{QueueFill, RatioOwn, RatioRule, Readings, ShotPush, Thresholds};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -104,6 +104,14 @@ pub struct Scenario {
     pub queue_fill: Option<String>,
     /// How the response thresholds are drawn: uniform, equal (see [`Thresholds`]).
     pub thresholds: Option<String>,
+    /// The adaptive model's learning rate ξ per shot (see [`AdaptiveParams`]).
+    pub xi: Option<f64>,
+    /// The adaptive model's forgetting rate φ per shot.
+    pub phi: Option<f64>,
+    /// The adaptive model's lowest threshold.
+    pub theta_min: Option<f64>,
+    /// The adaptive model's highest threshold.
+    pub theta_max: Option<f64>,
 }
 
 /// A seed as a scenario file or a flag gives it, before validation. TOML integers are
@@ -262,6 +270,10 @@ impl Scenario {
             shot_push: over.shot_push.clone().or(self.shot_push),
             queue_fill: over.queue_fill.clone().or(self.queue_fill),
             thresholds: over.thresholds.clone().or(self.thresholds),
+            xi: over.xi.or(self.xi),
+            phi: over.phi.or(self.phi),
+            theta_min: over.theta_min.or(self.theta_min),
+            theta_max: over.theta_max.or(self.theta_max),
         }
     }
 
@@ -347,6 +359,14 @@ impl Scenario {
             queue_fill: reading(QueueFill::KEY, &self.queue_fill, QueueFill::parse)?,
             thresholds: reading(Thresholds::KEY, &self.thresholds, Thresholds::parse)?,
         };
+        let d = AdaptiveParams::default();
+        let adaptive = AdaptiveParams {
+            xi: self.xi.unwrap_or(d.xi),
+            phi: self.phi.unwrap_or(d.phi),
+            theta_min: self.theta_min.unwrap_or(d.theta_min),
+            theta_max: self.theta_max.unwrap_or(d.theta_max),
+        };
+        adaptive.check().map_err(|(key, m)| field(key, m))?;
         Ok(Config {
             robots,
             pucks,
@@ -359,6 +379,7 @@ impl Scenario {
             deadline_ms,
             arena_radius,
             readings,
+            adaptive,
         })
     }
 }
@@ -424,6 +445,10 @@ pub struct Config {
     /// The readings of what the paper leaves open (serialised as top-level keys).
     #[serde(flatten)]
     pub readings: Readings,
+    /// The adaptive model's parameters (top-level keys `xi`, `phi`, `theta_min`,
+    /// `theta_max`; defaults when a trace written before them lacks them).
+    #[serde(flatten)]
+    pub adaptive: AdaptiveParams,
 }
 
 impl Default for Config {
@@ -453,6 +478,10 @@ impl Config {
             shot_push: Some(self.readings.shot_push.name().into()),
             queue_fill: Some(self.readings.queue_fill.name().into()),
             thresholds: Some(self.readings.thresholds.name().into()),
+            xi: Some(self.adaptive.xi),
+            phi: Some(self.adaptive.phi),
+            theta_min: Some(self.adaptive.theta_min),
+            theta_max: Some(self.adaptive.theta_max),
         }
     }
 

@@ -23,7 +23,7 @@ pub struct ScenarioFlags {
     /// Number of agent processes the robots are split over [default: one per robot].
     #[arg(long, allow_negative_numbers = true)]
     pub agents: Option<i64>,
-    /// Task-allocation model: ratio, history1, history2, noqueue [default: history2].
+    /// Task-allocation model: ratio, history1, history2, noqueue, adaptive [default: history2].
     #[arg(long)]
     pub model: Option<String>,
     /// Task queue length N [default: 20].
@@ -56,6 +56,18 @@ pub struct ScenarioFlags {
     /// How response thresholds are drawn: uniform, equal [default: uniform].
     #[arg(long, value_name = "uniform|equal")]
     pub thresholds: Option<String>,
+    /// Adaptive model: the foraged colour's threshold falls by this per shot [default: 0.01].
+    #[arg(long, allow_negative_numbers = true)]
+    pub xi: Option<f64>,
+    /// Adaptive model: the other colour's threshold rises by this per shot [default: 0.001].
+    #[arg(long, allow_negative_numbers = true)]
+    pub phi: Option<f64>,
+    /// Adaptive model: lowest threshold [default: 0.05].
+    #[arg(long, allow_negative_numbers = true)]
+    pub theta_min: Option<f64>,
+    /// Adaptive model: highest threshold [default: 0.95].
+    #[arg(long, allow_negative_numbers = true)]
+    pub theta_max: Option<f64>,
 }
 
 impl ScenarioFlags {
@@ -81,6 +93,10 @@ impl ScenarioFlags {
             shot_push: self.shot_push.clone(),
             queue_fill: self.queue_fill.clone(),
             thresholds: self.thresholds.clone(),
+            xi: self.xi,
+            phi: self.phi,
+            theta_min: self.theta_min,
+            theta_max: self.theta_max,
         };
         base.overridden_by(&flags).validate()
     }

@@ -5,14 +5,17 @@
 //! name, a wire byte and a variant of [`AnyModel`], the static dispatch generated here (see
 //! `docs/extending.md`).
 
+pub mod adaptive;
 pub mod history;
 pub mod queue;
 pub mod ratio;
 
+use swarmlab_services::models::AdaptiveParams;
 use swarmlab_services::seed::SimRng;
 use swarmlab_services::state::ControllerState;
 use swarmlab_services::{Color, Model, PuckSighting, Readings, RobotFrame, RobotSighting};
 
+pub use adaptive::Adaptive;
 pub use history::{History1, History2, NoQueue};
 pub use ratio::Ratio;
 
@@ -51,6 +54,8 @@ pub struct ModelSetup<'a> {
     pub queue_len: usize,
     /// The run's readings of what the paper leaves open.
     pub readings: &'a Readings,
+    /// The adaptive model's parameters.
+    pub adaptive: AdaptiveParams,
 }
 
 /// A task-allocation model: fed every camera shot, it says which colour to forage next.
@@ -185,13 +190,15 @@ macro_rules! define_any_model {
 swarmlab_services::for_each_model!(define_any_model);
 
 impl AnyModel {
-    /// Model `model` with task queue length `queue_len` under the run's `readings`.
+    /// Model `model` with task queue length `queue_len` under the run's `readings` and the
+    /// adaptive model's default parameters.
     pub fn new(model: Model, queue_len: usize, readings: &Readings) -> AnyModel {
         AnyModel::build(
             model,
             &ModelSetup {
                 queue_len,
                 readings,
+                adaptive: AdaptiveParams::default(),
             },
         )
     }

@@ -89,6 +89,10 @@ fn scenario_flags(config: &Config) -> Vec<String> {
     put("shot-push", s.shot_push);
     put("queue-fill", s.queue_fill);
     put("thresholds", s.thresholds);
+    put("xi", s.xi.map(|v| v.to_string()));
+    put("phi", s.phi.map(|v| v.to_string()));
+    put("theta-min", s.theta_min.map(|v| v.to_string()));
+    put("theta-max", s.theta_max.map(|v| v.to_string()));
     out
 }
 

@@ -88,6 +88,7 @@ impl RunPorts {
                 model: cfg.model.to_wire(),
                 readings: cfg.readings.to_wire(),
                 pad: [0; 2],
+                adaptive: cfg.adaptive.to_wire(),
             })
             .map_err(|e| IpcError::new("cannot publish on", &run.info(), e))?;
         Ok(())
