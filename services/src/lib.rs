@@ -13,6 +13,7 @@
 
 pub mod color;
 pub mod command;
+pub mod energy;
 pub mod frame;
 pub mod ids;
 pub mod info;

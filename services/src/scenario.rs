@@ -2,6 +2,7 @@
 //! flags, every field optional) is merged and validated once into a [`Config`]; a bad value
 //! fails there, naming its field, before any process starts.
 
+pub use crate::energy::EnergyCoefficients;
 pub use crate::models::{AdaptiveParams, Model};
 use crate::readings::{QueueFill, RatioOwn, RatioRule, Readings, ShotPush, Thresholds};
 use serde::{Deserialize, Serialize};
@@ -112,6 +113,14 @@ pub struct Scenario {
     pub theta_min: Option<f64>,
     /// The adaptive model's highest threshold.
     pub theta_max: Option<f64>,
+    /// Energy per metre travelled (see [`EnergyCoefficients`]).
+    pub e_move: Option<f64>,
+    /// Energy per camera shot.
+    pub e_shot: Option<f64>,
+    /// Energy per puck grasped.
+    pub e_grasp: Option<f64>,
+    /// Energy per colour change.
+    pub e_switch: Option<f64>,
 }
 
 /// A seed as a scenario file or a flag gives it, before validation. TOML integers are
@@ -274,6 +283,10 @@ impl Scenario {
             phi: over.phi.or(self.phi),
             theta_min: over.theta_min.or(self.theta_min),
             theta_max: over.theta_max.or(self.theta_max),
+            e_move: over.e_move.or(self.e_move),
+            e_shot: over.e_shot.or(self.e_shot),
+            e_grasp: over.e_grasp.or(self.e_grasp),
+            e_switch: over.e_switch.or(self.e_switch),
         }
     }
 
@@ -367,6 +380,14 @@ impl Scenario {
             theta_max: self.theta_max.unwrap_or(d.theta_max),
         };
         adaptive.check().map_err(|(key, m)| field(key, m))?;
+        let e = EnergyCoefficients::default();
+        let energy = EnergyCoefficients {
+            e_move: self.e_move.unwrap_or(e.e_move),
+            e_shot: self.e_shot.unwrap_or(e.e_shot),
+            e_grasp: self.e_grasp.unwrap_or(e.e_grasp),
+            e_switch: self.e_switch.unwrap_or(e.e_switch),
+        };
+        energy.check().map_err(|(key, m)| field(key, m))?;
         Ok(Config {
             robots,
             pucks,
@@ -380,6 +401,7 @@ impl Scenario {
             arena_radius,
             readings,
             adaptive,
+            energy,
         })
     }
 }
@@ -449,6 +471,10 @@ pub struct Config {
     /// `theta_max`; defaults when a trace written before them lacks them).
     #[serde(flatten)]
     pub adaptive: AdaptiveParams,
+    /// The energy account's coefficients (top-level keys `e_move`, `e_shot`, `e_grasp`,
+    /// `e_switch`; defaults when a trace written before them lacks them).
+    #[serde(flatten)]
+    pub energy: EnergyCoefficients,
 }
 
 impl Default for Config {
@@ -482,6 +508,10 @@ impl Config {
             phi: Some(self.adaptive.phi),
             theta_min: Some(self.adaptive.theta_min),
             theta_max: Some(self.adaptive.theta_max),
+            e_move: Some(self.energy.e_move),
+            e_shot: Some(self.energy.e_shot),
+            e_grasp: Some(self.energy.e_grasp),
+            e_switch: Some(self.energy.e_switch),
         }
     }
 

@@ -3,6 +3,7 @@
 //! folds the `/robots` messages of a trace; both get the same [`RunSummary`], which is what
 //! `swarm run --json`, `summary.json` and both reports print.
 
+use crate::energy::{EnergyCounts, EnergySummary, EnergyTerms};
 use crate::{Color, Config, Rejection, RobotRecord, Schedule};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -65,6 +66,15 @@ pub struct RobotSummary {
     pub commands_rejected: u32,
     /// Ticks without a command in time.
     pub commands_missed: u32,
+    /// Distance travelled, metres (to the millimetre).
+    #[serde(default)]
+    pub distance: f64,
+    /// Camera shots taken.
+    #[serde(default)]
+    pub shots: u32,
+    /// Energy spent (see [`crate::energy`]).
+    #[serde(default)]
+    pub energy: f64,
 }
 
 /// The processes that ran.
@@ -134,6 +144,9 @@ pub struct RunSummary {
     pub commands_missed: u64,
     /// Faults during the run.
     pub faults: Faults,
+    /// The energy account of every robot together.
+    #[serde(default)]
+    pub energy: EnergySummary,
 }
 
 impl RunSummary {
@@ -166,6 +179,10 @@ pub struct RobotTally {
     pub rejected: u32,
     /// Ticks without a command in time so far.
     pub missed: u32,
+    /// Distance travelled so far, metres.
+    pub odometry: f64,
+    /// Camera shots taken so far.
+    pub shots: u32,
 }
 
 impl From<&RobotRecord> for RobotTally {
@@ -178,6 +195,8 @@ impl From<&RobotRecord> for RobotTally {
             thresholds: r.report.thresholds,
             rejected: r.rejected,
             missed: r.missed,
+            odometry: r.odometry,
+            shots: r.report.shots,
         }
     }
 }
@@ -262,7 +281,16 @@ pub fn fold(
     let mut changes = TaskChanges::default();
     let mut robots = Vec::with_capacity(config.robots as usize);
     let (mut missed, mut rejected) = (0u64, 0u64);
+    let mut energy = EnergyTerms::default();
     for r in last {
+        let counts = EnergyCounts {
+            distance_mm: EnergyCounts::millimetres(r.odometry),
+            shots: r.shots as u64,
+            grasps: r.foraged[0] as u64 + r.foraged[1] as u64,
+            switches: r.changes_to[0] as u64 + r.changes_to[1] as u64,
+        };
+        let terms = config.energy.account(&counts);
+        energy.add(&terms);
         foraged.red += r.foraged[0] as u64;
         foraged.green += r.foraged[1] as u64;
         changes.to_red += r.changes_to[0] as u64;
@@ -279,8 +307,17 @@ pub fn fold(
             thresholds: r.thresholds.map(f64::from),
             commands_rejected: r.rejected,
             commands_missed: r.missed,
+            distance: counts.distance_mm as f64 / 1000.0,
+            shots: r.shots,
+            energy: terms.total(),
         });
     }
+    let total = energy.total();
+    let energy = EnergySummary {
+        total,
+        terms: energy,
+        pucks_per_energy: (total > 0.0).then(|| (foraged.red + foraged.green) as f64 / total),
+    };
     RunSummary {
         config: config.clone(),
         engine: String::new(),
@@ -308,6 +345,7 @@ pub fn fold(
             commands_rejected: rejected,
             ..Faults::default()
         },
+        energy,
     }
 }
 
@@ -338,6 +376,8 @@ mod tests {
             thresholds: [0.25, 0.75],
             rejected: id,
             missed: 2 * id,
+            odometry: 1.5 + id as f64,
+            shots: 3,
         }
     }
 
@@ -389,6 +429,14 @@ mod tests {
         assert_eq!(sum.commands_missed, 2);
         assert_eq!(sum.faults.commands_rejected, 1);
         assert_eq!(sum.robots[1].thresholds, [0.25, 0.75]);
+        // Energy, default coefficients (1 per m, 0.1 per shot, 1 per grasp, 10 per change):
+        // robot 0: 1.5 + 0.3 + 4 + 10 = 15.8; robot 1: 2.5 + 0.3 + 2 + 50 = 54.8.
+        assert!((sum.robots[0].energy - 15.8).abs() < 1e-9);
+        assert!((sum.robots[1].energy - 54.8).abs() < 1e-9);
+        assert_eq!(sum.robots[1].distance, 2.5);
+        assert!((sum.energy.total - 70.6).abs() < 1e-9);
+        assert!((sum.energy.terms.switches - 60.0).abs() < 1e-9);
+        assert!((sum.energy.pucks_per_energy.unwrap() - 6.0 / 70.6).abs() < 1e-12);
         assert!(sum.aborted, "3 of 4 ticks");
     }
 

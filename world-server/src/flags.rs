@@ -68,6 +68,18 @@ pub struct ScenarioFlags {
     /// Adaptive model: highest threshold [default: 0.95].
     #[arg(long, allow_negative_numbers = true)]
     pub theta_max: Option<f64>,
+    /// Energy per metre travelled [default: 1].
+    #[arg(long, allow_negative_numbers = true)]
+    pub e_move: Option<f64>,
+    /// Energy per camera shot [default: 0.1].
+    #[arg(long, allow_negative_numbers = true)]
+    pub e_shot: Option<f64>,
+    /// Energy per puck grasped [default: 1].
+    #[arg(long, allow_negative_numbers = true)]
+    pub e_grasp: Option<f64>,
+    /// Energy per colour change [default: 10].
+    #[arg(long, allow_negative_numbers = true)]
+    pub e_switch: Option<f64>,
 }
 
 impl ScenarioFlags {
@@ -97,6 +109,10 @@ impl ScenarioFlags {
             phi: self.phi,
             theta_min: self.theta_min,
             theta_max: self.theta_max,
+            e_move: self.e_move,
+            e_shot: self.e_shot,
+            e_grasp: self.e_grasp,
+            e_switch: self.e_switch,
         };
         base.overridden_by(&flags).validate()
     }

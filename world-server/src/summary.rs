@@ -18,6 +18,8 @@ pub fn summarise(world: &World, engine: &str, processes: u32, ticks_per_second: 
         thresholds: r.report.thresholds,
         rejected: r.rejected,
         missed: r.missed,
+        odometry: r.odometry,
+        shots: r.report.shots,
     });
     let mut s = fold(world.config(), world.tick(), tallies, &stats.red_shares);
     s.engine = engine.to_string();

@@ -266,6 +266,10 @@ pub struct ModelSummary {
     pub red_share_error_per_phase: Vec<MeanCi>,
     /// Robot-ticks spent wandering.
     pub wandering: MeanCi,
+    /// The swarm's energy (see `swarmlab_services::energy`).
+    pub energy: MeanCi,
+    /// Pucks foraged per unit of energy.
+    pub pucks_per_energy: MeanCi,
     /// Share of red among the pucks foraged in the first phase.
     pub first_phase_red_foraged_share: MeanCi,
     /// Traces among them that are truncated.
@@ -325,6 +329,8 @@ pub fn by_model(runs: &[RunAnalysis]) -> Vec<ModelSummary> {
                     })
                     .collect(),
                 wandering: m(&|r| r.recording.wandering_robot_ticks as f64),
+                energy: m(&|r| r.energy.total),
+                pucks_per_energy: MeanCi::of(rs.iter().filter_map(|r| r.energy.pucks_per_energy)),
                 first_phase_red_foraged_share: MeanCi::of(
                     rs.iter()
                         .filter_map(|r| r.recording.first_phase_red_foraged_share),

@@ -186,6 +186,22 @@ pub fn render_summary(s: &RunSummary, format: Format, out: &mut String) {
         "\nRed robots at the end: {}.",
         pct(s.red_robot_share.final_share)
     );
+    let (e, k) = (&s.energy, &c.energy);
+    let _ = writeln!(
+        out,
+        "\nEnergy: {:.1} (moving {:.1}, shots {:.1}, grasps {:.1}, colour changes {:.1}; \
+         coefficients {} per m, {} per shot, {} per grasp, {} per change); pucks foraged per unit of energy: {}.",
+        e.total,
+        e.terms.moving,
+        e.terms.shots,
+        e.terms.grasps,
+        e.terms.switches,
+        k.e_move,
+        k.e_shot,
+        k.e_grasp,
+        k.e_switch,
+        e.pucks_per_energy.map_or("–".into(), |p| format!("{p:.4}")),
+    );
     let _ = writeln!(out);
     Table {
         header: vec![
@@ -194,6 +210,7 @@ pub fn render_summary(s: &RunSummary, format: Format, out: &mut String) {
             "final",
             "foraged red/green",
             "changes to red/green",
+            "energy",
         ],
         left: vec![2],
         rows: s
@@ -206,6 +223,7 @@ pub fn render_summary(s: &RunSummary, format: Format, out: &mut String) {
                     x.final_color.to_string(),
                     format!("{} / {}", x.foraged_red, x.foraged_green),
                     format!("{} / {}", x.changes_to_red, x.changes_to_green),
+                    format!("{:.1}", x.energy),
                 ]
             })
             .collect(),
@@ -377,7 +395,7 @@ pub fn models_markdown(models: &[ModelSummary], out: &mut String) {
     );
     let _ = writeln!(
         out,
-        "| model | runs | foraged red | foraged green | changes to red | changes to green | red robots per phase | wandering |\n|---|---:|---:|---:|---:|---:|---|---:|"
+        "| model | runs | foraged red | foraged green | changes to red | changes to green | red robots per phase | wandering | energy | pucks per energy |\n|---|---:|---:|---:|---:|---:|---|---:|---:|---:|"
     );
     for m in models {
         let phases = m
@@ -388,7 +406,7 @@ pub fn models_markdown(models: &[ModelSummary], out: &mut String) {
             .join(", ");
         let _ = writeln!(
             out,
-            "| {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {:.0} |",
+            "| {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {:.0} | {:.0} | {:.4} |",
             m.model,
             m.runs,
             m.foraged_red,
@@ -396,7 +414,9 @@ pub fn models_markdown(models: &[ModelSummary], out: &mut String) {
             m.changes_to_red,
             m.changes_to_green,
             phases,
-            m.wandering
+            m.wandering,
+            m.energy,
+            m.pucks_per_energy
         );
     }
     let _ = writeln!(out);

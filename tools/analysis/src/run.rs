@@ -152,6 +152,8 @@ fn tally(r: &RobotJson) -> RobotTally {
         thresholds: r.thresholds,
         rejected: r.rejected,
         missed: r.missed,
+        odometry: r.odometry as f64,
+        shots: r.shots,
     }
 }
 

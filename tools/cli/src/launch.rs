@@ -93,6 +93,10 @@ fn scenario_flags(config: &Config) -> Vec<String> {
     put("phi", s.phi.map(|v| v.to_string()));
     put("theta-min", s.theta_min.map(|v| v.to_string()));
     put("theta-max", s.theta_max.map(|v| v.to_string()));
+    put("e-move", s.e_move.map(|v| v.to_string()));
+    put("e-shot", s.e_shot.map(|v| v.to_string()));
+    put("e-grasp", s.e_grasp.map(|v| v.to_string()));
+    put("e-switch", s.e_switch.map(|v| v.to_string()));
     out
 }
 
