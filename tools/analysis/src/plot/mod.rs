@@ -68,6 +68,7 @@ pub fn model_color(model: &str) -> RGBColor {
         "ratio" => RED,
         "history1" => BLUE,
         "history2" => GREEN,
+        "adaptive" => ORANGE,
         _ => SKY,
     }
 }
@@ -78,7 +79,7 @@ pub fn model_style(model: &str) -> LineStyle {
     match model {
         "ratio" => LineStyle::DashDot,
         "history1" => LineStyle::Dotted,
-        "history2" => LineStyle::Solid,
+        "history2" | "adaptive" => LineStyle::Solid,
         _ => LineStyle::Dashed,
     }
 }
@@ -89,6 +90,7 @@ pub fn model_marker(model: &str) -> Marker {
         "ratio" => Marker::Diamond,
         "history1" => Marker::Square,
         "history2" => Marker::Circle,
+        "adaptive" => Marker::Cross,
         _ => Marker::Triangle,
     }
 }

@@ -108,3 +108,52 @@ pub(crate) fn sweep_render(
     };
     render(dir, &fig)
 }
+
+/// The switching-cost figure: per model, pucks foraged per unit of energy against the cost
+/// of a colour change, the mean over seeds with a band, titled with the runs' steps.
+pub fn switch_cost_figure(
+    runs: &[RunAnalysis],
+    costs: &[f64],
+    dir: &Path,
+) -> Result<Vec<PathBuf>, AnalyzeError> {
+    let points = crate::switch_cost::switch_cost_points(runs, costs);
+    let mut curves = Vec::new();
+    for &m in swarmlab_services::Model::ALL {
+        let pts: Vec<_> = points.iter().filter(|p| p.model == m.name()).collect();
+        if pts.is_empty() {
+            continue;
+        }
+        curves.push(Curve {
+            label: m.name().into(),
+            color: model_color(m.name()),
+            style: model_style(m.name()),
+            points: pts
+                .iter()
+                .map(|p| {
+                    let b = Band::of(&p.runs, COUNT);
+                    (p.e_switch, b.mean, b.low, b.high)
+                })
+                .collect(),
+        });
+    }
+    let over = if runs.is_empty() {
+        String::new()
+    } else {
+        format!(" over {}", steps_text(runs))
+    };
+    let fig = Figure {
+        name: "switch-cost-sweep".into(),
+        panels: vec![Panel {
+            title: format!("Pucks foraged per unit of energy against the switching cost{over}"),
+            x_label: "e_switch (energy per colour change, in metres of travel)".into(),
+            y_label: "pucks per unit of energy".into(),
+            curves,
+            y_limits: Some(COUNT),
+            notes: band_note(runs),
+            ..Panel::default()
+        }],
+        cols: 1,
+        panel_size: (1000, 420),
+    };
+    render(dir, &fig)
+}

@@ -2,7 +2,8 @@
 //! is a `swarm run` child process (world-server, 20 robot-agents and a recorder) with its own
 //! seed; `--jobs` of them at a time. The traces are then analysed like `swarm analyze` does
 //! and set beside the paper's figures in `comparison.md`. `--sweep red-share` runs Fig. 6
-//! instead: a fixed red share from 0 % to 100 % over 1000 steps.
+//! instead: a fixed red share from 0 % to 100 % over 1000 steps; `--sweep switch-cost` the
+//! pucks foraged per unit of energy against the cost of a colour change (`switch_cost.rs`).
 
 use crate::command::ablation;
 use crate::command::{usage, Usage};
@@ -18,6 +19,7 @@ use swarmlab_trace::file::utc_stamp;
 mod ablation_run;
 mod comparison;
 mod jobs;
+mod switch_cost;
 
 use ablation_run::*;
 pub use comparison::*;
@@ -34,9 +36,10 @@ pub struct ExperimentArgs {
     /// Runs (seeds 1..=N) per model [default: 20; 5 with --sweep].
     #[arg(long)]
     pub runs: Option<u32>,
-    /// Models, comma-separated.
-    #[arg(long, default_value = "ratio,history1,history2,noqueue")]
-    pub models: String,
+    /// Models, comma-separated [default: ratio,history1,history2,noqueue; with --sweep
+    /// switch-cost also adaptive].
+    #[arg(long)]
+    pub models: Option<String>,
     /// Runs at a time (a multi-process run is a world-server, a recorder and one process per
     /// agent block).
     #[arg(long, default_value_t = 1)]
@@ -50,9 +53,14 @@ pub struct ExperimentArgs {
     /// Ticks per run [default: the scenario's 3000; 1000 with --sweep].
     #[arg(long)]
     pub steps: Option<u64>,
-    /// `red-share`: Fig. 6, a fixed red share from 0 % to 100 % in steps of 10 %.
+    /// `red-share`: Fig. 6, a fixed red share from 0 % to 100 % in steps of 10 %;
+    /// `switch-cost`: pucks foraged per unit of energy against `e_switch`.
     #[arg(long, value_name = "WHAT")]
     pub sweep: Option<String>,
+    /// The costs of a colour change `--sweep switch-cost` sweeps, comma-separated
+    /// [default: 0,1,2,5,10,20,50,100,200].
+    #[arg(long, value_name = "E1,E2,...")]
+    pub switch_costs: Option<String>,
     /// Replace the part between the markers of this Markdown file with the results.
     #[arg(long, value_name = "FILE")]
     pub update_doc: Option<PathBuf>,
@@ -87,16 +95,28 @@ pub(crate) fn relative_to(from_dir: &Path, file: &Path) -> String {
 
 /// Runs `swarm experiment`.
 pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
-    let models = parse_models(&args.models)?;
+    let switch_cost = args.sweep.as_deref() == Some("switch-cost");
+    let default_models = if switch_cost {
+        "ratio,history1,history2,noqueue,adaptive"
+    } else {
+        "ratio,history1,history2,noqueue"
+    };
+    let models = parse_models(args.models.as_deref().unwrap_or(default_models))?;
     if models.is_empty() {
         usage!("--models names no model");
     }
     let sweep = match args.sweep.as_deref() {
-        None => false,
+        None | Some("switch-cost") => false,
         Some("red-share") => true,
-        Some(other) => usage!("--sweep {other}: the only sweep is red-share"),
+        Some(other) => usage!("--sweep {other}: the sweeps are red-share and switch-cost"),
     };
-    let runs = args.runs.unwrap_or(if sweep { 5 } else { 20 });
+    if args.switch_costs.is_some() && !switch_cost {
+        usage!("--switch-costs goes with --sweep switch-cost");
+    }
+    let costs = switch_cost::parse_costs(args.switch_costs.as_deref())?;
+    let runs = args
+        .runs
+        .unwrap_or(if sweep || switch_cost { 5 } else { 20 });
     if runs == 0 {
         usage!("--runs must be at least 1");
     }
@@ -111,7 +131,7 @@ pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
             usage!("--ablation names {} twice", a.key);
         }
     }
-    if !axes.is_empty() && sweep {
+    if !axes.is_empty() && (sweep || switch_cost) {
         usage!("--ablation and --sweep do not go together");
     }
     let now = SystemTime::now()
@@ -175,7 +195,9 @@ pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
         .map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from("."));
     let mut generated;
-    if sweep {
+    if switch_cost {
+        generated = switch_cost::report(&analysed, &costs, &note, &args.out, &doc_dir)?;
+    } else if sweep {
         let mut points = Vec::new();
         let mut table = String::from(
             "| model | red pucks | wandering (robot-ticks) | colour changes |\n|---|---:|---:|---:|\n",
@@ -253,15 +275,18 @@ pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
     }
     println!("{generated}");
     if let Some(doc) = &args.update_doc {
-        let marker_begin = if sweep {
-            BEGIN.replace("experiment", "experiment --sweep")
+        let (marker_begin, marker_end) = if switch_cost {
+            (
+                BEGIN.replace("experiment", "experiment --sweep switch-cost"),
+                END.replace("experiment", "experiment --sweep switch-cost"),
+            )
+        } else if sweep {
+            (
+                BEGIN.replace("experiment", "experiment --sweep"),
+                END.replace("experiment", "experiment --sweep"),
+            )
         } else {
-            BEGIN.to_string()
-        };
-        let marker_end = if sweep {
-            END.replace("experiment", "experiment --sweep")
-        } else {
-            END.to_string()
+            (BEGIN.to_string(), END.to_string())
         };
         update_doc(doc, &marker_begin, &marker_end, &generated)?;
         eprintln!("swarm experiment: updated {}", doc.display());
