@@ -80,6 +80,38 @@ fn bad_values_name_their_field() {
 }
 
 #[test]
+fn adaptive_and_energy_keys_are_checked_by_name_and_round_trip() {
+    let s = |f: fn(&mut Scenario)| {
+        let mut s = Scenario::default();
+        f(&mut s);
+        s
+    };
+    assert_eq!(field_of(s(|s| s.xi = Some(-0.1))), "xi");
+    assert_eq!(field_of(s(|s| s.phi = Some(f64::INFINITY))), "phi");
+    assert_eq!(field_of(s(|s| s.theta_max = Some(1.5))), "theta_max");
+    assert_eq!(
+        field_of(s(|s| {
+            s.theta_min = Some(0.6);
+            s.theta_max = Some(0.4)
+        })),
+        "theta_min"
+    );
+    assert_eq!(field_of(s(|s| s.e_switch = Some(-1.0))), "e_switch");
+    assert_eq!(field_of(s(|s| s.e_move = Some(f64::NAN))), "e_move");
+    let c = Scenario::from_toml("model = \"adaptive\"\nxi = 0.02\ne_switch = 25.0\n")
+        .unwrap()
+        .validate()
+        .unwrap();
+    assert_eq!((c.adaptive.xi, c.adaptive.phi), (0.02, 0.001));
+    assert_eq!((c.energy.e_switch, c.energy.e_move), (25.0, 1.0));
+    let back = Scenario::from_toml(&c.to_toml())
+        .unwrap()
+        .validate()
+        .unwrap();
+    assert_eq!(back, c);
+}
+
+#[test]
 fn a_short_run_keeps_only_the_phases_it_reaches() {
     let c = Scenario {
         steps: Some(1500),

@@ -46,7 +46,11 @@ pub fn comparison_markdown(models: &[ModelSummary], runs: &[RunAnalysis], note: 
             .iter()
             .find(|p| p.0 == m.model)
             .map(|p| (p.1, p.2))
-            .unwrap_or(("100 %", "100 %"));
+            .unwrap_or(if m.model == "ratio" {
+                ("100 %", "100 %")
+            } else {
+                ("– (not in the paper)", "–")
+            });
         let _ = writeln!(
             md,
             "| {} | {} | {:.1} | {:.1} | {} | {} | {} | {} |",
