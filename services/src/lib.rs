@@ -13,11 +13,13 @@
 
 pub mod color;
 pub mod command;
+pub mod energy;
 pub mod frame;
 pub mod ids;
 pub mod info;
 pub mod ipc;
 pub mod layout;
+pub mod models;
 pub mod names;
 pub mod readings;
 pub mod rejection;

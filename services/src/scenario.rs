@@ -2,6 +2,8 @@
 //! flags, every field optional) is merged and validated once into a [`Config`]; a bad value
 //! fails there, naming its field, before any process starts.
 
+pub use crate::energy::EnergyCoefficients;
+pub use crate::models::{AdaptiveParams, Model};
 use crate::readings::{QueueFill, RatioOwn, RatioRule, Readings, ShotPush, Thresholds};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -10,61 +12,6 @@ use std::path::{Path, PathBuf};
 pub const PAPER_ARENA_RADIUS: f64 = 10.01;
 /// The paper's puck-colour schedule: 30 % red, then 80 %, then 50 %, 1000 steps each.
 pub const PAPER_SCHEDULE: &str = "0:0.3,1000:0.8,2000:0.5";
-
-/// The task-allocation model a robot uses to pick its colour.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Model {
-    /// Jones and Mataric (2003): compare observed puck and robot colour shares.
-    Ratio,
-    /// Eq. (2): share of each colour among the last N observations; eq. (1) S/θ.
-    History1,
-    /// Eq. (3): the average of the last N History1 estimates.
-    History2,
-    /// History1 on the current camera shot alone.
-    NoQueue,
-}
-
-impl Model {
-    /// All models, in the order tables list them.
-    pub const ALL: [Model; 4] = [
-        Model::Ratio,
-        Model::History1,
-        Model::History2,
-        Model::NoQueue,
-    ];
-
-    /// The model's name as flags and files spell it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Model::Ratio => "ratio",
-            Model::History1 => "history1",
-            Model::History2 => "history2",
-            Model::NoQueue => "noqueue",
-        }
-    }
-
-    /// Parses a model name.
-    pub fn parse(s: &str) -> Option<Model> {
-        Model::ALL.into_iter().find(|m| m.name() == s.trim())
-    }
-
-    /// The model's byte in [`crate::RunInfo`].
-    pub fn to_wire(self) -> u8 {
-        self as u8
-    }
-
-    /// Decodes a model byte.
-    pub fn from_wire(b: u8) -> Option<Model> {
-        Model::ALL.get(b as usize).copied()
-    }
-}
-
-impl std::fmt::Display for Model {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
 
 /// One phase of the puck-colour schedule.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -158,6 +105,22 @@ pub struct Scenario {
     pub queue_fill: Option<String>,
     /// How the response thresholds are drawn: uniform, equal (see [`Thresholds`]).
     pub thresholds: Option<String>,
+    /// The adaptive model's learning rate ξ per shot (see [`AdaptiveParams`]).
+    pub xi: Option<f64>,
+    /// The adaptive model's forgetting rate φ per shot.
+    pub phi: Option<f64>,
+    /// The adaptive model's lowest threshold.
+    pub theta_min: Option<f64>,
+    /// The adaptive model's highest threshold.
+    pub theta_max: Option<f64>,
+    /// Energy per metre travelled (see [`EnergyCoefficients`]).
+    pub e_move: Option<f64>,
+    /// Energy per camera shot.
+    pub e_shot: Option<f64>,
+    /// Energy per puck grasped.
+    pub e_grasp: Option<f64>,
+    /// Energy per colour change.
+    pub e_switch: Option<f64>,
 }
 
 /// A seed as a scenario file or a flag gives it, before validation. TOML integers are
@@ -316,6 +279,14 @@ impl Scenario {
             shot_push: over.shot_push.clone().or(self.shot_push),
             queue_fill: over.queue_fill.clone().or(self.queue_fill),
             thresholds: over.thresholds.clone().or(self.thresholds),
+            xi: over.xi.or(self.xi),
+            phi: over.phi.or(self.phi),
+            theta_min: over.theta_min.or(self.theta_min),
+            theta_max: over.theta_max.or(self.theta_max),
+            e_move: over.e_move.or(self.e_move),
+            e_shot: over.e_shot.or(self.e_shot),
+            e_grasp: over.e_grasp.or(self.e_grasp),
+            e_switch: over.e_switch.or(self.e_switch),
         }
     }
 
@@ -349,12 +320,8 @@ impl Scenario {
         };
         let model = match &self.model {
             None => Model::History2,
-            Some(m) => Model::parse(m).ok_or_else(|| {
-                field(
-                    "model",
-                    format!("'{m}' is not one of ratio, history1, history2, noqueue"),
-                )
-            })?,
+            Some(m) => Model::parse(m)
+                .ok_or_else(|| field("model", format!("'{m}' is not one of {}", Model::names())))?,
         };
         let queue_len = count("queue_len", self.queue_len, 20, 1, 4096)? as u32;
         let seed = match &self.seed {
@@ -405,6 +372,22 @@ impl Scenario {
             queue_fill: reading(QueueFill::KEY, &self.queue_fill, QueueFill::parse)?,
             thresholds: reading(Thresholds::KEY, &self.thresholds, Thresholds::parse)?,
         };
+        let d = AdaptiveParams::default();
+        let adaptive = AdaptiveParams {
+            xi: self.xi.unwrap_or(d.xi),
+            phi: self.phi.unwrap_or(d.phi),
+            theta_min: self.theta_min.unwrap_or(d.theta_min),
+            theta_max: self.theta_max.unwrap_or(d.theta_max),
+        };
+        adaptive.check().map_err(|(key, m)| field(key, m))?;
+        let e = EnergyCoefficients::default();
+        let energy = EnergyCoefficients {
+            e_move: self.e_move.unwrap_or(e.e_move),
+            e_shot: self.e_shot.unwrap_or(e.e_shot),
+            e_grasp: self.e_grasp.unwrap_or(e.e_grasp),
+            e_switch: self.e_switch.unwrap_or(e.e_switch),
+        };
+        energy.check().map_err(|(key, m)| field(key, m))?;
         Ok(Config {
             robots,
             pucks,
@@ -417,6 +400,8 @@ impl Scenario {
             deadline_ms,
             arena_radius,
             readings,
+            adaptive,
+            energy,
         })
     }
 }
@@ -482,6 +467,14 @@ pub struct Config {
     /// The readings of what the paper leaves open (serialised as top-level keys).
     #[serde(flatten)]
     pub readings: Readings,
+    /// The adaptive model's parameters (top-level keys `xi`, `phi`, `theta_min`,
+    /// `theta_max`; defaults when a trace written before them lacks them).
+    #[serde(flatten)]
+    pub adaptive: AdaptiveParams,
+    /// The energy account's coefficients (top-level keys `e_move`, `e_shot`, `e_grasp`,
+    /// `e_switch`; defaults when a trace written before them lacks them).
+    #[serde(flatten)]
+    pub energy: EnergyCoefficients,
 }
 
 impl Default for Config {
@@ -511,6 +504,14 @@ impl Config {
             shot_push: Some(self.readings.shot_push.name().into()),
             queue_fill: Some(self.readings.queue_fill.name().into()),
             thresholds: Some(self.readings.thresholds.name().into()),
+            xi: Some(self.adaptive.xi),
+            phi: Some(self.adaptive.phi),
+            theta_min: Some(self.adaptive.theta_min),
+            theta_max: Some(self.adaptive.theta_max),
+            e_move: Some(self.energy.e_move),
+            e_shot: Some(self.energy.e_shot),
+            e_grasp: Some(self.energy.e_grasp),
+            e_switch: Some(self.energy.e_switch),
         }
     }
 

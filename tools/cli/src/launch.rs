@@ -91,6 +91,14 @@ fn scenario_flags(config: &Config) -> Vec<String> {
     put("shot-push", s.shot_push);
     put("queue-fill", s.queue_fill);
     put("thresholds", s.thresholds);
+    put("xi", s.xi.map(|v| v.to_string()));
+    put("phi", s.phi.map(|v| v.to_string()));
+    put("theta-min", s.theta_min.map(|v| v.to_string()));
+    put("theta-max", s.theta_max.map(|v| v.to_string()));
+    put("e-move", s.e_move.map(|v| v.to_string()));
+    put("e-shot", s.e_shot.map(|v| v.to_string()));
+    put("e-grasp", s.e_grasp.map(|v| v.to_string()));
+    put("e-switch", s.e_switch.map(|v| v.to_string()));
     out
 }
 

@@ -478,6 +478,11 @@ fn check_run(
     if config.readings.to_wire() != info.readings {
         return other("the scenario given has other readings than the world's".into());
     }
+    if config.adaptive.to_wire() != info.adaptive {
+        return other(
+            "the scenario given has other adaptive-model parameters than the world's".into(),
+        );
+    }
     Ok(())
 }
 
