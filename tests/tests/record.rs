@@ -3,7 +3,9 @@
 //! what `swarm run --json` printed; a recorder killed mid-run leaves a trace that still
 //! analyses, flagged truncated.
 
+use prost_reflect::{DescriptorPool, DynamicMessage, MessageDescriptor};
 use serde_json::Value;
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Output;
 use std::time::{Duration, Instant};
@@ -103,6 +105,28 @@ fn a_recorded_multi_process_run_analyses_to_its_own_summary() {
     for fig in ["fig2-foraged.png", "fig5-red-robot-share.svg", "summary.md"] {
         assert!(dir.join("analysis").join(fig).is_file(), "{fig}");
     }
+    every_topic_decodes_from_its_descriptors(&trace, &run);
+    // The same seed again: the same message data on every topic, byte for byte (only the
+    // metadata's start time and the chunking may differ).
+    let again = dir.join("again.mcap");
+    run_json(
+        &mut t,
+        &dir,
+        &["--agents", "4", "--record", again.to_str().unwrap()],
+        "mp2",
+    );
+    let (a, b) = (message_data(&trace), message_data(&again));
+    assert_eq!(a.len(), b.len(), "messages");
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(
+            x, y,
+            "{} at {} differs between two runs of the seed",
+            x.0, x.1
+        );
+    }
+    for topic in swarmlab_trace::TOPICS {
+        assert!(a.iter().any(|m| m.0 == topic), "{topic}");
+    }
 }
 
 #[test]
@@ -122,7 +146,7 @@ fn an_in_process_recording_carries_the_digest() {
         assert_eq!(a[key], run[key], "{key}");
     }
     assert_eq!(a["state_digest"], run["state_digest"]);
-    robots_are_columns_of_the_run(&trace, &run);
+    every_topic_decodes_from_its_descriptors(&trace, &run);
     // --no-record writes nothing.
     let none = dir.join("none");
     std::fs::create_dir_all(&none).unwrap();
@@ -131,54 +155,155 @@ fn an_in_process_recording_carries_the_digest() {
     assert!(!none.join("runs").exists());
 }
 
-/// Every `/robots` message of `trace`, read as plain JSON (as a reader without this
-/// project's code does), is one array per field with one element per robot, and the last
-/// one holds the run's totals.
-fn robots_are_columns_of_the_run(trace: &Path, run: &Value) {
+/// Every message of every topic of `trace`, decoded with a protobuf reader built only from
+/// the descriptors embedded in the file (as a reader without this project's code does):
+/// topic → messages, in file order.
+fn decode_with_embedded_schemas(trace: &Path) -> BTreeMap<String, Vec<DynamicMessage>> {
     let bytes = std::fs::read(trace).unwrap();
-    let robots = run["robots"].as_array().unwrap();
-    let mut last = None;
-    let mut n = 0;
+    let mut out: BTreeMap<String, Vec<DynamicMessage>> = BTreeMap::new();
+    let mut pools: BTreeMap<u16, MessageDescriptor> = BTreeMap::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
-        if m.channel.topic != "/robots" {
-            continue;
-        }
-        let v: Value = serde_json::from_slice(&m.data).unwrap();
-        assert_eq!(v["tick"].as_u64(), Some(m.log_time / 10_000_000));
-        for c in swarmlab_trace::messages::ROBOT_COLUMNS {
-            assert_eq!(v[c].as_array().map(Vec::len), Some(robots.len()), "{c}");
-        }
-        // The project's reader turns it back into rows.
-        let rows = swarmlab_trace::messages::RobotsIn::from_json(&m.data).unwrap();
-        assert_eq!(rows.robots.len(), robots.len());
-        last = Some(v);
-        n += 1;
+        assert_eq!(
+            m.channel.message_encoding, "protobuf",
+            "{}",
+            m.channel.topic
+        );
+        let desc = pools.entry(m.channel.id).or_insert_with(|| {
+            let schema = m
+                .channel
+                .schema
+                .as_ref()
+                .expect("every channel has a schema");
+            assert_eq!(schema.encoding, "protobuf", "{}", m.channel.topic);
+            let pool = DescriptorPool::decode(&schema.data[..]).unwrap();
+            pool.get_message_by_name(&schema.name)
+                .unwrap_or_else(|| panic!("{} not in its own descriptor set", schema.name))
+        });
+        let msg = DynamicMessage::decode(desc.clone(), &m.data[..])
+            .unwrap_or_else(|e| panic!("{} at {}: {e}", m.channel.topic, m.log_time));
+        out.entry(m.channel.topic.clone()).or_default().push(msg);
     }
-    assert_eq!(n, 301, "one message per tick, 0..=300");
-    let last = last.unwrap();
-    let sum = |col: &str, k: usize| -> u64 {
-        last[col]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|p| p[k].as_u64().unwrap())
-            .sum()
-    };
-    assert_eq!(sum("foraged", 0), run["foraged"]["red"].as_u64().unwrap());
-    assert_eq!(sum("foraged", 1), run["foraged"]["green"].as_u64().unwrap());
-    assert_eq!(
-        sum("changes_to", 0),
-        run["task_changes"]["to_red"].as_u64().unwrap()
-    );
-    for (i, r) in robots.iter().enumerate() {
-        assert_eq!(last["id"][i], r["id"]);
-        assert_eq!(last["color"][i], r["final_color"]);
-    }
+    out
 }
 
-/// A trace of a two-robot scenario whose `/robots` messages are `messages` (tick, JSON).
-fn handmade_trace(path: &Path, messages: &[(u64, String)]) {
+fn field(m: &DynamicMessage, name: &str) -> prost_reflect::Value {
+    m.get_field_by_name(name)
+        .unwrap_or_else(|| panic!("no field {name}"))
+        .into_owned()
+}
+
+fn list(m: &DynamicMessage, name: &str) -> Vec<prost_reflect::Value> {
+    field(m, name).as_list().unwrap().to_vec()
+}
+
+/// Every topic of `trace` decodes from its embedded descriptors alone: `/robots` is one
+/// column per field with one element per robot (the last message holds the run's totals),
+/// `/pucks`, `/events`, `/scene` (one entity per robot at tick 0) and `/transforms` (one
+/// frame per robot) are there.
+fn every_topic_decodes_from_its_descriptors(trace: &Path, run: &Value) {
+    let topics = decode_with_embedded_schemas(trace);
+    let names: Vec<&str> = topics.keys().map(String::as_str).collect();
+    assert_eq!(
+        names,
+        ["/events", "/pucks", "/robots", "/scene", "/transforms"]
+    );
+    let robots = run["robots"].as_array().unwrap();
+    let ticks = &topics["/robots"];
+    assert_eq!(ticks.len(), 301, "one message per tick, 0..=300");
+    for (k, m) in ticks.iter().enumerate() {
+        assert_eq!(field(m, "tick").as_u64(), Some(k as u64));
+        for c in swarmlab_trace::proto::Robots::default().column_lengths() {
+            assert_eq!(list(m, c.0).len(), robots.len(), "{}", c.0);
+        }
+    }
+    let last = ticks.last().unwrap();
+    let sum = |col: &str| -> u64 {
+        list(last, col)
+            .iter()
+            .map(|v| v.as_u32().unwrap() as u64)
+            .sum()
+    };
+    assert_eq!(sum("foraged_red"), run["foraged"]["red"].as_u64().unwrap());
+    assert_eq!(
+        sum("foraged_green"),
+        run["foraged"]["green"].as_u64().unwrap()
+    );
+    assert_eq!(
+        sum("changes_to_red"),
+        run["task_changes"]["to_red"].as_u64().unwrap()
+    );
+    let colors = list(last, "color");
+    for (i, r) in robots.iter().enumerate() {
+        assert_eq!(
+            list(last, "id")[i].as_u32().map(u64::from),
+            r["id"].as_u64()
+        );
+        let name = if colors[i].as_enum_number() == Some(0) {
+            "red"
+        } else {
+            "green"
+        };
+        assert_eq!(name, r["final_color"]);
+    }
+    let pucks = &topics["/pucks"][0];
+    assert_eq!(
+        list(pucks, "pucks").len(),
+        run["config"]["pucks"].as_u64().unwrap() as usize
+    );
+    assert!(!topics["/events"].is_empty());
+    let scene = &topics["/scene"][0];
+    let ids: Vec<String> = list(scene, "entities")
+        .iter()
+        .map(|e| {
+            e.as_message()
+                .unwrap()
+                .get_field_by_name("id")
+                .unwrap()
+                .as_str()
+                .unwrap()
+                .to_string()
+        })
+        .collect();
+    for r in robots {
+        let id = format!("robot_{}", r["id"]);
+        assert_eq!(
+            ids.iter().filter(|i| **i == id).count(),
+            1,
+            "{id} in {ids:?}"
+        );
+    }
+    assert!(ids.contains(&"arena".to_string()) && ids.contains(&"pucks".to_string()));
+    let tf = topics["/transforms"].last().unwrap();
+    assert_eq!(list(tf, "transforms").len(), robots.len());
+    // The final tick is drawn.
+    let first = list(tf, "transforms")[0].as_message().unwrap().clone();
+    let ts = field(&first, "timestamp");
+    // Foxglove's time is google.protobuf.Timestamp.
+    let sec = field(ts.as_message().unwrap(), "seconds").as_i64().unwrap();
+    assert_eq!(sec, 3, "the last transforms are at tick 300, 3 s");
+}
+
+/// The message data of every topic of `trace`: topic, log time, sequence, bytes.
+fn message_data(trace: &Path) -> Vec<(String, u64, u32, Vec<u8>)> {
+    let bytes = std::fs::read(trace).unwrap();
+    mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| {
+            let m = m.unwrap();
+            (
+                m.channel.topic.clone(),
+                m.log_time,
+                m.sequence,
+                m.data.into_owned(),
+            )
+        })
+        .collect()
+}
+
+/// A trace of a two-robot scenario whose `/robots` messages are `messages` (tick,
+/// protobuf bytes).
+fn handmade_trace(path: &Path, messages: &[(u64, Vec<u8>)]) {
     let config = swarmlab_services::Scenario {
         robots: Some(2),
         pucks: Some(2),
@@ -192,28 +317,28 @@ fn handmade_trace(path: &Path, messages: &[(u64, String)]) {
         scenario_source: "test".into(),
         engine: "in-process".into(),
         resumed: false,
+        started_utc: "2026-01-01T00:00:00Z".into(),
     };
     let mut w = mcap::Writer::new(std::io::BufWriter::new(
         std::fs::File::create(path).unwrap(),
     ))
     .unwrap();
-    let schema = swarmlab_trace::schema::robots().to_string();
     let schema = w
         .add_schema(
             swarmlab_trace::schema::ROBOTS,
-            "jsonschema",
-            schema.as_bytes(),
+            "protobuf",
+            &swarmlab_trace::schema::swarmlab_descriptor_set(),
         )
         .unwrap();
     let channel = w
-        .add_channel(schema, "/robots", "json", &Default::default())
+        .add_channel(schema, "/robots", "protobuf", &Default::default())
         .unwrap();
     w.write_metadata(&mcap::records::Metadata {
         name: "scenario".into(),
         metadata: swarmlab_trace::writer::scenario_metadata(&meta),
     })
     .unwrap();
-    for (tick, json) in messages {
+    for (tick, data) in messages {
         let t = tick * 10_000_000;
         w.write_to_known_channel(
             &mcap::records::MessageHeader {
@@ -222,26 +347,45 @@ fn handmade_trace(path: &Path, messages: &[(u64, String)]) {
                 log_time: t,
                 publish_time: t,
             },
-            json.as_bytes(),
+            data,
         )
         .unwrap();
     }
     w.finish().unwrap();
 }
 
-/// Two robots at `tick`, in the column form; `x` with only `xs` entries.
-fn robots_json(tick: u64, xs: &str) -> String {
-    format!(
-        concat!(
-            r#"{{"tick":{},"id":[0,1],"x":[{}],"y":[0.5,-0.5],"heading":[0.1,0.2],"#,
-            r#""odometry":[0.0,0.0],"color":["red","green"],"behaviour":["idle","idle"],"#,
-            r#""online":[true,true],"blocked":[false,false],"foraged":[[0,0],[0,0]],"#,
-            r#""changes_to":[[0,0],[0,0]],"rejected":[0,0],"missed":[0,0],"#,
-            r#""shares":[[0.5,0.5],[0.5,0.5]],"scores":[[1.0,1.0],[1.0,1.0]],"#,
-            r#""thresholds":[[0.5,0.5],[0.5,0.5]],"shots":[0,0]}}"#
-        ),
-        tick, xs
-    )
+/// Two robots at `tick`, in the column form; `x_mm` with only `xs` entries.
+fn robots_message(tick: u64, xs: &[i32]) -> Vec<u8> {
+    use prost::Message;
+    fn two<T: Clone>(v: T) -> Vec<T> {
+        vec![v; 2]
+    }
+    swarmlab_trace::proto::Robots {
+        tick,
+        id: vec![0, 1],
+        x_mm: xs.to_vec(),
+        y_mm: vec![500, -500],
+        heading_mrad: vec![100, 200],
+        odometry_mm: two(0),
+        color: vec![0, 1],
+        behaviour: two(4),
+        online: two(true),
+        blocked: two(false),
+        foraged_red: two(0),
+        foraged_green: two(0),
+        changes_to_red: two(0),
+        changes_to_green: two(0),
+        rejected: two(0),
+        missed: two(0),
+        shares_red: two(0.5),
+        shares_green: two(0.5),
+        scores_red: two(1.0),
+        scores_green: two(1.0),
+        thresholds_red: two(0.5),
+        thresholds_green: two(0.5),
+        shots: two(0),
+    }
+    .encode_to_vec()
 }
 
 #[test]
@@ -253,9 +397,9 @@ fn analyze_names_the_column_of_a_ragged_robots_message() {
     handmade_trace(
         &some,
         &[
-            (0, robots_json(0, "1.0,2.0")),
-            (1, robots_json(1, "1.0")),
-            (2, robots_json(2, "1.5,2.5")),
+            (0, robots_message(0, &[1000, 2000])),
+            (1, robots_message(1, &[1000])),
+            (2, robots_message(2, &[1500, 2500])),
         ],
     );
     let a = analyze(&mut t, &some);
@@ -263,21 +407,21 @@ fn analyze_names_the_column_of_a_ragged_robots_message() {
     assert_eq!(rec["undecodable"], 1);
     let why = rec["decode_error"].as_str().unwrap();
     assert!(
-        why.contains("/robots") && why.contains("tick 1") && why.contains("`x`"),
+        why.contains("/robots") && why.contains("tick 1") && why.contains("`x_mm`"),
         "{why}"
     );
     let md = std::fs::read_to_string(dir.join("analysis/summary.md")).unwrap();
-    assert!(md.contains("`x`"), "{md}");
+    assert!(md.contains("`x_mm`"), "{md}");
     // Nothing decodable: the file is refused with the reason.
     let none = dir.join("none.mcap");
-    handmade_trace(&none, &[(0, robots_json(0, "1.0,2.0,3.0"))]);
+    handmade_trace(&none, &[(0, robots_message(0, &[1000, 2000, 3000]))]);
     let out = analyze_into(&mut t, &none, "b");
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("none.mcap")
             && err.contains("tick 0")
-            && err.contains("column `x` has 3 entries"),
+            && err.contains("column `x_mm` has 3 entries"),
         "{err}"
     );
 }

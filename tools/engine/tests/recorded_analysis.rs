@@ -31,6 +31,7 @@ fn meta(config: Config) -> TraceMeta {
         scenario_source: "test".into(),
         engine: "multi-process".into(),
         resumed: false,
+        started_utc: "2026-01-01T00:00:00Z".into(),
     }
 }
 

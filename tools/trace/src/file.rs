@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 use swarmlab_services::Config;
 
-/// `YYYYmmdd-HHMMSS` of a Unix time, in UTC.
-pub fn utc_stamp(unix_secs: u64) -> String {
+/// The civil UTC date and time of a Unix time: year, month, day, hour, minute, second.
+fn civil(unix_secs: u64) -> (i64, i64, i64, u64, u64, u64) {
     let days = (unix_secs / 86_400) as i64;
     let rem = unix_secs % 86_400;
     // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
@@ -21,12 +21,27 @@ pub fn utc_stamp(unix_secs: u64) -> String {
     let d = doy - (153 * mp + 2) / 5 + 1;
     let m = if mp < 10 { mp + 3 } else { mp - 9 };
     let y = yoe + era * 400 + i64::from(m <= 2);
-    format!(
-        "{y:04}{m:02}{d:02}-{:02}{:02}{:02}",
-        rem / 3600,
-        rem / 60 % 60,
-        rem % 60
-    )
+    (y, m, d, rem / 3600, rem / 60 % 60, rem % 60)
+}
+
+/// `YYYYmmdd-HHMMSS` of a Unix time, in UTC.
+pub fn utc_stamp(unix_secs: u64) -> String {
+    let (y, m, d, hh, mm, ss) = civil(unix_secs);
+    format!("{y:04}{m:02}{d:02}-{hh:02}{mm:02}{ss:02}")
+}
+
+/// RFC 3339 of a Unix time, in UTC (`2026-12-15T04:30:00Z`).
+pub fn utc_rfc3339(unix_secs: u64) -> String {
+    let (y, m, d, hh, mm, ss) = civil(unix_secs);
+    format!("{y:04}-{m:02}-{d:02}T{hh:02}:{mm:02}:{ss:02}Z")
+}
+
+/// The wall-clock time now, RFC 3339 in UTC.
+pub fn now_utc() -> String {
+    let secs = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    utc_rfc3339(secs)
 }
 
 /// The default trace path of a run started now, under `dir`.
@@ -85,6 +100,7 @@ mod tests {
 
     #[test]
     fn stamps_are_utc_calendar_times() {
+        assert_eq!(utc_rfc3339(1_781_497_800), "2026-06-15T04:30:00Z");
         assert_eq!(utc_stamp(0), "19700101-000000");
         assert_eq!(utc_stamp(951_782_400), "20000229-000000");
         assert_eq!(utc_stamp(1_700_000_000), "20231114-221320");

@@ -1,7 +1,9 @@
-//! The swarmlab trace: a run as an MCAP file. The world publishes fixed-size records
-//! (`swarmlab_services::trace`); this crate turns them into MCAP messages and back.
-//! [`messages`] are the typed messages of each topic and their column codec, [`schema`] and
-//! [`scene`] what Foxglove needs to draw them, [`writer`] encodes ticks into MCAP records
+//! The swarmlab trace: a run as an MCAP file of protobuf messages. The world publishes
+//! fixed-size records (`swarmlab_services::trace`); this crate turns them into MCAP messages
+//! and back, and is the one place where the runtime serialises anything. [`proto`] holds the
+//! protobuf messages of swarmlab's topics, [`messages`] the rows the analysis works with,
+//! [`schema`] the descriptors embedded in every file, [`scene`] the Foxglove scene and
+//! transforms, [`writer`] encodes ticks into MCAP records
 //! with no I/O of its own, [`file`] picks and creates trace files, [`read`] reads a file back
 //! as far as it is intact, [`assemble`] lines the three per-tick streams up into ticks, and
 //! [`recorder`] attaches to a running world over iceoryx2 and writes its trace.
@@ -11,6 +13,7 @@ pub mod assemble;
 pub mod file;
 pub mod messages;
 pub mod numbers;
+pub mod proto;
 pub mod read;
 pub mod recorder;
 pub mod scene;
@@ -19,7 +22,7 @@ pub mod writer;
 
 pub use writer::{
     RecordError, RecorderOptions, RunEnd, TickSample, TraceMeta, TraceStats, TraceWriter,
-    TICKS_PER_SECOND, TICK_NS, TOPICS,
+    TICKS_PER_SECOND, TICK_NS, TOPICS, TRACE_FORMAT,
 };
 
 #[cfg(test)]

@@ -6,6 +6,7 @@
 //! skipped and counted; the first such error (topic, tick, column) is kept.
 
 use crate::messages::{EventsIn, PucksIn, RobotsIn};
+use crate::schema::MESSAGE_ENCODING;
 use crate::TICK_NS;
 use mcap::read::parse_record;
 use mcap::records::Record;
@@ -43,6 +44,31 @@ pub enum ReadError {
     /// The `scenario` record does not validate.
     #[error("{0}: the trace's scenario is invalid: {1}")]
     BadScenario(PathBuf, String),
+    /// The trace is of a format this swarmlab does not read.
+    #[error(
+        "{path} is a swarmlab trace of format version {found} ({what}); this swarmlab reads format version {}, protobuf messages (docs/trace-format.md describes both){hint}",
+        crate::writer::TRACE_FORMAT,
+        what = format_name(*.found),
+        hint = if *.found < crate::writer::TRACE_FORMAT {
+            "; analyse it with the swarmlab that wrote it, or record the run again"
+        } else {
+            "; it was written by a newer swarmlab"
+        }
+    )]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// Its format version.
+        found: u32,
+    },
+}
+
+fn format_name(version: u32) -> &'static str {
+    match version {
+        1 => "JSON messages with JSON Schemas",
+        2 => "protobuf messages",
+        _ => "unknown to this swarmlab",
+    }
 }
 
 /// Samples lost on one topic: the sequence jumped from `after` to `after + missing + 1`.
@@ -82,7 +108,10 @@ pub struct Trace {
     pub truncated: bool,
     /// What the reader stopped at, when it stopped early.
     pub damage: Option<String>,
-    /// Messages whose JSON did not decode (skipped).
+    /// The trace format version (`trace_format` in the `scenario` record; 1 for a trace that
+    /// predates the key; 0 when the file has neither a scenario nor a channel to tell).
+    pub format: u32,
+    /// Messages that did not decode (skipped).
     pub undecodable: u64,
     /// Why the first of them did not decode: the topic, its tick and, for `/robots`, the
     /// column at fault.
@@ -189,6 +218,12 @@ pub fn read_trace_bytes(buf: &[u8], path: &Path) -> Result<Trace, ReadError> {
     if trace.damage.is_some() || !ends_whole(buf) {
         trace.truncated = true;
     }
+    if trace.format != 0 && trace.format != crate::writer::TRACE_FORMAT {
+        return Err(ReadError::Format {
+            path: path.to_path_buf(),
+            found: trace.format,
+        });
+    }
     Ok(trace)
 }
 
@@ -219,8 +254,11 @@ fn records(buf: &[u8], mut each: impl FnMut(Record<'_>)) -> Result<(), String> {
 fn scan(buf: &[u8], trace: &mut Trace) {
     let mut topics: BTreeMap<u16, String> = BTreeMap::new();
     let mut last_seq: BTreeMap<String, u32> = BTreeMap::new();
+    // A channel of another message encoding than protobuf: format 1 wrote `json`.
+    let mut other_encoding = false;
     let result = records(buf, |record| match record {
         Record::Channel(c) => {
+            other_encoding |= c.message_encoding != MESSAGE_ENCODING;
             topics.insert(c.id, c.topic);
         }
         Record::Metadata(m) if m.name == "scenario" => trace.scenario = m.metadata,
@@ -251,22 +289,26 @@ fn scan(buf: &[u8], trace: &mut Trace) {
                     header.log_time / TICK_NS
                 )
             };
+            if other_encoding {
+                // A format this reader does not decode: only counted (and refused below).
+                return;
+            }
             let failed = match topic.as_str() {
-                "/robots" => match RobotsIn::from_json(&data) {
+                "/robots" => match RobotsIn::decode(&data) {
                     Ok(m) => {
                         trace.robots.push(m);
                         None
                     }
                     Err(e) => Some(format!("{e} {}", whence())),
                 },
-                "/pucks" => match serde_json::from_slice::<PucksIn>(&data) {
+                "/pucks" => match PucksIn::decode(&data) {
                     Ok(m) => {
                         trace.pucks.push(m);
                         None
                     }
                     Err(e) => Some(format!("/pucks message: {e} {}", whence())),
                 },
-                "/events" => match serde_json::from_slice::<EventsIn>(&data) {
+                "/events" => match EventsIn::decode(&data) {
                     Ok(m) => {
                         trace.events.push(m);
                         None
@@ -286,4 +328,9 @@ fn scan(buf: &[u8], trace: &mut Trace) {
     if let Err(e) = result {
         trace.damage = Some(e);
     }
+    trace.format = match trace.scenario.get("trace_format") {
+        Some(v) => v.parse().unwrap_or(u32::MAX),
+        None if other_encoding || !trace.scenario.is_empty() => 1,
+        None => 0,
+    };
 }

@@ -229,6 +229,7 @@ pub fn record(opts: &Recording, stop: &AtomicBool) -> Result<Recorded, RecorderE
         scenario_source: source,
         engine: "multi-process".into(),
         resumed: opts.resume,
+        started_utc: file::now_utc(),
     };
     let options = RecorderOptions {
         scene: opts.scene,

@@ -1,304 +1,280 @@
-//! The `/scene` topic: a `foxglove.SceneUpdate` (Foxglove's JSON form) that draws the arena
-//! (floor disc and wall ring), every robot as a cylinder in its colour and every puck as a
-//! small sphere, all in the fixed frame [`FRAME_ID`]. Serialised straight from the records.
-//! Only the fields that differ from Foxglove's defaults are written (no orientations,
-//! lifetimes, empty primitive lists or opaque alphas), positions rounded to the centimetre.
+//! The `/scene` and `/transforms` topics, built from the Foxglove SDK's own message types
+//! (`foxglove.SceneUpdate`, `foxglove.FrameTransforms`), so they conform by construction.
+//!
+//! Every robot is an entity `robot_<id>` in its own frame `robot_<id>` (frame-locked): a
+//! cylinder in its colour (grey when offline), an arrow along its heading and a text label
+//! with its id. `/transforms` moves those frames (`arena` → `robot_<id>`), so the 3D panel
+//! can follow a robot, and a robot's entity is sent again only when its colour or liveness
+//! changed (and at every keyframe). The arena (floor disc and wall ring) and the pucks
+//! (spheres) are entities in the fixed frame [`FRAME_ID`]. Entities have lifetime 0 (they
+//! stay until replaced by one of the same id), no deletions are sent. The encoder keeps one
+//! prebuilt entity per robot and one transform per robot and only updates their numbers, so
+//! a tick allocates nothing once the swarm's entities exist.
 
-use serde::ser::{SerializeSeq, Serializer};
-use serde::Serialize;
+use foxglove::messages::{
+    ArrowPrimitive, Color as Rgba, CylinderPrimitive, FrameTransform, LinePrimitive, Point3, Pose,
+    Quaternion, SceneEntity, SpherePrimitive, TextPrimitive, Timestamp, Vector3,
+};
+use prost::Message;
 use swarmlab_services::{Color, PuckRecord, RobotRecord};
 
-/// The one frame every entity is drawn in: the arena, origin at its centre, z up.
+/// The fixed frame: the arena, origin at its centre, z up.
 pub const FRAME_ID: &str = "arena";
 /// Height of a robot's cylinder, metres (drawing only).
-const ROBOT_HEIGHT: f32 = 0.2;
+const ROBOT_HEIGHT: f64 = 0.2;
 /// Diameter of a puck's sphere, metres (drawing only).
-const PUCK_SIZE: f32 = 0.12;
+const PUCK_SIZE: f64 = 0.12;
 /// Points of the wall ring.
 const WALL_POINTS: usize = 96;
+/// `SceneUpdate.entities`' field number.
+const ENTITIES: u32 = 2;
+/// `FrameTransforms.transforms`' field number.
+const TRANSFORMS: u32 = 1;
 
-#[derive(Serialize, Clone, Copy)]
-struct Time {
-    sec: u64,
-    nsec: u32,
+/// The name of robot `id`'s frame and entity.
+pub fn robot_frame(id: u32) -> String {
+    format!("robot_{id}")
 }
 
-/// A point or a size; f32 is plenty for a drawing (positions are rounded to the cm).
-#[derive(Serialize, Clone, Copy)]
-struct Vec3 {
-    x: f32,
-    y: f32,
-    z: f32,
+/// `v` rounded to `1/scale`, as f64 (the scene's numbers are doubles).
+fn rounded(v: f64, scale: f64) -> f64 {
+    crate::numbers::round(v * scale) / scale
 }
 
-/// A pose without `orientation`: Foxglove takes a missing one as the identity (every
-/// shape here is round or at the origin).
-#[derive(Serialize, Clone, Copy)]
-struct Pose {
-    position: Vec3,
+fn rgba(r: f64, g: f64, b: f64, a: f64) -> Option<Rgba> {
+    Some(Rgba { r, g, b, a })
 }
 
-/// An opaque colour: Foxglove takes a missing `a` as 1.
-#[derive(Serialize, Clone, Copy)]
-struct Rgb {
-    r: f32,
-    g: f32,
-    b: f32,
+fn color_of(color: u8, online: bool, puck: bool) -> Option<Rgba> {
+    match Color::from_wire(color) {
+        _ if !online => rgba(0.5, 0.5, 0.5, 1.0),
+        Some(Color::Red) if puck => rgba(1.0, 0.45, 0.45, 1.0),
+        Some(Color::Red) => rgba(0.85, 0.1, 0.1, 1.0),
+        Some(Color::Green) if puck => rgba(0.45, 0.9, 0.45, 1.0),
+        _ => rgba(0.1, 0.65, 0.15, 1.0),
+    }
 }
 
-#[derive(Serialize, Clone, Copy)]
-struct Rgba {
-    r: f32,
-    g: f32,
-    b: f32,
-    a: f32,
+fn identity() -> Option<Quaternion> {
+    Some(Quaternion {
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+        w: 1.0,
+    })
 }
 
-/// A cylinder; `bottom_scale` is left to Foxglove's default (1), `top_scale` when 1 too.
-#[derive(Serialize)]
-struct Cylinder<C: Serialize> {
-    pose: Pose,
-    size: Vec3,
-    #[serde(skip_serializing_if = "is_one")]
-    top_scale: f32,
-    color: C,
+fn at(x: f64, y: f64, z: f64) -> Option<Pose> {
+    Some(Pose {
+        position: Some(Vector3 { x, y, z }),
+        orientation: identity(),
+    })
 }
 
-fn is_one(v: &f32) -> bool {
-    *v == 1.0
+fn timestamp(time_ns: u64) -> Option<Timestamp> {
+    let sec = u32::try_from(time_ns / 1_000_000_000).unwrap_or(u32::MAX);
+    Some(Timestamp::new(sec, (time_ns % 1_000_000_000) as u32))
 }
 
-#[derive(Serialize)]
-struct Sphere {
-    pose: Pose,
-    size: Vec3,
-    color: Rgb,
+fn vector(x: f64, y: f64, z: f64) -> Option<Vector3> {
+    Some(Vector3 { x, y, z })
 }
 
-/// A point on the floor: Foxglove takes a missing `z` as 0.
-#[derive(Serialize, Clone, Copy)]
-struct Vec2 {
-    x: f32,
-    y: f32,
+/// A robot's entity in its own frame, coloured for `color` and `online`.
+fn robot_entity(id: u32) -> SceneEntity {
+    let frame = robot_frame(id);
+    let diameter = 2.0 * swarmlab_services::consts::ROBOT_RADIUS;
+    SceneEntity {
+        frame_id: frame.clone(),
+        id: frame,
+        frame_locked: true,
+        cylinders: vec![CylinderPrimitive {
+            pose: at(0.0, 0.0, ROBOT_HEIGHT / 2.0),
+            size: vector(diameter, diameter, ROBOT_HEIGHT),
+            bottom_scale: 1.0,
+            top_scale: 0.6,
+            color: None,
+        }],
+        arrows: vec![ArrowPrimitive {
+            pose: at(0.0, 0.0, ROBOT_HEIGHT),
+            shaft_length: 0.18,
+            shaft_diameter: 0.03,
+            head_length: 0.08,
+            head_diameter: 0.07,
+            color: rgba(0.1, 0.1, 0.1, 1.0),
+        }],
+        texts: vec![TextPrimitive {
+            pose: at(0.0, 0.0, ROBOT_HEIGHT + 0.15),
+            billboard: true,
+            font_size: 14.0,
+            scale_invariant: true,
+            color: rgba(0.0, 0.0, 0.0, 1.0),
+            text: id.to_string(),
+        }],
+        ..SceneEntity::default()
+    }
 }
 
-/// A line loop at the origin (no `pose`: Foxglove's default is the origin, unrotated).
-#[derive(Serialize)]
-struct Line<'a> {
-    #[serde(rename = "type")]
-    kind: u8,
-    thickness: f32,
-    points: &'a [Vec2],
-    color: Rgb,
+/// What the scene last drew of a robot: its colour byte and whether it was online.
+type Drawn = Option<(u8, bool)>;
+
+/// Encodes `/scene` and `/transforms` messages from the world's records.
+pub struct SceneEncoder {
+    arena: SceneEntity,
+    pucks: SceneEntity,
+    ids: Vec<u32>,
+    robots: Vec<SceneEntity>,
+    drawn: Vec<Drawn>,
+    transforms: Vec<FrameTransform>,
 }
 
-/// The fields of a `foxglove.SceneEntity` every entity here sets; Foxglove takes the
-/// rest (lifetime 0 = forever, not frame-locked, no metadata, empty primitive lists) as
-/// their defaults.
-#[derive(Serialize)]
-struct ArenaEntity<'a> {
-    timestamp: Time,
-    frame_id: &'static str,
-    id: &'static str,
-    cylinders: [Cylinder<Rgba>; 1],
-    lines: [Line<'a>; 1],
-}
-
-#[derive(Serialize)]
-struct PucksEntity<'a> {
-    timestamp: Time,
-    frame_id: &'static str,
-    id: &'static str,
-    spheres: Pucks<'a>,
-}
-
-#[derive(Serialize)]
-struct RobotsEntity<'a> {
-    timestamp: Time,
-    frame_id: &'static str,
-    id: &'static str,
-    cylinders: Robots<'a>,
-}
-
-/// `v` metres rounded to the centimetre: a drawing needs no finer.
-fn round_cm(v: f64) -> f32 {
-    (crate::numbers::round(v * 100.0) / 100.0) as f32
-}
-
-fn color_rgb(color: u8, online: bool, puck: bool) -> Rgb {
-    let (r, g, b) = match Color::from_wire(color) {
-        _ if !online => (0.5, 0.5, 0.5),
-        Some(Color::Red) if puck => (1.0, 0.45, 0.45),
-        Some(Color::Red) => (0.85, 0.1, 0.1),
-        Some(Color::Green) if puck => (0.45, 0.9, 0.45),
-        _ => (0.1, 0.65, 0.15),
-    };
-    Rgb { r, g, b }
-}
-
-/// The arena's fixed geometry, computed once.
-pub struct Arena {
-    radius: f64,
-    wall: Vec<Vec2>,
-}
-
-impl Arena {
-    /// The arena of radius `radius` metres.
-    pub fn new(radius: f64) -> Arena {
-        let wall = (0..WALL_POINTS)
+impl SceneEncoder {
+    /// An encoder for an arena of radius `radius` metres.
+    pub fn new(radius: f64) -> SceneEncoder {
+        let wall = (0..=WALL_POINTS)
             .map(|k| {
                 let a = k as f64 * std::f64::consts::TAU / WALL_POINTS as f64;
-                Vec2 {
-                    x: round_cm(radius * a.cos()),
-                    y: round_cm(radius * a.sin()),
+                Point3 {
+                    x: rounded(radius * a.cos(), 100.0),
+                    y: rounded(radius * a.sin(), 100.0),
+                    z: 0.0,
                 }
             })
             .collect();
-        Arena { radius, wall }
-    }
-}
-
-/// One `/scene` message: the robots every time; the pucks and the arena when asked (the
-/// entities stay in the scene until replaced, so they are sent when they change).
-pub struct SceneOut<'a> {
-    /// Simulated time of the tick, nanoseconds.
-    pub time_ns: u64,
-    /// Every robot.
-    pub robots: &'a [RobotRecord],
-    /// Every puck, when they are to be (re)drawn.
-    pub pucks: Option<&'a [PuckRecord]>,
-    /// The arena, when it is to be (re)drawn.
-    pub arena: Option<&'a Arena>,
-}
-
-struct Robots<'a>(&'a [RobotRecord]);
-
-impl Serialize for Robots<'_> {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let diameter = 2.0 * swarmlab_services::consts::ROBOT_RADIUS as f32;
-        let mut seq = s.serialize_seq(Some(self.0.len()))?;
-        for r in self.0 {
-            // A cylinder looks the same in every heading: no orientation.
-            seq.serialize_element(&Cylinder {
-                pose: Pose {
-                    position: Vec3 {
-                        x: round_cm(r.x),
-                        y: round_cm(r.y),
-                        z: ROBOT_HEIGHT / 2.0,
-                    },
-                },
-                size: Vec3 {
-                    x: diameter,
-                    y: diameter,
-                    z: ROBOT_HEIGHT,
-                },
-                top_scale: 0.6,
-                color: color_rgb(r.color, r.online != 0, false),
-            })?;
-        }
-        seq.end()
-    }
-}
-
-struct Pucks<'a>(&'a [PuckRecord]);
-
-impl Serialize for Pucks<'_> {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut seq = s.serialize_seq(Some(self.0.len()))?;
-        for p in self.0 {
-            seq.serialize_element(&Sphere {
-                pose: Pose {
-                    position: Vec3 {
-                        x: round_cm(p.x as f64),
-                        y: round_cm(p.y as f64),
-                        z: PUCK_SIZE / 2.0,
-                    },
-                },
-                size: Vec3 {
-                    x: PUCK_SIZE,
-                    y: PUCK_SIZE,
-                    z: PUCK_SIZE,
-                },
-                color: color_rgb(p.color, true, true),
-            })?;
-        }
-        seq.end()
-    }
-}
-
-struct Entities<'a>(&'a SceneOut<'a>);
-
-impl Serialize for Entities<'_> {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let scene = self.0;
-        let timestamp = Time {
-            sec: scene.time_ns / 1_000_000_000,
-            nsec: (scene.time_ns % 1_000_000_000) as u32,
+        let arena = SceneEntity {
+            frame_id: FRAME_ID.into(),
+            id: "arena".into(),
+            cylinders: vec![CylinderPrimitive {
+                pose: at(0.0, 0.0, -0.01),
+                size: vector(2.0 * radius, 2.0 * radius, 0.02),
+                bottom_scale: 1.0,
+                top_scale: 1.0,
+                color: rgba(0.85, 0.85, 0.8, 0.6),
+            }],
+            lines: vec![LinePrimitive {
+                // A line strip closed by its last point (the first again).
+                r#type: foxglove::messages::line_primitive::Type::LineStrip as i32,
+                pose: at(0.0, 0.0, 0.0),
+                thickness: 0.05,
+                scale_invariant: false,
+                points: wall,
+                color: rgba(0.2, 0.2, 0.2, 1.0),
+                ..LinePrimitive::default()
+            }],
+            ..SceneEntity::default()
         };
-        let n = 1 + scene.pucks.is_some() as usize + scene.arena.is_some() as usize;
-        let mut seq = s.serialize_seq(Some(n))?;
-        if let Some(arena) = scene.arena {
-            seq.serialize_element(&ArenaEntity {
-                timestamp,
-                frame_id: FRAME_ID,
-                id: "arena",
-                cylinders: [Cylinder {
-                    pose: Pose {
-                        position: Vec3 {
-                            x: 0.0,
-                            y: 0.0,
-                            z: -0.01,
-                        },
-                    },
-                    size: Vec3 {
-                        x: 2.0 * arena.radius as f32,
-                        y: 2.0 * arena.radius as f32,
-                        z: 0.02,
-                    },
-                    top_scale: 1.0,
-                    color: Rgba {
-                        r: 0.85,
-                        g: 0.85,
-                        b: 0.8,
-                        a: 0.6,
-                    },
-                }],
-                lines: [Line {
-                    kind: 1,
-                    thickness: 0.05,
-                    points: &arena.wall,
-                    color: Rgb {
-                        r: 0.2,
-                        g: 0.2,
-                        b: 0.2,
-                    },
-                }],
-            })?;
+        let pucks = SceneEntity {
+            frame_id: FRAME_ID.into(),
+            id: "pucks".into(),
+            ..SceneEntity::default()
+        };
+        SceneEncoder {
+            arena,
+            pucks,
+            ids: Vec::new(),
+            robots: Vec::new(),
+            drawn: Vec::new(),
+            transforms: Vec::new(),
         }
-        if let Some(pucks) = scene.pucks {
-            seq.serialize_element(&PucksEntity {
-                timestamp,
-                frame_id: FRAME_ID,
-                id: "pucks",
-                spheres: Pucks(pucks),
-            })?;
+    }
+
+    /// Makes sure there is an entity and a transform for every robot of `robots` (in the
+    /// same order; built once).
+    fn cover(&mut self, robots: &[RobotRecord]) {
+        let stale = self.ids.len() != robots.len()
+            || self.ids.iter().zip(robots).any(|(id, r)| *id != r.robot);
+        if !stale {
+            return;
         }
-        seq.serialize_element(&RobotsEntity {
-            timestamp,
-            frame_id: FRAME_ID,
-            id: "robots",
-            cylinders: Robots(scene.robots),
-        })?;
-        seq.end()
+        self.ids = robots.iter().map(|r| r.robot).collect();
+        self.robots = robots.iter().map(|r| robot_entity(r.robot)).collect();
+        self.drawn = vec![None; robots.len()];
+        self.transforms = robots
+            .iter()
+            .map(|r| FrameTransform {
+                parent_frame_id: FRAME_ID.into(),
+                child_frame_id: robot_frame(r.robot),
+                ..FrameTransform::default()
+            })
+            .collect();
+    }
+
+    /// One `/scene` message at `time_ns` into `buf` (cleared first): the arena when
+    /// `arena`, the pucks when given, every robot when `all_robots`, else the robots whose
+    /// colour or liveness changed since they were last drawn. Returns the number of
+    /// entities written (0: nothing was due, `buf` is empty).
+    pub fn scene_into(
+        &mut self,
+        time_ns: u64,
+        robots: &[RobotRecord],
+        pucks: Option<&[PuckRecord]>,
+        arena: bool,
+        all_robots: bool,
+        buf: &mut Vec<u8>,
+    ) -> usize {
+        buf.clear();
+        self.cover(robots);
+        let ts = timestamp(time_ns);
+        let mut n = 0;
+        if arena {
+            self.arena.timestamp = ts;
+            prost::encoding::message::encode(ENTITIES, &self.arena, buf);
+            n += 1;
+        }
+        if let Some(pucks) = pucks {
+            let e = &mut self.pucks;
+            e.timestamp = ts;
+            e.spheres.clear();
+            e.spheres.extend(pucks.iter().map(|p| SpherePrimitive {
+                pose: at(
+                    rounded(p.x as f64, 100.0),
+                    rounded(p.y as f64, 100.0),
+                    PUCK_SIZE / 2.0,
+                ),
+                size: vector(PUCK_SIZE, PUCK_SIZE, PUCK_SIZE),
+                color: color_of(p.color, true, true),
+            }));
+            prost::encoding::message::encode(ENTITIES, &*e, buf);
+            n += 1;
+        }
+        for ((r, e), drawn) in robots.iter().zip(&mut self.robots).zip(&mut self.drawn) {
+            let now = Some((r.color, r.online != 0));
+            if !all_robots && *drawn == now {
+                continue;
+            }
+            *drawn = now;
+            e.timestamp = ts;
+            if let Some(c) = e.cylinders.first_mut() {
+                c.color = color_of(r.color, r.online != 0, false);
+            }
+            prost::encoding::message::encode(ENTITIES, &*e, buf);
+            n += 1;
+        }
+        n
+    }
+
+    /// One `/transforms` message at `time_ns` into `buf` (cleared first): every robot's
+    /// frame, `arena` → `robot_<id>`, at its position (to the millimetre) and heading.
+    pub fn transforms_into(&mut self, time_ns: u64, robots: &[RobotRecord], buf: &mut Vec<u8>) {
+        buf.clear();
+        self.cover(robots);
+        let ts = timestamp(time_ns);
+        for (r, t) in robots.iter().zip(&mut self.transforms) {
+            let half = rounded(r.heading, 1000.0) / 2.0;
+            t.timestamp = ts;
+            t.translation = vector(rounded(r.x, 1000.0), rounded(r.y, 1000.0), 0.0);
+            t.rotation = Some(Quaternion {
+                x: 0.0,
+                y: 0.0,
+                z: rounded(half.sin(), 10_000.0),
+                w: rounded(half.cos(), 10_000.0),
+            });
+            prost::encoding::message::encode(TRANSFORMS, &*t, buf);
+        }
     }
 }
 
-impl Serialize for SceneOut<'_> {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeStruct;
-        // No `deletions`: entities are replaced by id, never deleted.
-        let mut st = s.serialize_struct("SceneUpdate", 1)?;
-        st.serialize_field("entities", &Entities(self))?;
-        st.end()
-    }
+/// Decodes a `/scene` message with the SDK's type (for tests and tools).
+pub fn decode_scene(data: &[u8]) -> Result<foxglove::messages::SceneUpdate, prost::DecodeError> {
+    foxglove::messages::SceneUpdate::decode(data)
 }

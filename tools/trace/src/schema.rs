@@ -1,10 +1,16 @@
-//! The JSON Schemas embedded in every trace, one per topic (`jsonschema` schema encoding,
-//! `json` message encoding), so a reader needs no project code to decode a message.
-//! `/scene` uses the name `foxglove.SceneUpdate` so Foxglove draws it in its 3D panel; its
-//! schema here describes the subset of Foxglove's fields this recorder writes (Foxglove
-//! fills in the rest with its defaults).
+//! The schemas embedded in every trace: MCAP's `protobuf` schema encoding, a binary
+//! `google.protobuf.FileDescriptorSet` per topic, so a reader needs no project code to
+//! decode a message. swarmlab's own messages live in one file, `swarmlab.proto` (package
+//! `swarmlab`), described here field by field with the same names and tags as the prost
+//! structs of [`crate::proto`]; `/scene` and `/transforms` carry the Foxglove SDK's own
+//! descriptors of `foxglove.SceneUpdate` and `foxglove.FrameTransforms`.
 
-use serde_json::{json, Value};
+use prost::Message;
+use prost_types::field_descriptor_proto::{Label, Type};
+use prost_types::{
+    DescriptorProto, EnumDescriptorProto, EnumValueDescriptorProto, FieldDescriptorProto,
+    FileDescriptorProto, FileDescriptorSet,
+};
 
 /// Schema name of `/robots`.
 pub const ROBOTS: &str = "swarmlab.Robots";
@@ -14,149 +20,187 @@ pub const PUCKS: &str = "swarmlab.Pucks";
 pub const EVENTS: &str = "swarmlab.Events";
 /// Schema name of `/scene` (Foxglove's).
 pub const SCENE: &str = "foxglove.SceneUpdate";
+/// Schema name of `/transforms` (Foxglove's).
+pub const TRANSFORMS: &str = "foxglove.FrameTransforms";
+/// The schema encoding of every topic.
+pub const SCHEMA_ENCODING: &str = "protobuf";
+/// The message encoding of every topic.
+pub const MESSAGE_ENCODING: &str = "protobuf";
 
-fn pair(items: &str, what: &str) -> Value {
-    json!({"type": "array", "items": {"type": items}, "minItems": 2, "maxItems": 2,
-           "description": format!("{what}, [red, green]")})
+/// A field: name, number, type, repeated or not, and the type name of a message or enum.
+struct F(&'static str, i32, Type, bool, &'static str);
+
+fn message(name: &str, fields: &[F]) -> DescriptorProto {
+    DescriptorProto {
+        name: Some(name.into()),
+        field: fields
+            .iter()
+            .map(
+                |F(name, number, ty, repeated, type_name)| FieldDescriptorProto {
+                    name: Some((*name).into()),
+                    number: Some(*number),
+                    label: Some(if *repeated {
+                        Label::Repeated
+                    } else {
+                        Label::Optional
+                    } as i32),
+                    r#type: Some(*ty as i32),
+                    type_name: (!type_name.is_empty()).then(|| (*type_name).into()),
+                    json_name: Some((*name).into()),
+                    ..FieldDescriptorProto::default()
+                },
+            )
+            .collect(),
+        ..DescriptorProto::default()
+    }
 }
 
-fn color() -> Value {
-    json!({"type": "string", "enum": ["red", "green"]})
+fn enumeration(name: &str, values: &[&str]) -> EnumDescriptorProto {
+    EnumDescriptorProto {
+        name: Some(name.into()),
+        value: values
+            .iter()
+            .enumerate()
+            .map(|(i, v)| EnumValueDescriptorProto {
+                name: Some((*v).into()),
+                number: Some(i as i32),
+                options: None,
+            })
+            .collect(),
+        ..EnumDescriptorProto::default()
+    }
 }
 
-/// A `/robots` column: one `item` per robot.
-fn column(item: Value, what: &str) -> Value {
-    json!({"type": "array", "items": item, "description": format!("{what}, per robot")})
+/// `swarmlab.proto`: every message and enum of swarmlab's own topics.
+pub fn swarmlab_file() -> FileDescriptorProto {
+    use Type::*;
+    const COLOR: &str = ".swarmlab.Color";
+    let robots = message(
+        "Robots",
+        &[
+            F("tick", 1, Uint64, false, ""),
+            F("id", 2, Uint32, true, ""),
+            F("x_mm", 3, Sint32, true, ""),
+            F("y_mm", 4, Sint32, true, ""),
+            F("heading_mrad", 5, Sint32, true, ""),
+            F("odometry_mm", 6, Sint32, true, ""),
+            F("color", 7, Enum, true, COLOR),
+            F("behaviour", 8, Enum, true, ".swarmlab.Behaviour"),
+            F("online", 9, Bool, true, ""),
+            F("blocked", 10, Bool, true, ""),
+            F("foraged_red", 11, Uint32, true, ""),
+            F("foraged_green", 12, Uint32, true, ""),
+            F("changes_to_red", 13, Uint32, true, ""),
+            F("changes_to_green", 14, Uint32, true, ""),
+            F("rejected", 15, Uint32, true, ""),
+            F("missed", 16, Uint32, true, ""),
+            F("shares_red", 17, Float, true, ""),
+            F("shares_green", 18, Float, true, ""),
+            F("scores_red", 19, Float, true, ""),
+            F("scores_green", 20, Float, true, ""),
+            F("thresholds_red", 21, Float, true, ""),
+            F("thresholds_green", 22, Float, true, ""),
+            F("shots", 23, Uint32, true, ""),
+        ],
+    );
+    let puck = message(
+        "Puck",
+        &[
+            F("id", 1, Uint32, false, ""),
+            F("color", 2, Enum, false, COLOR),
+            F("x_mm", 3, Sint32, false, ""),
+            F("y_mm", 4, Sint32, false, ""),
+        ],
+    );
+    let pucks = message(
+        "Pucks",
+        &[
+            F("tick", 1, Uint64, false, ""),
+            F("pucks", 2, Message, true, ".swarmlab.Puck"),
+        ],
+    );
+    let mut event = message(
+        "Event",
+        &[
+            F("kind", 1, Enum, false, ".swarmlab.Event.Kind"),
+            F("robot", 2, Uint32, false, ""),
+            F("puck", 3, Uint32, false, ""),
+            F("color", 4, Enum, false, COLOR),
+            F("replacement", 5, Uint32, false, ""),
+            F("x_mm", 6, Sint32, false, ""),
+            F("y_mm", 7, Sint32, false, ""),
+            F("from", 8, Enum, false, COLOR),
+            F("to", 9, Enum, false, COLOR),
+            F("red_share", 10, Float, false, ""),
+            F("recolored", 11, Uint32, false, ""),
+            F("old", 12, Uint32, false, ""),
+            F("new", 13, Uint32, false, ""),
+            F("reason", 14, String, false, ""),
+            F("agent", 15, Uint32, false, ""),
+            F("first_robot", 16, Uint32, false, ""),
+            F("last_robot", 17, Uint32, false, ""),
+            F("code", 18, Uint32, false, ""),
+        ],
+    );
+    event.enum_type.push(enumeration(
+        "Kind",
+        &[
+            "UNKNOWN",
+            "GRASP",
+            "COLOR_CHANGE",
+            "SCHEDULE_CHANGE",
+            "PUCK_RECOLORED",
+            "REJECTED",
+            "AGENT_JOINED",
+            "AGENT_LEFT",
+            "DEADLINE_MISSED",
+        ],
+    ));
+    let events = message(
+        "Events",
+        &[
+            F("tick", 1, Uint64, false, ""),
+            F("events", 2, Message, true, ".swarmlab.Event"),
+        ],
+    );
+    FileDescriptorProto {
+        name: Some("swarmlab.proto".into()),
+        package: Some("swarmlab".into()),
+        message_type: vec![robots, puck, pucks, event, events],
+        enum_type: vec![
+            enumeration("Color", &["RED", "GREEN"]),
+            enumeration(
+                "Behaviour",
+                &["AVOID", "GRASP", "APPROACH", "WANDER", "IDLE"],
+            ),
+        ],
+        syntax: Some("proto3".into()),
+        ..FileDescriptorProto::default()
+    }
 }
 
-/// The schema of `/robots`: column-oriented, element `i` of every array is robot `id[i]`.
-pub fn robots() -> Value {
-    let int = |what: &str| column(json!({"type": "integer", "minimum": 0}), what);
-    let num = |what: &str| column(json!({"type": "number"}), what);
-    let bool = |what: &str| column(json!({"type": "boolean"}), what);
-    let mut required = vec!["tick"];
-    required.extend_from_slice(super::messages::ROBOT_COLUMNS);
-    json!({
-        "title": ROBOTS,
-        "description": "Every robot's state after `tick` steps (one message per tick), one array \
-                        per field: element i of every array is robot id[i]; all arrays have one \
-                        element per robot",
-        "type": "object",
-        "required": required,
-        "properties": {
-            "tick": {"type": "integer", "minimum": 0, "description": "steps done"},
-            "id": int("robot id (ascending)"),
-            "x": num("centre x, metres (mm)"),
-            "y": num("centre y, metres (mm)"),
-            "heading": num("heading, radians (mrad)"),
-            "odometry": num("distance travelled, metres (mm)"),
-            "color": column(color(), "the colour it forages"),
-            "behaviour": column(json!({"type": "string",
-                                       "enum": ["avoid", "grasp", "approach", "wander", "idle"]}),
-                                "behaviour of the command applied in the last step"),
-            "online": bool("its agent is alive"),
-            "blocked": bool("its IR ring saw an obstacle"),
-            "foraged": column(pair("integer", "pucks foraged so far"), "pucks foraged"),
-            "changes_to": column(pair("integer", "colour changes so far to each colour"),
-                                 "colour changes"),
-            "rejected": int("commands refused so far"),
-            "missed": int("ticks without a command so far"),
-            "shares": column(pair("number", "stimulus S at the latest camera shot"), "stimuli"),
-            "scores": column(pair("number", "score S/theta (ratio model: puck minus robot share)"),
-                             "scores"),
-            "thresholds": column(pair("number", "response thresholds theta"), "thresholds"),
-            "shots": int("camera shots so far")
-        }
-    })
+/// The binary FileDescriptorSet embedded as the schema of `/robots`, `/pucks` and
+/// `/events` (the one file holds all three).
+pub fn swarmlab_descriptor_set() -> Vec<u8> {
+    FileDescriptorSet {
+        file: vec![swarmlab_file()],
+    }
+    .encode_to_vec()
 }
 
-/// The schema of `/pucks`.
-pub fn pucks() -> Value {
-    json!({
-        "title": PUCKS,
-        "description": "Every puck on the floor after `tick` steps (written when the set changed)",
-        "type": "object",
-        "required": ["tick", "pucks"],
-        "properties": {
-            "tick": {"type": "integer", "minimum": 0},
-            "pucks": {"type": "array", "items": {
-                "type": "object",
-                "required": ["id", "color", "x", "y"],
-                "properties": {
-                    "id": {"type": "integer"},
-                    "color": color(),
-                    "x": {"type": "number", "description": "metres"},
-                    "y": {"type": "number", "description": "metres"}
-                }
-            }}
-        }
-    })
+/// The schema of `/scene`: the SDK's FileDescriptorSet of `foxglove.SceneUpdate`.
+pub fn scene() -> Vec<u8> {
+    foxglove_schema::<foxglove::messages::SceneUpdate>()
 }
 
-/// The schema of `/events`.
-pub fn events() -> Value {
-    let int = json!({"type": "integer"});
-    let num = json!({"type": "number"});
-    json!({
-        "title": EVENTS,
-        "description": "What happened in the step that led to the state of `tick` (one message per tick)",
-        "type": "object",
-        "required": ["tick", "events"],
-        "properties": {
-            "tick": {"type": "integer", "minimum": 0},
-            "events": {"type": "array", "items": {
-                "type": "object",
-                "required": ["kind"],
-                "properties": {
-                    "kind": {"type": "string", "enum": [
-                        "grasp", "color_change", "schedule_change", "puck_recolored",
-                        "rejected", "agent_joined", "agent_left", "deadline_missed", "unknown"]},
-                    "robot": int, "puck": int, "replacement": int, "color": color(),
-                    "from": color(), "to": color(), "red_share": num, "recolored": int,
-                    "old": int, "new": int, "x": num, "y": num,
-                    "reason": {"type": "string"},
-                    "agent": int, "first_robot": int, "last_robot": int, "code": int
-                }
-            }}
-        }
-    })
+/// The schema of `/transforms`: the SDK's FileDescriptorSet of `foxglove.FrameTransforms`.
+pub fn transforms() -> Vec<u8> {
+    foxglove_schema::<foxglove::messages::FrameTransforms>()
 }
 
-/// The schema of `/scene`: the part of Foxglove's `foxglove.SceneUpdate` written here
-/// (Foxglove takes every field left out as its default).
-pub fn scene() -> Value {
-    let num = json!({"type": "number"});
-    let time = json!({"type": "object", "properties": {
-        "sec": {"type": "integer", "minimum": 0},
-        "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}});
-    let vec3 = json!({"type": "object", "description": "a missing component is 0",
-        "properties": {"x": num, "y": num, "z": num}});
-    let pose = json!({"type": "object",
-        "description": "a missing orientation is the identity, a missing position the origin",
-        "properties": {"position": vec3}});
-    let rgba = json!({"type": "object", "description": "a missing alpha is 1",
-        "properties": {"r": num, "g": num, "b": num, "a": num}});
-    let spheres = json!({"type": "array", "items": {"type": "object", "properties": {
-        "pose": pose, "size": vec3, "color": rgba}}});
-    let cylinders = json!({"type": "array", "items": {"type": "object", "properties": {
-        "pose": pose, "size": vec3,
-        "top_scale": {"type": "number", "description": "1 when missing"},
-        "color": rgba}}});
-    let lines = json!({"type": "array", "items": {"type": "object", "properties": {
-        "type": {"type": "integer", "description": "0 strip, 1 loop, 2 list"},
-        "pose": pose, "thickness": num, "points": {"type": "array", "items": vec3},
-        "color": rgba}}});
-    let entity = json!({"type": "object", "required": ["timestamp", "frame_id", "id"],
-        "description": "lifetime 0 (forever), not frame-locked; primitive lists left out are empty",
-        "properties": {
-        "timestamp": time, "frame_id": {"type": "string"}, "id": {"type": "string"},
-        "spheres": spheres, "cylinders": cylinders, "lines": lines}});
-    json!({
-        "title": SCENE,
-        "description": "Entities to draw in a 3D panel: the arena, robots and pucks",
-        "type": "object",
-        "properties": {
-            "entities": {"type": "array", "items": entity}
-        }
-    })
+fn foxglove_schema<T: foxglove::Encode>() -> Vec<u8> {
+    // The SDK's generated types always have their schema.
+    T::get_schema()
+        .map(|s| s.data.into_owned())
+        .unwrap_or_default()
 }

@@ -4,12 +4,12 @@
 //! `scenario` metadata record goes first (a truncated file still has it); a `run_end`
 //! record goes last, before the summary.
 
-use super::scene::{Arena, SceneOut};
+use super::scene::SceneEncoder;
 use super::schema;
-use crate::messages::{EventJson, EventsOut, MapSeq, PuckJson, RobotsOut};
-use crate::numbers::TraceFormatter;
+use crate::proto;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
+use prost::Message;
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 use swarmlab_services::{Config, PuckRecord, RobotRecord, TraceEvent};
@@ -30,14 +30,6 @@ pub enum RecordError {
     /// The MCAP writer failed (I/O underneath, or a record it refused).
     #[error("MCAP write failed: {0}")]
     Mcap(#[from] mcap::McapError),
-    /// A message could not be encoded as JSON.
-    #[error("JSON encoding of a {topic} message failed: {source}")]
-    Json {
-        /// The topic.
-        topic: &'static str,
-        /// The encoder's error.
-        source: serde_json::Error,
-    },
     /// A sample came out of order.
     #[error("tick {tick} written after tick {last}: samples must come in tick order")]
     OutOfOrder {
@@ -55,9 +47,13 @@ pub struct RecorderOptions {
     pub flush_ticks: u64,
     /// Write the `/scene` topic.
     pub scene: bool,
-    /// Write `/scene` every this many ticks (default 5: 20 frames per simulated second, as
-    /// much as a display needs; per message it is the costliest topic to encode).
+    /// Write `/scene` and `/transforms` at every tick that is a multiple of this (default 5:
+    /// 20 frames per simulated second, as much as a display needs; 0: only at keyframes).
     pub scene_every: u64,
+    /// A keyframe, which draws every entity of `/scene` again (so a viewer that seeks, or
+    /// joins late, has the whole scene within a second), is every tick that is a multiple
+    /// of this (default 100, one simulated second; 0: only the first tick).
+    pub keyframe_every: u64,
     /// zstd level (0 = the library's default, 3). Default 1: on traces it is both faster
     /// and smaller than 3 (the fast strategy finds the same repeats across ticks).
     pub compression_level: u32,
@@ -69,6 +65,7 @@ impl Default for RecorderOptions {
             flush_ticks: TICKS_PER_SECOND,
             scene: true,
             scene_every: 5,
+            keyframe_every: TICKS_PER_SECOND,
             compression_level: 1,
         }
     }
@@ -85,6 +82,10 @@ pub struct TraceMeta {
     pub engine: String,
     /// Whether this file continues a run already going (`swarm record --resume`).
     pub resumed: bool,
+    /// When the recording started, wall-clock UTC (`2026-12-15T04:30:00Z`); it goes to the
+    /// `recording` metadata record, never into a message, so it does not touch what two
+    /// runs of a seed must share.
+    pub started_utc: String,
 }
 
 /// How a recording ended, for the `run_end` metadata record.
@@ -110,8 +111,8 @@ pub struct TraceStats {
     pub last_tick: Option<u64>,
     /// Ticks written.
     pub ticks: u64,
-    /// Messages written on `/robots`, `/pucks`, `/events`, `/scene`.
-    pub messages: [u64; 4],
+    /// Messages written on `/robots`, `/pucks`, `/events`, `/scene`, `/transforms`.
+    pub messages: [u64; 5],
 }
 
 /// One trace sample: the state after `tick` steps and the events of the step that led to it.
@@ -134,6 +135,7 @@ struct Channels {
     pucks: u16,
     events: u16,
     scene: u16,
+    transforms: u16,
 }
 
 /// Encodes a run into MCAP records.
@@ -141,24 +143,27 @@ pub struct TraceWriter<W: Write + Seek> {
     mcap: Writer<W>,
     channels: Channels,
     options: RecorderOptions,
-    arena: Arena,
+    scene: SceneEncoder,
     buf: Vec<u8>,
+    robots: proto::Robots,
+    events: proto::Events,
     pucks: PuckCache,
+    /// The robots of the last tick written, to draw the final tick at the end.
+    last_robots: Vec<RobotRecord>,
+    last_seq: u64,
     last_flush: u64,
-    last_scene: u64,
+    last_scene: Option<u64>,
     last_scene_pucks: u64,
     scene_pucks_stale: bool,
     stats: TraceStats,
 }
 
-/// The pucks last written, with the JSON of each: a `/pucks` message after a grasp
-/// re-encodes only the pucks that changed (one or two of fifty, typically) and copies the
-/// rest. The message is byte for byte what [`PucksOut`](super::messages::PucksOut) gives (a
-/// unit test holds them equal).
+/// The pucks last written and their `/pucks` message: a message is written only when the
+/// set changed.
 #[derive(Debug, Default)]
 pub struct PuckCache {
     records: Vec<PuckRecord>,
-    json: Vec<Vec<u8>>,
+    message: proto::Pucks,
 }
 
 impl PuckCache {
@@ -166,27 +171,25 @@ impl PuckCache {
     pub fn with_capacity(pucks: usize) -> PuckCache {
         PuckCache {
             records: Vec::with_capacity(pucks),
-            json: Vec::with_capacity(pucks),
+            message: proto::Pucks {
+                tick: 0,
+                pucks: Vec::with_capacity(pucks),
+            },
         }
     }
 
-    /// Takes `pucks` as the current set, re-encoding those that differ from the last set;
-    /// whether any did (or the number of pucks changed).
-    pub fn update(&mut self, pucks: &[PuckRecord]) -> Result<bool, RecordError> {
-        let known = self.records.len().min(pucks.len());
-        let mut changed = pucks.len() != self.records.len();
-        self.json.resize_with(pucks.len(), Vec::new);
-        for (i, p) in pucks.iter().enumerate() {
-            if i >= known || self.records[i] != *p {
-                json_into(&mut self.json[i], "/pucks", &PuckJson::from_record(p))?;
-                changed = true;
-            }
+    /// Takes `pucks` as the current set; whether it differs from the last one.
+    pub fn update(&mut self, pucks: &[PuckRecord]) -> bool {
+        if self.records == pucks {
+            return false;
         }
-        if changed {
-            self.records.clear();
-            self.records.extend_from_slice(pucks);
-        }
-        Ok(changed)
+        self.records.clear();
+        self.records.extend_from_slice(pucks);
+        self.message.pucks.clear();
+        self.message
+            .pucks
+            .extend(pucks.iter().map(proto::Puck::from_record));
+        true
     }
 
     /// The pucks of the last update.
@@ -195,32 +198,36 @@ impl PuckCache {
     }
 
     /// The `/pucks` message of the last update at `tick`, into `buf`.
-    pub fn message_into(&self, tick: u64, buf: &mut Vec<u8>) {
+    pub fn message_into(&mut self, tick: u64, buf: &mut Vec<u8>) {
+        self.message.tick = tick;
         buf.clear();
-        // Writing into a Vec cannot fail.
-        let _ = write!(buf, "{{\"tick\":{tick},\"pucks\":[");
-        for (i, j) in self.json.iter().enumerate() {
-            if i > 0 {
-                buf.push(b',');
-            }
-            buf.extend_from_slice(j);
-        }
-        buf.extend_from_slice(b"]}");
+        self.message.encode_raw(buf);
     }
 }
 
 /// Topics, in [`TraceStats::messages`] order.
-pub const TOPICS: [&str; 4] = ["/robots", "/pucks", "/events", "/scene"];
+pub const TOPICS: [&str; 5] = ["/robots", "/pucks", "/events", "/scene", "/transforms"];
 
-fn json_into(
-    buf: &mut Vec<u8>,
-    topic: &'static str,
-    v: &impl serde::Serialize,
-) -> Result<(), RecordError> {
-    buf.clear();
-    let mut json = serde_json::Serializer::with_formatter(&mut *buf, TraceFormatter);
-    v.serialize(&mut json)
-        .map_err(|source| RecordError::Json { topic, source })
+/// The trace format this writer writes (`trace_format` in the `scenario` record): 2,
+/// protobuf messages with embedded descriptors. Format 1 (JSON messages with JSON Schemas)
+/// had no such key.
+pub const TRACE_FORMAT: u32 = 2;
+
+/// The git commit swarmlab was built from (`unknown` without git).
+pub const COMMIT: &str = env!("SWARMLAB_COMMIT");
+
+/// The `recording` metadata record's key-value pairs: when and by what the file was made.
+/// Kept out of every message, as it differs between two runs of the same seed.
+pub fn recording_metadata(meta: &TraceMeta) -> BTreeMap<String, String> {
+    let mut m = BTreeMap::new();
+    m.insert("started_utc".to_string(), meta.started_utc.clone());
+    m.insert(
+        "swarmlab_version".to_string(),
+        env!("CARGO_PKG_VERSION").to_string(),
+    );
+    m.insert("swarmlab_commit".to_string(), COMMIT.to_string());
+    m.insert("trace_format".to_string(), TRACE_FORMAT.to_string());
+    m
 }
 
 /// The `scenario` metadata record's key-value pairs.
@@ -253,12 +260,14 @@ pub fn scenario_metadata(meta: &TraceMeta) -> BTreeMap<String, String> {
         swarmlab_services::info::PROTOCOL_VERSION.to_string(),
     );
     put("tick_ns", TICK_NS.to_string());
+    put("trace_format", TRACE_FORMAT.to_string());
     put("frame_id", super::scene::FRAME_ID.to_string());
     m
 }
 
 impl<W: Write + Seek> TraceWriter<W> {
-    /// Starts a trace: header, schemas, channels and the `scenario` metadata record.
+    /// Starts a trace: header, schemas, channels and the `scenario` and `recording`
+    /// metadata records.
     pub fn new(w: W, meta: &TraceMeta, options: RecorderOptions) -> Result<Self, RecordError> {
         let mut mcap = WriteOptions::new()
             .profile(PROFILE)
@@ -275,28 +284,39 @@ impl<W: Write + Seek> TraceWriter<W> {
             .chunk_size(Some(8 * 1024 * 1024))
             .create(w)?;
         let none = BTreeMap::new();
-        let mut channel = |name: &str, schema: serde_json::Value, topic: &str| {
-            let id = mcap.add_schema(name, "jsonschema", schema.to_string().as_bytes())?;
-            mcap.add_channel(id, topic, "json", &none)
+        let ours = schema::swarmlab_descriptor_set();
+        let mut channel = |name: &str, data: &[u8], topic: &str| {
+            let id = mcap.add_schema(name, schema::SCHEMA_ENCODING, data)?;
+            mcap.add_channel(id, topic, schema::MESSAGE_ENCODING, &none)
         };
         let channels = Channels {
-            robots: channel(schema::ROBOTS, schema::robots(), TOPICS[0])?,
-            pucks: channel(schema::PUCKS, schema::pucks(), TOPICS[1])?,
-            events: channel(schema::EVENTS, schema::events(), TOPICS[2])?,
-            scene: channel(schema::SCENE, schema::scene(), TOPICS[3])?,
+            robots: channel(schema::ROBOTS, &ours, TOPICS[0])?,
+            pucks: channel(schema::PUCKS, &ours, TOPICS[1])?,
+            events: channel(schema::EVENTS, &ours, TOPICS[2])?,
+            scene: channel(schema::SCENE, &schema::scene(), TOPICS[3])?,
+            transforms: channel(schema::TRANSFORMS, &schema::transforms(), TOPICS[4])?,
         };
         mcap.write_metadata(&Metadata {
             name: "scenario".into(),
             metadata: scenario_metadata(meta),
         })?;
+        mcap.write_metadata(&Metadata {
+            name: "recording".into(),
+            metadata: recording_metadata(meta),
+        })?;
+        let robots = meta.config.robots as usize;
         Ok(TraceWriter {
             mcap,
             channels,
-            arena: Arena::new(meta.config.arena_radius),
+            scene: SceneEncoder::new(meta.config.arena_radius),
             buf: Vec::with_capacity(64 * 1024),
+            robots: proto::Robots::default(),
+            events: proto::Events::default(),
             pucks: PuckCache::with_capacity(meta.config.pucks as usize),
+            last_robots: Vec::with_capacity(robots),
+            last_seq: 0,
             last_flush: 0,
-            last_scene: 0,
+            last_scene: None,
             last_scene_pucks: 0,
             scene_pucks_stale: false,
             options,
@@ -325,10 +345,11 @@ impl<W: Write + Seek> TraceWriter<W> {
     }
 
     /// Writes one tick: `/robots` always, `/events` when the step had events (and at the
-    /// first tick), `/pucks` when the pucks changed (and
-    /// at the first tick), `/scene` every `scene_every` ticks with the robots, plus the pucks
-    /// when they changed since the last scene and the arena at the first tick and every
-    /// `flush_ticks`. Closes the chunk every `flush_ticks` ticks.
+    /// first tick), `/pucks` when the pucks changed (and at the first tick), `/transforms`
+    /// and `/scene` every `scene_every` ticks of the clock (tick multiples) and at the first
+    /// tick. A keyframe (the first tick and every `keyframe_every`-th) draws every entity.
+    /// Which ticks get a scene and what it holds depend on the ticks and their data only,
+    /// so the same run gives the same bytes. Closes the chunk every `flush_ticks` ticks.
     pub fn write_tick(&mut self, s: &TickSample<'_>) -> Result<(), RecordError> {
         if let Some(last) = self.stats.last_tick {
             if s.tick <= last {
@@ -340,31 +361,25 @@ impl<W: Write + Seek> TraceWriter<W> {
             self.stats.first_tick = Some(s.tick);
             self.last_flush = s.tick;
         }
-        json_into(
-            &mut self.buf,
-            "/robots",
-            &RobotsOut {
-                tick: s.tick,
-                robots: s.robots,
-            },
-        )?;
+        self.robots.fill(s.tick, s.robots);
+        self.buf.clear();
+        self.robots.encode_raw(&mut self.buf);
         self.put(self.channels.robots, 0, s.seq, s.tick)?;
         // Most steps have no events: a message only when there are some (and at the first
         // tick, so every file has the topic), which saves a message and its index entry per
         // tick.
         if let Some(events) = s.events.filter(|e| first || !e.is_empty()) {
-            json_into(
-                &mut self.buf,
-                "/events",
-                &EventsOut {
-                    tick: s.tick,
-                    events: MapSeq(events, EventJson::from_record),
-                },
-            )?;
+            self.events.tick = s.tick;
+            self.events.events.clear();
+            self.events
+                .events
+                .extend(events.iter().map(proto::Event::from_record));
+            self.buf.clear();
+            self.events.encode_raw(&mut self.buf);
             self.put(self.channels.events, 2, s.seq, s.tick)?;
         }
         let changed = match s.pucks {
-            Some(p) => self.pucks.update(p)? || first,
+            Some(p) => self.pucks.update(p) || first,
             None => false,
         };
         if changed {
@@ -372,32 +387,59 @@ impl<W: Write + Seek> TraceWriter<W> {
             self.put(self.channels.pucks, 1, s.seq, s.tick)?;
         }
         self.scene_pucks_stale |= changed;
-        let keyframe = first || s.tick.saturating_sub(self.last_flush) >= self.options.flush_ticks;
-        let scene_due = first || s.tick.saturating_sub(self.last_scene) >= self.options.scene_every;
-        if self.options.scene && (scene_due || keyframe) {
-            // Redrawing all pucks is most of a scene's bytes: at most every
-            // `SCENE_PUCKS_EVERY` ticks, so a grasped puck lingers on screen that long.
-            let pucks_due = keyframe
-                || (self.scene_pucks_stale
-                    && s.tick.saturating_sub(self.last_scene_pucks) >= SCENE_PUCKS_EVERY);
-            let scene = SceneOut {
-                time_ns: s.tick.saturating_mul(TICK_NS),
-                robots: s.robots,
-                pucks: pucks_due.then_some(self.pucks.records()),
-                arena: keyframe.then_some(&self.arena),
-            };
-            json_into(&mut self.buf, "/scene", &scene)?;
-            self.put(self.channels.scene, 3, s.seq, s.tick)?;
-            self.last_scene = s.tick;
-            if pucks_due {
-                self.last_scene_pucks = s.tick;
-                self.scene_pucks_stale = false;
-            }
+        self.last_robots.clear();
+        self.last_robots.extend_from_slice(s.robots);
+        self.last_seq = s.seq;
+        let every = |n: u64| n > 0 && s.tick % n == 0;
+        let keyframe = first || every(self.options.keyframe_every);
+        if self.options.scene && (keyframe || every(self.options.scene_every)) {
+            self.draw(s.seq, s.tick, keyframe, None)?;
         }
         self.stats.last_tick = Some(s.tick);
         self.stats.ticks += 1;
-        if keyframe && !first {
+        if !first && s.tick.saturating_sub(self.last_flush) >= self.options.flush_ticks {
             self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// `/transforms` and `/scene` at `tick`, from the last robots and pucks written. At the
+    /// last tick of the trace (`last: Some(transforms)`) the pucks that changed since they
+    /// were last drawn are drawn too, and the transforms only when `transforms`.
+    fn draw(
+        &mut self,
+        seq: u64,
+        tick: u64,
+        keyframe: bool,
+        last: Option<bool>,
+    ) -> Result<(), RecordError> {
+        let time_ns = tick.saturating_mul(TICK_NS);
+        if last != Some(false) {
+            self.scene
+                .transforms_into(time_ns, &self.last_robots, &mut self.buf);
+            self.put(self.channels.transforms, 4, seq, tick)?;
+        }
+        let last = last.is_some();
+        // Redrawing all pucks is most of a scene's bytes: at most every
+        // `SCENE_PUCKS_EVERY` ticks, so a grasped puck lingers on screen that long.
+        let pucks_due = keyframe
+            || (self.scene_pucks_stale
+                && (last || tick.saturating_sub(self.last_scene_pucks) >= SCENE_PUCKS_EVERY));
+        let entities = self.scene.scene_into(
+            time_ns,
+            &self.last_robots,
+            pucks_due.then_some(self.pucks.records()),
+            keyframe,
+            keyframe,
+            &mut self.buf,
+        );
+        if entities > 0 {
+            self.put(self.channels.scene, 3, seq, tick)?;
+        }
+        self.last_scene = Some(tick);
+        if pucks_due {
+            self.last_scene_pucks = tick;
+            self.scene_pucks_stale = false;
         }
         Ok(())
     }
@@ -411,8 +453,18 @@ impl<W: Write + Seek> TraceWriter<W> {
         Ok(())
     }
 
-    /// Writes the `run_end` record and the summary; returns what was written and the sink.
+    /// Draws the last tick written if it had no scene yet (so the final state is always on
+    /// screen), writes the `run_end` record and the summary; returns what was written and
+    /// the sink.
     pub fn finish(mut self, end: &RunEnd) -> Result<(TraceStats, W), RecordError> {
+        if let Some(last) = self.stats.last_tick {
+            // Drawn already: only pucks that changed since the last scene are left.
+            let drawn = self.last_scene == Some(last);
+            if self.options.scene && (!drawn || self.scene_pucks_stale) {
+                // The sequence of the last tick: the same on every topic of a tick.
+                self.draw(self.last_seq, last, false, Some(!drawn))?;
+            }
+        }
         let mut m = BTreeMap::new();
         m.insert("reason".to_string(), end.reason.clone());
         if let Some(d) = &end.state_digest {

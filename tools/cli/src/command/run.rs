@@ -276,6 +276,7 @@ fn record_in_process(
         scenario_source: "engine".into(),
         engine: "in-process".into(),
         resumed: false,
+        started_utc: file::now_utc(),
     };
     let mut writer = TraceWriter::new(out, &meta, RecorderOptions::default())
         .with_context(|| format!("starting the trace {}", path.display()))?;

@@ -1,0 +1,531 @@
+//! The protobuf messages of swarmlab's own topics (`/robots`, `/pucks`, `/events`), as
+//! prost structs whose fields and tags are exactly those of the descriptors embedded in every
+//! trace ([`crate::schema`]; a unit test decodes these structs' bytes with a reflection
+//! reader built from those descriptors alone). Positions and distances are integers of
+//! millimetres and headings of milliradians, and the field names say so (`x_mm`,
+//! `heading_mrad`); the model internals are f32 as the agents report them.
+//!
+//! The writer fills one reused message per topic from the world's records (no allocation
+//! once the columns have grown to the swarm's size); the reader decodes them and turns them
+//! back into the rows of [`crate::messages`].
+
+use crate::messages::{color_of, rejection_name, EventJson, PuckJson, RobotJson};
+use crate::numbers::round;
+use std::borrow::Cow;
+use swarmlab_services::{
+    Behaviour as WireBehaviour, Color as WireColor, PuckRecord, RobotRecord, TraceEvent,
+    TraceEventKind,
+};
+
+/// Scale of positions and distances: millimetres per metre.
+const MM: f64 = 1000.0;
+/// Scale of headings: milliradians per radian.
+const MRAD: f64 = 1000.0;
+
+/// `v` metres (or radians) as a whole number of thousandths, saturating.
+#[inline]
+pub fn thousandths(v: f64) -> i32 {
+    round(v * MM) as i32
+}
+
+/// A whole number of thousandths back as the f32 the earlier traces held (the same value as
+/// `numbers::quantize(v, 1000.0)` of the original).
+#[inline]
+pub fn from_thousandths(k: i64) -> f32 {
+    (k as f64 / MM) as f32
+}
+
+/// `swarmlab.Color`: the wire byte of [`WireColor`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, prost::Enumeration)]
+#[repr(i32)]
+pub enum Color {
+    /// Red pucks.
+    Red = 0,
+    /// Green pucks.
+    Green = 1,
+}
+
+/// `swarmlab.Behaviour`: the wire byte of [`WireBehaviour`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, prost::Enumeration)]
+#[repr(i32)]
+pub enum Behaviour {
+    /// Turning away from an obstacle.
+    Avoid = 0,
+    /// Grasping a puck.
+    Grasp = 1,
+    /// Heading for a puck.
+    Approach = 2,
+    /// Random walk.
+    Wander = 3,
+    /// No command.
+    Idle = 4,
+}
+
+/// `swarmlab.Robots`: every robot at one tick, column-oriented (element `i` of every
+/// repeated field is robot `id[i]`).
+#[derive(Clone, PartialEq, prost::Message)]
+pub struct Robots {
+    /// Steps done.
+    #[prost(uint64, tag = "1")]
+    pub tick: u64,
+    /// Robot ids, ascending.
+    #[prost(uint32, repeated, tag = "2")]
+    pub id: Vec<u32>,
+    /// Centre x, millimetres from the arena centre.
+    #[prost(sint32, repeated, tag = "3")]
+    pub x_mm: Vec<i32>,
+    /// Centre y, millimetres.
+    #[prost(sint32, repeated, tag = "4")]
+    pub y_mm: Vec<i32>,
+    /// Heading, milliradians.
+    #[prost(sint32, repeated, tag = "5")]
+    pub heading_mrad: Vec<i32>,
+    /// Distance travelled so far, millimetres.
+    #[prost(sint32, repeated, tag = "6")]
+    pub odometry_mm: Vec<i32>,
+    /// The colour it forages.
+    #[prost(enumeration = "Color", repeated, tag = "7")]
+    pub color: Vec<i32>,
+    /// The behaviour of the command applied in the step that led here.
+    #[prost(enumeration = "Behaviour", repeated, tag = "8")]
+    pub behaviour: Vec<i32>,
+    /// Its agent process is alive.
+    #[prost(bool, repeated, tag = "9")]
+    pub online: Vec<bool>,
+    /// Its IR ring saw an obstacle.
+    #[prost(bool, repeated, tag = "10")]
+    pub blocked: Vec<bool>,
+    /// Red pucks foraged so far.
+    #[prost(uint32, repeated, tag = "11")]
+    pub foraged_red: Vec<u32>,
+    /// Green pucks foraged so far.
+    #[prost(uint32, repeated, tag = "12")]
+    pub foraged_green: Vec<u32>,
+    /// Colour changes to red so far.
+    #[prost(uint32, repeated, tag = "13")]
+    pub changes_to_red: Vec<u32>,
+    /// Colour changes to green so far.
+    #[prost(uint32, repeated, tag = "14")]
+    pub changes_to_green: Vec<u32>,
+    /// Commands refused so far.
+    #[prost(uint32, repeated, tag = "15")]
+    pub rejected: Vec<u32>,
+    /// Ticks without a command in time so far.
+    #[prost(uint32, repeated, tag = "16")]
+    pub missed: Vec<u32>,
+    /// Stimulus S for red at the latest camera shot.
+    #[prost(float, repeated, tag = "17")]
+    pub shares_red: Vec<f32>,
+    /// Stimulus S for green.
+    #[prost(float, repeated, tag = "18")]
+    pub shares_green: Vec<f32>,
+    /// Score S/θ for red (ratio model: puck share minus robot share).
+    #[prost(float, repeated, tag = "19")]
+    pub scores_red: Vec<f32>,
+    /// Score for green.
+    #[prost(float, repeated, tag = "20")]
+    pub scores_green: Vec<f32>,
+    /// Response threshold θ for red.
+    #[prost(float, repeated, tag = "21")]
+    pub thresholds_red: Vec<f32>,
+    /// Response threshold for green.
+    #[prost(float, repeated, tag = "22")]
+    pub thresholds_green: Vec<f32>,
+    /// Camera shots so far.
+    #[prost(uint32, repeated, tag = "23")]
+    pub shots: Vec<u32>,
+}
+
+/// Applies `$m!` to every column of [`Robots`] with its field name.
+macro_rules! for_columns {
+    ($m:ident, $($args:tt)*) => {
+        $m!($($args)*; id, x_mm, y_mm, heading_mrad, odometry_mm, color, behaviour, online,
+            blocked, foraged_red, foraged_green, changes_to_red, changes_to_green, rejected,
+            missed, shares_red, shares_green, scores_red, scores_green, thresholds_red,
+            thresholds_green, shots)
+    };
+}
+
+macro_rules! clear_columns {
+    ($s:expr; $($c:ident),*) => { $($s.$c.clear();)* };
+}
+
+macro_rules! column_lengths {
+    ($s:expr; $($c:ident),*) => { [$((stringify!($c), $s.$c.len())),*] };
+}
+
+impl Robots {
+    /// Refills this message from the world's records (the columns keep their capacity).
+    pub fn fill(&mut self, tick: u64, robots: &[RobotRecord]) {
+        self.tick = tick;
+        for_columns!(clear_columns, self);
+        for r in robots {
+            self.id.push(r.robot);
+            self.x_mm.push(thousandths(r.x));
+            self.y_mm.push(thousandths(r.y));
+            self.heading_mrad.push(round(r.heading * MRAD) as i32);
+            self.odometry_mm.push(thousandths(r.odometry));
+            self.color.push(color_of(r.color) as i32);
+            self.behaviour
+                .push(WireBehaviour::from_wire(r.behaviour) as i32);
+            self.online.push(r.online != 0);
+            self.blocked.push(r.blocked != 0);
+            self.foraged_red.push(r.foraged[0]);
+            self.foraged_green.push(r.foraged[1]);
+            self.changes_to_red.push(r.changes_to[0]);
+            self.changes_to_green.push(r.changes_to[1]);
+            self.rejected.push(r.rejected);
+            self.missed.push(r.missed);
+            self.shares_red.push(r.report.shares[0]);
+            self.shares_green.push(r.report.shares[1]);
+            self.scores_red.push(r.report.scores[0]);
+            self.scores_green.push(r.report.scores[1]);
+            self.thresholds_red.push(r.report.thresholds[0]);
+            self.thresholds_green.push(r.report.thresholds[1]);
+            self.shots.push(r.report.shots);
+        }
+    }
+
+    /// Every column's name and length, in tag order.
+    pub fn column_lengths(&self) -> [(&'static str, usize); 22] {
+        for_columns!(column_lengths, self)
+    }
+
+    /// The rows of this message, one per robot; a column whose length differs from `id`'s
+    /// is an error naming it (a protobuf reader cannot tell an empty column from a missing
+    /// one, so both read as ragged).
+    pub fn rows(&self) -> Result<Vec<RobotJson>, RobotsError> {
+        let robots = self.id.len();
+        for (column, len) in self.column_lengths() {
+            if len != robots {
+                return Err(RobotsError::Ragged {
+                    tick: self.tick,
+                    column,
+                    len,
+                    robots,
+                });
+            }
+        }
+        Ok((0..robots)
+            .map(|i| RobotJson {
+                id: self.id[i],
+                x: from_thousandths(self.x_mm[i] as i64),
+                y: from_thousandths(self.y_mm[i] as i64),
+                heading: from_thousandths(self.heading_mrad[i] as i64),
+                odometry: from_thousandths(self.odometry_mm[i] as i64),
+                color: color_from(self.color[i]),
+                behaviour: behaviour_from(self.behaviour[i]),
+                online: self.online[i],
+                blocked: self.blocked[i],
+                foraged: [self.foraged_red[i], self.foraged_green[i]],
+                changes_to: [self.changes_to_red[i], self.changes_to_green[i]],
+                rejected: self.rejected[i],
+                missed: self.missed[i],
+                shares: [self.shares_red[i], self.shares_green[i]],
+                scores: [self.scores_red[i], self.scores_green[i]],
+                thresholds: [self.thresholds_red[i], self.thresholds_green[i]],
+                shots: self.shots[i],
+            })
+            .collect())
+    }
+}
+
+/// Why a `/robots` message did not decode: the topic, the tick when known and the column
+/// at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum RobotsError {
+    /// Not a protobuf `swarmlab.Robots`.
+    #[error("/robots message: not a swarmlab.Robots protobuf message: {0}")]
+    Decode(#[from] prost::DecodeError),
+    /// A column's length differs from the number of robots (the length of `id`).
+    #[error(
+        "/robots message at tick {tick}: column `{column}` has {len} entries, `id` has {robots}"
+    )]
+    Ragged {
+        /// The message's tick.
+        tick: u64,
+        /// The column.
+        column: &'static str,
+        /// Its length.
+        len: usize,
+        /// The length of `id`.
+        robots: usize,
+    },
+}
+
+impl RobotsError {
+    /// The column at fault, if the fault is in one.
+    pub fn column(&self) -> Option<&'static str> {
+        match self {
+            RobotsError::Decode(_) => None,
+            RobotsError::Ragged { column, .. } => Some(column),
+        }
+    }
+}
+
+fn color_from(v: i32) -> WireColor {
+    if v == Color::Red as i32 {
+        WireColor::Red
+    } else {
+        WireColor::Green
+    }
+}
+
+fn behaviour_from(v: i32) -> WireBehaviour {
+    u8::try_from(v).map_or(WireBehaviour::Idle, WireBehaviour::from_wire)
+}
+
+/// `swarmlab.Puck`: one puck on the floor.
+#[derive(Clone, Copy, PartialEq, prost::Message)]
+pub struct Puck {
+    /// Puck id (a replacement or a recoloured puck has a new one).
+    #[prost(uint32, tag = "1")]
+    pub id: u32,
+    /// Its colour.
+    #[prost(enumeration = "Color", tag = "2")]
+    pub color: i32,
+    /// Position x, millimetres.
+    #[prost(sint32, tag = "3")]
+    pub x_mm: i32,
+    /// Position y, millimetres.
+    #[prost(sint32, tag = "4")]
+    pub y_mm: i32,
+}
+
+impl Puck {
+    /// The message of a puck record.
+    pub fn from_record(p: &PuckRecord) -> Puck {
+        Puck {
+            id: p.id,
+            color: color_of(p.color) as i32,
+            x_mm: thousandths(p.x as f64),
+            y_mm: thousandths(p.y as f64),
+        }
+    }
+
+    /// The row form.
+    pub fn row(&self) -> PuckJson {
+        PuckJson {
+            id: self.id,
+            color: color_from(self.color),
+            x: from_thousandths(self.x_mm as i64),
+            y: from_thousandths(self.y_mm as i64),
+        }
+    }
+}
+
+/// `swarmlab.Pucks`: every puck on the floor at one tick.
+#[derive(Clone, PartialEq, prost::Message)]
+pub struct Pucks {
+    /// Steps done.
+    #[prost(uint64, tag = "1")]
+    pub tick: u64,
+    /// Every puck.
+    #[prost(message, repeated, tag = "2")]
+    pub pucks: Vec<Puck>,
+}
+
+/// `swarmlab.Event.Kind`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, prost::Enumeration)]
+#[repr(i32)]
+pub enum EventKind {
+    /// An event kind this recorder does not know (`code` holds its kind byte).
+    Unknown = 0,
+    /// `robot` took `puck`; `replacement` appeared at (`x_mm`, `y_mm`).
+    Grasp = 1,
+    /// `robot` switched `from` → `to`.
+    ColorChange = 2,
+    /// A schedule phase began (`red_share`, `recolored`).
+    ScheduleChange = 3,
+    /// Puck `old` became puck `new` of `color` at (`x_mm`, `y_mm`).
+    PuckRecolored = 4,
+    /// `robot`'s command was refused for `reason`.
+    Rejected = 5,
+    /// Agent `agent` (robots `first_robot..=last_robot`) connected.
+    AgentJoined = 6,
+    /// Agent `agent` went away.
+    AgentLeft = 7,
+    /// Agent `agent` missed the tick's deadline.
+    DeadlineMissed = 8,
+}
+
+/// `swarmlab.Event`: one event, flat: `kind` says which of the other fields apply (the rest
+/// are left at their defaults and not written).
+#[derive(Clone, PartialEq, prost::Message)]
+pub struct Event {
+    /// What happened.
+    #[prost(enumeration = "EventKind", tag = "1")]
+    pub kind: i32,
+    /// The robot (grasp, color_change, rejected).
+    #[prost(uint32, tag = "2")]
+    pub robot: u32,
+    /// The puck taken (grasp).
+    #[prost(uint32, tag = "3")]
+    pub puck: u32,
+    /// The puck's colour (grasp, puck_recolored).
+    #[prost(enumeration = "Color", tag = "4")]
+    pub color: i32,
+    /// The new puck of the same colour (grasp).
+    #[prost(uint32, tag = "5")]
+    pub replacement: u32,
+    /// Where the new puck is, x millimetres (grasp, puck_recolored).
+    #[prost(sint32, tag = "6")]
+    pub x_mm: i32,
+    /// y millimetres.
+    #[prost(sint32, tag = "7")]
+    pub y_mm: i32,
+    /// Old colour (color_change).
+    #[prost(enumeration = "Color", tag = "8")]
+    pub from: i32,
+    /// New colour (color_change).
+    #[prost(enumeration = "Color", tag = "9")]
+    pub to: i32,
+    /// The phase's red share of pucks (schedule_change).
+    #[prost(float, tag = "10")]
+    pub red_share: f32,
+    /// Pucks recoloured (schedule_change).
+    #[prost(uint32, tag = "11")]
+    pub recolored: u32,
+    /// Old puck id (puck_recolored).
+    #[prost(uint32, tag = "12")]
+    pub old: u32,
+    /// New puck id (puck_recolored).
+    #[prost(uint32, tag = "13")]
+    pub new: u32,
+    /// Why the command was refused (rejected): `puck_too_far`, ...
+    #[prost(string, tag = "14")]
+    pub reason: String,
+    /// Agent block index (agent_joined, agent_left, deadline_missed).
+    #[prost(uint32, tag = "15")]
+    pub agent: u32,
+    /// First robot of the block.
+    #[prost(uint32, tag = "16")]
+    pub first_robot: u32,
+    /// Last robot of the block.
+    #[prost(uint32, tag = "17")]
+    pub last_robot: u32,
+    /// The kind byte of an unknown event.
+    #[prost(uint32, tag = "18")]
+    pub code: u32,
+}
+
+impl Event {
+    /// The message of a trace event.
+    pub fn from_record(e: &TraceEvent) -> Event {
+        let mut m = Event::default();
+        let block = |m: &mut Event, kind: EventKind| {
+            m.kind = kind as i32;
+            m.agent = e.a;
+            m.first_robot = e.robot;
+            m.last_robot = e.b;
+        };
+        match TraceEventKind::from_wire(e.kind) {
+            Some(TraceEventKind::Grasp) => {
+                m.kind = EventKind::Grasp as i32;
+                m.robot = e.robot;
+                m.puck = e.a;
+                m.color = color_of(e.color) as i32;
+                m.replacement = e.b;
+                m.x_mm = thousandths(e.x as f64);
+                m.y_mm = thousandths(e.y as f64);
+            }
+            Some(TraceEventKind::ColorChange) => {
+                m.kind = EventKind::ColorChange as i32;
+                m.robot = e.robot;
+                m.from = color_of(e.a as u8) as i32;
+                m.to = color_of(e.color) as i32;
+            }
+            Some(TraceEventKind::ScheduleChange) => {
+                m.kind = EventKind::ScheduleChange as i32;
+                m.red_share = e.value;
+                m.recolored = e.a;
+            }
+            Some(TraceEventKind::PuckRecolored) => {
+                m.kind = EventKind::PuckRecolored as i32;
+                m.old = e.a;
+                m.new = e.b;
+                m.color = color_of(e.color) as i32;
+                m.x_mm = thousandths(e.x as f64);
+                m.y_mm = thousandths(e.y as f64);
+            }
+            Some(TraceEventKind::Rejected) => {
+                m.kind = EventKind::Rejected as i32;
+                m.robot = e.robot;
+                m.reason = rejection_name(e.a).to_string();
+            }
+            Some(TraceEventKind::AgentJoined) => block(&mut m, EventKind::AgentJoined),
+            Some(TraceEventKind::AgentLeft) => block(&mut m, EventKind::AgentLeft),
+            Some(TraceEventKind::DeadlineMissed) => block(&mut m, EventKind::DeadlineMissed),
+            None => {
+                m.kind = EventKind::Unknown as i32;
+                m.code = e.kind as u32;
+            }
+        }
+        m
+    }
+
+    /// The row form.
+    pub fn row(&self) -> EventJson {
+        let (x, y) = (
+            from_thousandths(self.x_mm as i64),
+            from_thousandths(self.y_mm as i64),
+        );
+        match EventKind::try_from(self.kind).unwrap_or(EventKind::Unknown) {
+            EventKind::Grasp => EventJson::Grasp {
+                robot: self.robot,
+                puck: self.puck,
+                color: color_from(self.color),
+                replacement: self.replacement,
+                x,
+                y,
+            },
+            EventKind::ColorChange => EventJson::ColorChange {
+                robot: self.robot,
+                from: color_from(self.from),
+                to: color_from(self.to),
+            },
+            EventKind::ScheduleChange => EventJson::ScheduleChange {
+                red_share: self.red_share,
+                recolored: self.recolored,
+            },
+            EventKind::PuckRecolored => EventJson::PuckRecolored {
+                old: self.old,
+                new: self.new,
+                color: color_from(self.color),
+                x,
+                y,
+            },
+            EventKind::Rejected => EventJson::Rejected {
+                robot: self.robot,
+                reason: Cow::Owned(self.reason.clone()),
+            },
+            EventKind::AgentJoined => EventJson::AgentJoined {
+                agent: self.agent,
+                first_robot: self.first_robot,
+                last_robot: self.last_robot,
+            },
+            EventKind::AgentLeft => EventJson::AgentLeft {
+                agent: self.agent,
+                first_robot: self.first_robot,
+                last_robot: self.last_robot,
+            },
+            EventKind::DeadlineMissed => EventJson::DeadlineMissed {
+                agent: self.agent,
+                first_robot: self.first_robot,
+                last_robot: self.last_robot,
+            },
+            EventKind::Unknown => EventJson::Unknown { code: self.code },
+        }
+    }
+}
+
+/// `swarmlab.Events`: the events of the step that led to `tick`, in order.
+#[derive(Clone, PartialEq, prost::Message)]
+pub struct Events {
+    /// The state's tick.
+    #[prost(uint64, tag = "1")]
+    pub tick: u64,
+    /// The events.
+    #[prost(message, repeated, tag = "2")]
+    pub events: Vec<Event>,
+}
