@@ -36,10 +36,18 @@ pub fn robot_frame(id: u32) -> String {
     format!("robot_{id}")
 }
 
-/// `v` rounded to `1/scale`, as f64 (the scene's numbers are doubles).
+/// `v` rounded to a multiple of `1/scale`, as f64 (the scene's numbers are doubles).
+/// `scale` is a power of two, so the result is a short binary fraction whose double has
+/// zero low mantissa bytes: zstd packs those, where a decimal rounding (0.001) leaves a
+/// double with a full, random mantissa.
 fn rounded(v: f64, scale: f64) -> f64 {
     crate::numbers::round(v * scale) / scale
 }
+
+/// Positions of the scene and the transforms: multiples of 1/1024 m (about a millimetre).
+const POSITION_SCALE: f64 = 1024.0;
+/// Quaternion components: multiples of 1/16384 (a heading to about 0.01°).
+const ROTATION_SCALE: f64 = 16384.0;
 
 fn rgba(r: f64, g: f64, b: f64, a: f64) -> Option<Rgba> {
     Some(Rgba { r, g, b, a })
@@ -135,8 +143,8 @@ impl SceneEncoder {
             .map(|k| {
                 let a = k as f64 * std::f64::consts::TAU / WALL_POINTS as f64;
                 Point3 {
-                    x: rounded(radius * a.cos(), 100.0),
-                    y: rounded(radius * a.sin(), 100.0),
+                    x: rounded(radius * a.cos(), POSITION_SCALE),
+                    y: rounded(radius * a.sin(), POSITION_SCALE),
                     z: 0.0,
                 }
             })
@@ -227,8 +235,8 @@ impl SceneEncoder {
             e.spheres.clear();
             e.spheres.extend(pucks.iter().map(|p| SpherePrimitive {
                 pose: at(
-                    rounded(p.x as f64, 100.0),
-                    rounded(p.y as f64, 100.0),
+                    rounded(p.x as f64, POSITION_SCALE),
+                    rounded(p.y as f64, POSITION_SCALE),
                     PUCK_SIZE / 2.0,
                 ),
                 size: vector(PUCK_SIZE, PUCK_SIZE, PUCK_SIZE),
@@ -254,7 +262,8 @@ impl SceneEncoder {
     }
 
     /// One `/transforms` message at `time_ns` into `buf` (cleared first): every robot's
-    /// frame, `arena` → `robot_<id>`, at its position (to the millimetre) and heading.
+    /// frame, `arena` → `robot_<id>`, at its position (to about the millimetre) and heading
+    /// (the millirad of `/robots`, turned about z).
     pub fn transforms_into(&mut self, time_ns: u64, robots: &[RobotRecord], buf: &mut Vec<u8>) {
         buf.clear();
         self.cover(robots);
@@ -262,12 +271,16 @@ impl SceneEncoder {
         for (r, t) in robots.iter().zip(&mut self.transforms) {
             let half = rounded(r.heading, 1000.0) / 2.0;
             t.timestamp = ts;
-            t.translation = vector(rounded(r.x, 1000.0), rounded(r.y, 1000.0), 0.0);
+            t.translation = vector(
+                rounded(r.x, POSITION_SCALE),
+                rounded(r.y, POSITION_SCALE),
+                0.0,
+            );
             t.rotation = Some(Quaternion {
                 x: 0.0,
                 y: 0.0,
-                z: rounded(half.sin(), 10_000.0),
-                w: rounded(half.cos(), 10_000.0),
+                z: rounded(half.sin(), ROTATION_SCALE),
+                w: rounded(half.cos(), ROTATION_SCALE),
             });
             prost::encoding::message::encode(TRANSFORMS, &*t, buf);
         }

@@ -455,14 +455,21 @@ fn scene_ticks(options: RecorderOptions, from: u64, to: u64) -> (Vec<u64>, Vec<u
 }
 
 #[test]
-fn the_scene_comes_at_multiples_of_five_ticks_and_at_the_last() {
+fn the_scene_comes_at_multiples_of_its_rate_and_at_the_last_tick() {
+    let five = || RecorderOptions {
+        scene_every: 5,
+        ..RecorderOptions::default()
+    };
     let (scene, tf) = scene_ticks(RecorderOptions::default(), 0, 12);
+    assert_eq!(tf, [0, 10, 11], "every 10 ticks by default, and the last");
+    assert_eq!(scene, [0, 10]);
+    let (scene, tf) = scene_ticks(five(), 0, 12);
     assert_eq!(tf, [0, 5, 10, 11]);
     // Tick 0 draws all; the colour change of tick 7 at tick 10; nothing changed after.
     assert_eq!(scene, [0, 10]);
     // A file that starts later (a continuation) keys its scenes to the tick, not to its
     // first tick: the same ticks as the whole run has.
-    let (scene, tf) = scene_ticks(RecorderOptions::default(), 3, 12);
+    let (scene, tf) = scene_ticks(five(), 3, 12);
     assert_eq!(tf, [3, 5, 10, 11]);
     assert_eq!(scene, [3, 10]);
 }

@@ -47,8 +47,10 @@ pub struct RecorderOptions {
     pub flush_ticks: u64,
     /// Write the `/scene` topic.
     pub scene: bool,
-    /// Write `/scene` and `/transforms` at every tick that is a multiple of this (default 5:
-    /// 20 frames per simulated second, as much as a display needs; 0: only at keyframes).
+    /// Write `/scene` and `/transforms` at every tick that is a multiple of this (default 10:
+    /// 10 frames per simulated second; Foxglove interpolates a frame between two
+    /// transforms, and at 5 the transforms would cost 3 instead of 1.8 bytes per
+    /// robot-tick; 0: only at keyframes).
     pub scene_every: u64,
     /// A keyframe, which draws every entity of `/scene` again (so a viewer that seeks, or
     /// joins late, has the whole scene within a second), is every tick that is a multiple
@@ -64,7 +66,7 @@ impl Default for RecorderOptions {
         RecorderOptions {
             flush_ticks: TICKS_PER_SECOND,
             scene: true,
-            scene_every: 5,
+            scene_every: 10,
             keyframe_every: TICKS_PER_SECOND,
             compression_level: 1,
         }
