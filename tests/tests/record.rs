@@ -147,6 +147,7 @@ fn an_in_process_recording_carries_the_digest() {
     }
     assert_eq!(a["state_digest"], run["state_digest"]);
     every_topic_decodes_from_its_descriptors(&trace, &run);
+    info_and_export_describe_the_run(&mut t, &trace, &run);
     // --no-record writes nothing.
     let none = dir.join("none");
     std::fs::create_dir_all(&none).unwrap();
@@ -282,6 +283,89 @@ fn every_topic_decodes_from_its_descriptors(trace: &Path, run: &Value) {
     // Foxglove's time is google.protobuf.Timestamp.
     let sec = field(ts.as_message().unwrap(), "seconds").as_i64().unwrap();
     assert_eq!(sec, 3, "the last transforms are at tick 300, 3 s");
+}
+
+/// `swarm info --json` and `swarm export` on a fresh trace: the topics, ticks and
+/// scenario; one CSV row per robot per tick, every puck set, every event.
+fn info_and_export_describe_the_run(t: &mut Setup, trace: &Path, run: &Value) {
+    let mut cmd = t.swarm();
+    cmd.args(["info", "--json"]).arg(trace);
+    let info: Value = serde_json::from_str(ok(&t.output(cmd, LIMIT)).trim()).unwrap();
+    assert_eq!(info["format"], 2);
+    assert_eq!(info["truncated"], false);
+    assert_eq!(
+        (info["first_tick"].clone(), info["last_tick"].clone()),
+        (0.into(), 300.into())
+    );
+    assert_eq!(info["ticks"], 301);
+    assert_eq!(info["simulated_seconds"], 3.0);
+    assert_eq!(info["scenario"]["seed"], run["config"]["seed"].to_string());
+    assert_eq!(info["run_end"]["reason"], "final");
+    assert!(info["recording"]["started_utc"]
+        .as_str()
+        .unwrap()
+        .ends_with('Z'));
+    let topics = info["topics"].as_array().unwrap();
+    let robots = topics.iter().find(|t| t["topic"] == "/robots").unwrap();
+    assert_eq!(robots["messages"], 301);
+    assert_eq!(robots["schema"], "swarmlab.Robots");
+    assert_eq!(robots["message_encoding"], "protobuf");
+    let scene = topics.iter().find(|t| t["topic"] == "/scene").unwrap();
+    assert_eq!(scene["schema"], "foxglove.SceneUpdate");
+    let bytes = std::fs::metadata(trace).unwrap().len();
+    assert_eq!(info["bytes"], bytes);
+    // The text form says the same.
+    let mut cmd = t.swarm();
+    cmd.arg("info").arg(trace);
+    let text = ok(&t.output(cmd, LIMIT));
+    assert!(
+        text.contains("0..=300 (301 ticks, 3.00 s simulated)"),
+        "{text}"
+    );
+    assert!(text.contains("foxglove.FrameTransforms"), "{text}");
+
+    let out = t.dir.join("tables");
+    let mut cmd = t.swarm();
+    cmd.args(["export", "--format", "csv", "--out"])
+        .arg(&out)
+        .arg(trace);
+    ok(&t.output(cmd, LIMIT));
+    let robots = std::fs::read_to_string(out.join("robots.csv")).unwrap();
+    let n = run["robots"].as_array().unwrap().len();
+    let lines: Vec<&str> = robots.lines().collect();
+    assert_eq!(
+        lines.len(),
+        1 + 301 * n,
+        "a header and a row per robot per tick"
+    );
+    let header: Vec<&str> = lines[0].split(',').collect();
+    assert_eq!(header.len(), 23);
+    assert!(lines.iter().all(|l| l.split(',').count() == 23));
+    // The last tick's rows hold the run's totals.
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let foraged: u64 = lines[lines.len() - n..]
+        .iter()
+        .map(|l| {
+            l.split(',')
+                .nth(col("foraged_red"))
+                .unwrap()
+                .parse::<u64>()
+                .unwrap()
+        })
+        .sum();
+    assert_eq!(foraged, run["foraged"]["red"].as_u64().unwrap());
+    let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
+    let grasps = events
+        .lines()
+        .filter(|l| l.split(',').nth(1) == Some("grasp"))
+        .count();
+    assert!(grasps as u64 >= run["foraged"]["red"].as_u64().unwrap());
+    let pucks = std::fs::read_to_string(out.join("pucks.csv")).unwrap();
+    assert!(
+        pucks.starts_with("tick,id,color,x_m,y_m\n0,"),
+        "{}",
+        &pucks[..60]
+    );
 }
 
 /// The message data of every topic of `trace`: topic, log time, sequence, bytes.

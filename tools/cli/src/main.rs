@@ -23,6 +23,10 @@ enum Verb {
     Record(command::record::RecordArgs),
     /// Analyse traces: the paper's tables and figures from MCAP files alone.
     Analyze(command::analyze::AnalyzeArgs),
+    /// What a trace holds: ticks, topics with schemas and message counts, scenario, size.
+    Info(command::info::InfoArgs),
+    /// Export a trace's topics as tables (robots, pucks, events) for pandas.
+    Export(command::export::ExportArgs),
     /// Rerun the paper's protocol (every model, many seeds) and compare with the paper.
     Experiment(command::experiment::ExperimentArgs),
     /// Kill one process of a running run (fault injection by hand).
@@ -60,6 +64,35 @@ fn main() -> ExitCode {
             Ok(_) => ExitCode::FAILURE,
             Err(e) => {
                 eprintln!("swarm analyze: {e:#}");
+                ExitCode::FAILURE
+            }
+        },
+        Verb::Info(args) => {
+            let failed = command::info::run(&args);
+            for f in &failed {
+                eprintln!("swarm info: {f}");
+            }
+            if failed.is_empty() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+        Verb::Export(args) => match command::export::run(&args) {
+            Ok((paths, n)) => {
+                eprintln!(
+                    "swarm export: wrote {} ({} rows), {} ({} rows), {} ({} rows)",
+                    paths[0].display(),
+                    n.robots,
+                    paths[1].display(),
+                    n.pucks,
+                    paths[2].display(),
+                    n.events
+                );
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("swarm export: {e:#}");
                 ExitCode::FAILURE
             }
         },

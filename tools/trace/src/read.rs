@@ -82,6 +82,17 @@ pub struct Gap {
     pub missing: u32,
 }
 
+/// A channel of a trace.
+#[derive(Debug, Clone, PartialEq, Eq, Default, serde::Serialize)]
+pub struct ChannelInfo {
+    /// Its schema's name (`swarmlab.Robots`, `foxglove.SceneUpdate`).
+    pub schema: String,
+    /// Its schema's encoding (`protobuf`).
+    pub schema_encoding: String,
+    /// Its messages' encoding (`protobuf`).
+    pub message_encoding: String,
+}
+
 /// A trace as read.
 #[derive(Debug, Clone, Default)]
 pub struct Trace {
@@ -91,6 +102,10 @@ pub struct Trace {
     pub bytes: u64,
     /// The `scenario` metadata record.
     pub scenario: BTreeMap<String, String>,
+    /// The `recording` metadata record: when and by what the file was made (format 2).
+    pub recording: Option<BTreeMap<String, String>>,
+    /// Every channel: topic → its schema's name and encoding and its message encoding.
+    pub channels: BTreeMap<String, ChannelInfo>,
     /// The `run_end` metadata record (absent in a truncated file).
     pub run_end: Option<BTreeMap<String, String>>,
     /// `/robots`, in file order.
@@ -253,14 +268,28 @@ fn records(buf: &[u8], mut each: impl FnMut(Record<'_>)) -> Result<(), String> {
 
 fn scan(buf: &[u8], trace: &mut Trace) {
     let mut topics: BTreeMap<u16, String> = BTreeMap::new();
+    let mut schemas: BTreeMap<u16, (String, String)> = BTreeMap::new();
     let mut last_seq: BTreeMap<String, u32> = BTreeMap::new();
     // A channel of another message encoding than protobuf: format 1 wrote `json`.
     let mut other_encoding = false;
     let result = records(buf, |record| match record {
+        Record::Schema { header, .. } => {
+            schemas.insert(header.id, (header.name, header.encoding));
+        }
         Record::Channel(c) => {
             other_encoding |= c.message_encoding != MESSAGE_ENCODING;
+            let (schema, schema_encoding) = schemas.get(&c.schema_id).cloned().unwrap_or_default();
+            trace.channels.insert(
+                c.topic.clone(),
+                ChannelInfo {
+                    schema,
+                    schema_encoding,
+                    message_encoding: c.message_encoding,
+                },
+            );
             topics.insert(c.id, c.topic);
         }
+        Record::Metadata(m) if m.name == "recording" => trace.recording = Some(m.metadata),
         Record::Metadata(m) if m.name == "scenario" => trace.scenario = m.metadata,
         Record::Metadata(m) if m.name == "run_end" => trace.run_end = Some(m.metadata),
         Record::Message { header, data } => {

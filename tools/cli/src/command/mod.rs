@@ -4,6 +4,8 @@ pub mod ablation;
 pub mod analyze;
 pub mod bench;
 pub mod experiment;
+pub mod export;
+pub mod info;
 pub mod kill;
 pub mod record;
 pub mod run;
