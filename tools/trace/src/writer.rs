@@ -392,7 +392,7 @@ impl<W: Write + Seek> TraceWriter<W> {
         self.last_robots.clear();
         self.last_robots.extend_from_slice(s.robots);
         self.last_seq = s.seq;
-        let every = |n: u64| n > 0 && s.tick % n == 0;
+        let every = |n: u64| n > 0 && s.tick.is_multiple_of(n);
         let keyframe = first || every(self.options.keyframe_every);
         if self.options.scene && (keyframe || every(self.options.scene_every)) {
             self.draw(s.seq, s.tick, keyframe, None)?;
