@@ -117,6 +117,8 @@ pub struct Trace {
     pub pucks: Vec<PucksIn>,
     /// Messages per topic.
     pub messages: BTreeMap<String, u64>,
+    /// Bytes of message data per topic (as written, before compression).
+    pub message_bytes: BTreeMap<String, u64>,
     /// Sequence gaps on the per-tick topics.
     pub gaps: Vec<Gap>,
     /// The file ends before its footer (recorder killed, disk full, file cut).
@@ -298,6 +300,7 @@ fn scan(buf: &[u8], trace: &mut Trace) {
                 return;
             };
             *trace.messages.entry(topic.clone()).or_default() += 1;
+            *trace.message_bytes.entry(topic.clone()).or_default() += data.len() as u64;
             if PER_TICK.contains(&topic.as_str()) {
                 if let Some(prev) = last_seq.insert(topic.clone(), header.sequence) {
                     let expected = prev.wrapping_add(1);

@@ -33,6 +33,10 @@ pub struct TopicInfo {
     pub channel: ChannelInfo,
     /// Messages on it.
     pub messages: u64,
+    /// Bytes of message data on it, before compression.
+    pub message_bytes: u64,
+    /// Those bytes per robot and tick.
+    pub message_bytes_per_robot_tick: f64,
 }
 
 /// What `swarm info` says about one trace.
@@ -80,16 +84,19 @@ impl Info {
             .and_then(|r| r.parse().ok())
             .unwrap_or(0);
         let robot_ticks = (robots * ticks) as f64;
+        let per_robot_tick = |bytes: u64| {
+            if robot_ticks > 0.0 {
+                bytes as f64 / robot_ticks
+            } else {
+                0.0
+            }
+        };
         let mut scenario = trace.scenario.clone();
         scenario.remove("scenario_toml");
         Info {
             file: trace.path.clone(),
             bytes: trace.bytes,
-            bytes_per_robot_tick: if robot_ticks > 0.0 {
-                trace.bytes as f64 / robot_ticks
-            } else {
-                0.0
-            },
+            bytes_per_robot_tick: per_robot_tick(trace.bytes),
             truncated: trace.truncated,
             damage: trace.damage.clone(),
             format: trace.format,
@@ -105,10 +112,15 @@ impl Info {
             topics: trace
                 .channels
                 .iter()
-                .map(|(topic, channel)| TopicInfo {
-                    topic: topic.clone(),
-                    channel: channel.clone(),
-                    messages: trace.messages.get(topic).copied().unwrap_or(0),
+                .map(|(topic, channel)| {
+                    let bytes = trace.message_bytes.get(topic).copied().unwrap_or(0);
+                    TopicInfo {
+                        topic: topic.clone(),
+                        channel: channel.clone(),
+                        messages: trace.messages.get(topic).copied().unwrap_or(0),
+                        message_bytes: bytes,
+                        message_bytes_per_robot_tick: per_robot_tick(bytes),
+                    }
                 })
                 .collect(),
             run_end: trace.run_end.clone(),
@@ -183,12 +195,13 @@ impl Info {
                 None => "none (the recording did not end normally)".into(),
             },
         );
-        out.push_str("topics:\n");
+        out.push_str("topics:     messages, their bytes per robot-tick before compression\n");
         for t in &self.topics {
             out.push_str(&format!(
-                "  {:<12} {:>7} msgs  {:<26} {} / {}\n",
+                "  {:<12} {:>7} msgs {:>6.1} B  {:<26} {} / {}\n",
                 t.topic,
                 t.messages,
+                t.message_bytes_per_robot_tick,
                 t.channel.schema,
                 t.channel.schema_encoding,
                 t.channel.message_encoding
