@@ -4,6 +4,7 @@
 //! it as the same trace the world-server publishes.
 
 pub mod capture;
+pub mod offthread;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;

@@ -30,6 +30,9 @@ pub enum RecordError {
     /// The MCAP writer failed (I/O underneath, or a record it refused).
     #[error("MCAP write failed: {0}")]
     Mcap(#[from] mcap::McapError),
+    /// The thread that writes the trace stopped (panicked, or failed before).
+    #[error("the trace writer thread {0}")]
+    Thread(&'static str),
     /// A sample came out of order.
     #[error("tick {tick} written after tick {last}: samples must come in tick order")]
     OutOfOrder {

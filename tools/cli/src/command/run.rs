@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use swarmlab_analysis::report;
-use swarmlab_engine::capture::Capture;
+use swarmlab_engine::offthread::OffThread;
 use swarmlab_engine::Engine;
 use swarmlab_services::ipc::{self, Side};
 use swarmlab_services::names::RunPrefix;
@@ -278,16 +278,23 @@ fn record_in_process(
         resumed: false,
         started_utc: file::now_utc(),
     };
-    let mut writer = TraceWriter::new(out, &meta, RecorderOptions::default())
+    let writer = TraceWriter::new(out, &meta, RecorderOptions::default())
         .with_context(|| format!("starting the trace {}", path.display()))?;
-    let mut capture = Capture::new(engine.world());
-    let summary = engine
-        .run_observed(
-            Some(stop),
-            |w| bar.set_position(w.tick()),
-            |w, events| capture.sample(w, events, &mut writer),
-        )
-        .with_context(|| format!("writing the trace {}", path.display()))?;
+    // Encoding and compression run on a thread of their own, off the stepping loop.
+    let mut writer = OffThread::spawn(writer).context("starting the trace writer thread")?;
+    let summary = engine.run_observed(
+        Some(stop),
+        |w| bar.set_position(w.tick()),
+        |w, events| writer.sample(w, events),
+    );
+    let summary = match summary {
+        Ok(s) => s,
+        // The thread's own error says more than that it stopped.
+        Err(e) => {
+            let why = writer.finish(&RunEnd::default()).err().unwrap_or(e);
+            return Err(why).with_context(|| format!("writing the trace {}", path.display()));
+        }
+    };
     let end = RunEnd {
         reason: if summary.aborted {
             "interrupted"

@@ -1,0 +1,134 @@
+//! Criterion micro-benchmark of the recorder core: encoding one tick of the paper's run (20
+//! robots, 50 pucks) into MCAP, compression included. Each iteration writes the same 100
+//! consecutive ticks of a real run (ticks 1000..1100 of seed 1, as the in-process engine
+//! records them: `/robots` every tick, `/pucks` and `/events` when they changed, `/scene` and
+//! `/transforms` every 10 ticks and a keyframe) and closes the chunk, so zstd runs once per
+//! iteration as it does once per 100 ticks in a recording; the time per tick is the
+//! iteration's time / 100 (criterion prints it as the time per element's inverse).
+//!
+//! `cargo bench -p swarmlab-engine --bench record`.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use std::io::{Seek, SeekFrom, Write};
+use swarmlab_engine::Engine;
+use swarmlab_services::{PuckRecord, RobotRecord, Scenario, TraceEvent};
+use swarmlab_trace::{RecorderOptions, TickSample, TraceMeta, TraceWriter};
+
+/// A sink that keeps nothing: the bench measures encoding and compression, not a disk.
+#[derive(Default)]
+struct Discard {
+    pos: u64,
+    len: u64,
+}
+
+impl Write for Discard {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        self.pos += b.len() as u64;
+        self.len = self.len.max(self.pos);
+        Ok(b.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl Seek for Discard {
+    fn seek(&mut self, to: SeekFrom) -> std::io::Result<u64> {
+        self.pos = match to {
+            SeekFrom::Start(p) => p,
+            SeekFrom::End(d) => self.len.saturating_add_signed(d),
+            SeekFrom::Current(d) => self.pos.saturating_add_signed(d),
+        };
+        Ok(self.pos)
+    }
+}
+
+/// One tick's records.
+struct Tick {
+    tick: u64,
+    robots: Vec<RobotRecord>,
+    pucks: Vec<PuckRecord>,
+    events: Vec<TraceEvent>,
+}
+
+fn ticks(from: u64, n: u64) -> Vec<Tick> {
+    let config = Scenario::default()
+        .validate()
+        .expect("the default scenario");
+    let mut engine = Engine::new(&config).expect("placement");
+    let mut out = Vec::new();
+    let _ = engine.run_observed(
+        None,
+        |_| {},
+        |w, events| {
+            if w.tick() >= from && w.tick() < from + n {
+                let mut robots = vec![RobotRecord::default(); w.robots().len()];
+                for (i, (slot, r)) in robots.iter_mut().zip(w.robots()).enumerate() {
+                    swarmlab_world_server::trace::write_robot(i as u32, r, slot);
+                }
+                let pucks = w
+                    .pucks()
+                    .iter()
+                    .map(|p| {
+                        let mut rec = PuckRecord::default();
+                        swarmlab_world_server::trace::write_puck(p, &mut rec);
+                        rec
+                    })
+                    .collect();
+                let events = events
+                    .iter()
+                    .map(swarmlab_world_server::trace::event_record)
+                    .collect();
+                out.push(Tick {
+                    tick: w.tick(),
+                    robots,
+                    pucks,
+                    events,
+                });
+            }
+            Ok::<(), ()>(())
+        },
+    );
+    out
+}
+
+fn encode(c: &mut Criterion) {
+    let config = Scenario::default()
+        .validate()
+        .expect("the default scenario");
+    let meta = TraceMeta {
+        config,
+        scenario_source: "bench".into(),
+        engine: "in-process".into(),
+        resumed: false,
+        started_utc: String::new(),
+    };
+    let ticks = ticks(1000, 100);
+    let mut writer =
+        TraceWriter::new(Discard::default(), &meta, RecorderOptions::default()).expect("writer");
+    let mut group = c.benchmark_group("record");
+    group.throughput(Throughput::Elements(ticks.len() as u64));
+    let mut offset = 0;
+    group.bench_function("100 ticks at 20 robots, zstd included", |b| {
+        b.iter(|| {
+            // Ticks must rise: each iteration writes the same records a run later.
+            for t in &ticks {
+                writer
+                    .write_tick(&TickSample {
+                        seq: offset + t.tick,
+                        tick: offset + t.tick,
+                        robots: &t.robots,
+                        pucks: Some(&t.pucks),
+                        events: Some(&t.events),
+                    })
+                    .expect("write");
+            }
+            writer.flush().expect("flush");
+            offset += 100;
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, encode);
+criterion_main!(benches);
