@@ -104,29 +104,42 @@ fn encode(c: &mut Criterion) {
         started_utc: String::new(),
     };
     let ticks = ticks(1000, 100);
-    let mut writer =
-        TraceWriter::new(Discard::default(), &meta, RecorderOptions::default()).expect("writer");
     let mut group = c.benchmark_group("record");
     group.throughput(Throughput::Elements(ticks.len() as u64));
-    let mut offset = 0;
-    group.bench_function("100 ticks at 20 robots, zstd included", |b| {
-        b.iter(|| {
-            // Ticks must rise: each iteration writes the same records a run later.
-            for t in &ticks {
-                writer
-                    .write_tick(&TickSample {
-                        seq: offset + t.tick,
-                        tick: offset + t.tick,
-                        robots: &t.robots,
-                        pucks: Some(&t.pucks),
-                        events: Some(&t.events),
-                    })
-                    .expect("write");
-            }
-            writer.flush().expect("flush");
-            offset += 100;
-        })
-    });
+    for (name, options) in [
+        (
+            "100 ticks at 20 robots, zstd included",
+            RecorderOptions::default(),
+        ),
+        (
+            "100 ticks at 20 robots, zstd included, no /scene or /transforms",
+            RecorderOptions {
+                scene: false,
+                ..RecorderOptions::default()
+            },
+        ),
+    ] {
+        let mut writer = TraceWriter::new(Discard::default(), &meta, options).expect("writer");
+        let mut offset = 0;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                // Ticks must rise: each iteration writes the same records a run later.
+                for t in &ticks {
+                    writer
+                        .write_tick(&TickSample {
+                            seq: offset + t.tick,
+                            tick: offset + t.tick,
+                            robots: &t.robots,
+                            pucks: Some(&t.pucks),
+                            events: Some(&t.events),
+                        })
+                        .expect("write");
+                }
+                writer.flush().expect("flush");
+                offset += 100;
+            })
+        });
+    }
     group.finish();
 }
 
