@@ -153,6 +153,12 @@ fn an_in_process_recording_carries_the_digest() {
     std::fs::create_dir_all(&none).unwrap();
     let run = run_json(&mut t, &none, &["--in-process", "--no-record"], "norec");
     assert!(run.get("trace").is_none());
+    // -q prints nothing on a clean run, and nothing is recorded with --no-record.
+    let mut cmd = t.swarm();
+    cmd.args(["run", "-q", "--in-process", "--no-record", "--steps", "20"])
+        .current_dir(&none);
+    let out = t.output(cmd, LIMIT);
+    assert_eq!(ok(&out), "", "-q prints no summary");
     assert!(!none.join("runs").exists());
 }
 

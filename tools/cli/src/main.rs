@@ -123,8 +123,12 @@ fn main() -> ExitCode {
         },
         Verb::Run(args) => match command::run::run(&args, stop.clone()) {
             Ok(Outcome::Done(summary)) => {
-                if let Err(e) = command::run::print(&summary, args.json) {
-                    eprintln!("swarm: {e:#}");
+                let shown = args.json || !args.quiet;
+                if let Err(e) = shown
+                    .then(|| command::run::print(&summary, args.json))
+                    .transpose()
+                {
+                    eprintln!("swarm run: {e:#}");
                     return ExitCode::FAILURE;
                 }
                 let faults = summary.unresolved_faults();

@@ -189,7 +189,11 @@ impl Info {
             match &self.run_end {
                 Some(m) => m
                     .iter()
-                    .map(|(k, v)| format!("{k}={v}"))
+                    .map(|(k, v)| match v.parse::<f64>() {
+                        // Rates rounded: the record keeps every digit.
+                        Ok(r) if k == "ticks_per_second" => format!("{k}={r:.0}"),
+                        _ => format!("{k}={v}"),
+                    })
                     .collect::<Vec<_>>()
                     .join(" "),
                 None => "none (the recording did not end normally)".into(),

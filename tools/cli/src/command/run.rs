@@ -30,6 +30,10 @@ pub struct RunArgs {
     /// Print the summary as one JSON object instead of tables.
     #[arg(long)]
     pub json: bool,
+    /// Print no progress bar and no summary table (errors still go to stderr, the exit
+    /// code still says how the run ended; with --json the JSON is still printed).
+    #[arg(short, long)]
+    pub quiet: bool,
     /// Run prefix for the iceoryx2 services [default: a fresh unique one].
     #[arg(long)]
     pub run_prefix: Option<String>,
@@ -195,7 +199,7 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
                 .with_context(|| format!("creating the trace file {}", wanted.display()))?,
         )
     };
-    let bar = progress_bar(config.steps, args.json);
+    let bar = progress_bar(config.steps, args.json || args.quiet);
     let mut recording_incomplete = None;
     let mut continuations = Vec::new();
     let (summary, trace) = if args.in_process {
