@@ -23,6 +23,10 @@ enum Verb {
     Record(command::record::RecordArgs),
     /// Analyse traces: the paper's tables and figures from MCAP files alone.
     Analyze(command::analyze::AnalyzeArgs),
+    /// What a trace holds: ticks, topics with schemas and message counts, scenario, size.
+    Info(command::info::InfoArgs),
+    /// Export a trace's topics as tables (robots, pucks, events) for pandas.
+    Export(command::export::ExportArgs),
     /// Rerun the paper's protocol (every model, many seeds) and compare with the paper.
     Experiment(command::experiment::ExperimentArgs),
     /// Kill one process of a running run (fault injection by hand).
@@ -63,6 +67,35 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
+        Verb::Info(args) => {
+            let failed = command::info::run(&args);
+            for f in &failed {
+                eprintln!("swarm info: {f}");
+            }
+            if failed.is_empty() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+        Verb::Export(args) => match command::export::run(&args) {
+            Ok((paths, n)) => {
+                eprintln!(
+                    "swarm export: wrote {} ({} rows), {} ({} rows), {} ({} rows)",
+                    paths[0].display(),
+                    n.robots,
+                    paths[1].display(),
+                    n.pucks,
+                    paths[2].display(),
+                    n.events
+                );
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("swarm export: {e:#}");
+                ExitCode::FAILURE
+            }
+        },
         Verb::Bench(args) => match command::bench::run(&args, &stop) {
             Ok(_) if stop.load(Ordering::Relaxed) => ExitCode::from(command::EXIT_INTERRUPTED),
             Ok(_) => ExitCode::SUCCESS,
@@ -90,8 +123,12 @@ fn main() -> ExitCode {
         },
         Verb::Run(args) => match command::run::run(&args, stop.clone()) {
             Ok(Outcome::Done(summary)) => {
-                if let Err(e) = command::run::print(&summary, args.json) {
-                    eprintln!("swarm: {e:#}");
+                let shown = args.json || !args.quiet;
+                if let Err(e) = shown
+                    .then(|| command::run::print(&summary, args.json))
+                    .transpose()
+                {
+                    eprintln!("swarm run: {e:#}");
                     return ExitCode::FAILURE;
                 }
                 let faults = summary.unresolved_faults();

@@ -35,6 +35,7 @@ fn the_energy_account_agrees_with_the_trace_of_its_run() {
         scenario_source: "test".into(),
         engine: "in-process".into(),
         resumed: false,
+        started_utc: "2026-01-01T00:00:00Z".into(),
     };
     let mut w =
         TraceWriter::new(Cursor::new(Vec::new()), &meta, RecorderOptions::default()).unwrap();

@@ -6,6 +6,7 @@
 //! skipped and counted; the first such error (topic, tick, column) is kept.
 
 use crate::messages::{EventsIn, PucksIn, RobotsIn};
+use crate::schema::MESSAGE_ENCODING;
 use crate::TICK_NS;
 use mcap::read::parse_record;
 use mcap::records::Record;
@@ -43,6 +44,31 @@ pub enum ReadError {
     /// The `scenario` record does not validate.
     #[error("{0}: the trace's scenario is invalid: {1}")]
     BadScenario(PathBuf, String),
+    /// The trace is of a format this swarmlab does not read.
+    #[error(
+        "{path} is a swarmlab trace of format version {found} ({what}); this swarmlab reads format version {}, protobuf messages (docs/trace-format.md describes both){hint}",
+        crate::writer::TRACE_FORMAT,
+        what = format_name(*.found),
+        hint = if *.found < crate::writer::TRACE_FORMAT {
+            "; analyse it with the swarmlab that wrote it, or record the run again"
+        } else {
+            "; it was written by a newer swarmlab"
+        }
+    )]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// Its format version.
+        found: u32,
+    },
+}
+
+fn format_name(version: u32) -> &'static str {
+    match version {
+        1 => "JSON messages with JSON Schemas",
+        2 => "protobuf messages",
+        _ => "unknown to this swarmlab",
+    }
 }
 
 /// Samples lost on one topic: the sequence jumped from `after` to `after + missing + 1`.
@@ -56,6 +82,17 @@ pub struct Gap {
     pub missing: u32,
 }
 
+/// A channel of a trace.
+#[derive(Debug, Clone, PartialEq, Eq, Default, serde::Serialize)]
+pub struct ChannelInfo {
+    /// Its schema's name (`swarmlab.Robots`, `foxglove.SceneUpdate`).
+    pub schema: String,
+    /// Its schema's encoding (`protobuf`).
+    pub schema_encoding: String,
+    /// Its messages' encoding (`protobuf`).
+    pub message_encoding: String,
+}
+
 /// A trace as read.
 #[derive(Debug, Clone, Default)]
 pub struct Trace {
@@ -65,6 +102,10 @@ pub struct Trace {
     pub bytes: u64,
     /// The `scenario` metadata record.
     pub scenario: BTreeMap<String, String>,
+    /// The `recording` metadata record: when and by what the file was made (format 2).
+    pub recording: Option<BTreeMap<String, String>>,
+    /// Every channel: topic → its schema's name and encoding and its message encoding.
+    pub channels: BTreeMap<String, ChannelInfo>,
     /// The `run_end` metadata record (absent in a truncated file).
     pub run_end: Option<BTreeMap<String, String>>,
     /// `/robots`, in file order.
@@ -76,13 +117,18 @@ pub struct Trace {
     pub pucks: Vec<PucksIn>,
     /// Messages per topic.
     pub messages: BTreeMap<String, u64>,
+    /// Bytes of message data per topic (as written, before compression).
+    pub message_bytes: BTreeMap<String, u64>,
     /// Sequence gaps on the per-tick topics.
     pub gaps: Vec<Gap>,
     /// The file ends before its footer (recorder killed, disk full, file cut).
     pub truncated: bool,
     /// What the reader stopped at, when it stopped early.
     pub damage: Option<String>,
-    /// Messages whose JSON did not decode (skipped).
+    /// The trace format version (`trace_format` in the `scenario` record; 1 for a trace that
+    /// predates the key; 0 when the file has neither a scenario nor a channel to tell).
+    pub format: u32,
+    /// Messages that did not decode (skipped).
     pub undecodable: u64,
     /// Why the first of them did not decode: the topic, its tick and, for `/robots`, the
     /// column at fault.
@@ -189,6 +235,12 @@ pub fn read_trace_bytes(buf: &[u8], path: &Path) -> Result<Trace, ReadError> {
     if trace.damage.is_some() || !ends_whole(buf) {
         trace.truncated = true;
     }
+    if trace.format != 0 && trace.format != crate::writer::TRACE_FORMAT {
+        return Err(ReadError::Format {
+            path: path.to_path_buf(),
+            found: trace.format,
+        });
+    }
     Ok(trace)
 }
 
@@ -218,11 +270,28 @@ fn records(buf: &[u8], mut each: impl FnMut(Record<'_>)) -> Result<(), String> {
 
 fn scan(buf: &[u8], trace: &mut Trace) {
     let mut topics: BTreeMap<u16, String> = BTreeMap::new();
+    let mut schemas: BTreeMap<u16, (String, String)> = BTreeMap::new();
     let mut last_seq: BTreeMap<String, u32> = BTreeMap::new();
+    // A channel of another message encoding than protobuf: format 1 wrote `json`.
+    let mut other_encoding = false;
     let result = records(buf, |record| match record {
+        Record::Schema { header, .. } => {
+            schemas.insert(header.id, (header.name, header.encoding));
+        }
         Record::Channel(c) => {
+            other_encoding |= c.message_encoding != MESSAGE_ENCODING;
+            let (schema, schema_encoding) = schemas.get(&c.schema_id).cloned().unwrap_or_default();
+            trace.channels.insert(
+                c.topic.clone(),
+                ChannelInfo {
+                    schema,
+                    schema_encoding,
+                    message_encoding: c.message_encoding,
+                },
+            );
             topics.insert(c.id, c.topic);
         }
+        Record::Metadata(m) if m.name == "recording" => trace.recording = Some(m.metadata),
         Record::Metadata(m) if m.name == "scenario" => trace.scenario = m.metadata,
         Record::Metadata(m) if m.name == "run_end" => trace.run_end = Some(m.metadata),
         Record::Message { header, data } => {
@@ -231,6 +300,7 @@ fn scan(buf: &[u8], trace: &mut Trace) {
                 return;
             };
             *trace.messages.entry(topic.clone()).or_default() += 1;
+            *trace.message_bytes.entry(topic.clone()).or_default() += data.len() as u64;
             if PER_TICK.contains(&topic.as_str()) {
                 if let Some(prev) = last_seq.insert(topic.clone(), header.sequence) {
                     let expected = prev.wrapping_add(1);
@@ -251,22 +321,26 @@ fn scan(buf: &[u8], trace: &mut Trace) {
                     header.log_time / TICK_NS
                 )
             };
+            if other_encoding {
+                // A format this reader does not decode: only counted (and refused below).
+                return;
+            }
             let failed = match topic.as_str() {
-                "/robots" => match RobotsIn::from_json(&data) {
+                "/robots" => match RobotsIn::decode(&data) {
                     Ok(m) => {
                         trace.robots.push(m);
                         None
                     }
                     Err(e) => Some(format!("{e} {}", whence())),
                 },
-                "/pucks" => match serde_json::from_slice::<PucksIn>(&data) {
+                "/pucks" => match PucksIn::decode(&data) {
                     Ok(m) => {
                         trace.pucks.push(m);
                         None
                     }
                     Err(e) => Some(format!("/pucks message: {e} {}", whence())),
                 },
-                "/events" => match serde_json::from_slice::<EventsIn>(&data) {
+                "/events" => match EventsIn::decode(&data) {
                     Ok(m) => {
                         trace.events.push(m);
                         None
@@ -286,4 +360,9 @@ fn scan(buf: &[u8], trace: &mut Trace) {
     if let Err(e) = result {
         trace.damage = Some(e);
     }
+    trace.format = match trace.scenario.get("trace_format") {
+        Some(v) => v.parse().unwrap_or(u32::MAX),
+        None if other_encoding || !trace.scenario.is_empty() => 1,
+        None => 0,
+    };
 }

@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use swarmlab_analysis::report;
-use swarmlab_engine::capture::Capture;
+use swarmlab_engine::offthread::OffThread;
 use swarmlab_engine::Engine;
 use swarmlab_services::ipc::{self, Side};
 use swarmlab_services::names::RunPrefix;
@@ -30,6 +30,10 @@ pub struct RunArgs {
     /// Print the summary as one JSON object instead of tables.
     #[arg(long)]
     pub json: bool,
+    /// Print no progress bar and no summary table (errors still go to stderr, the exit
+    /// code still says how the run ended; with --json the JSON is still printed).
+    #[arg(short, long)]
+    pub quiet: bool,
     /// Run prefix for the iceoryx2 services [default: a fresh unique one].
     #[arg(long)]
     pub run_prefix: Option<String>,
@@ -195,7 +199,7 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
                 .with_context(|| format!("creating the trace file {}", wanted.display()))?,
         )
     };
-    let bar = progress_bar(config.steps, args.json);
+    let bar = progress_bar(config.steps, args.json || args.quiet);
     let mut recording_incomplete = None;
     let mut continuations = Vec::new();
     let (summary, trace) = if args.in_process {
@@ -310,17 +314,25 @@ fn record_in_process(
         scenario_source: "engine".into(),
         engine: "in-process".into(),
         resumed: false,
+        started_utc: file::now_utc(),
     };
-    let mut writer = TraceWriter::new(out, &meta, RecorderOptions::default())
+    let writer = TraceWriter::new(out, &meta, RecorderOptions::default())
         .with_context(|| format!("starting the trace {}", path.display()))?;
-    let mut capture = Capture::new(engine.world());
-    let summary = engine
-        .run_observed(
-            Some(stop),
-            |w| bar.set_position(w.tick()),
-            |w, events| capture.sample(w, events, &mut writer),
-        )
-        .with_context(|| format!("writing the trace {}", path.display()))?;
+    // Encoding and compression run on a thread of their own, off the stepping loop.
+    let mut writer = OffThread::spawn(writer).context("starting the trace writer thread")?;
+    let summary = engine.run_observed(
+        Some(stop),
+        |w| bar.set_position(w.tick()),
+        |w, events| writer.sample(w, events),
+    );
+    let summary = match summary {
+        Ok(s) => s,
+        // The thread's own error says more than that it stopped.
+        Err(e) => {
+            let why = writer.finish(&RunEnd::default()).err().unwrap_or(e);
+            return Err(why).with_context(|| format!("writing the trace {}", path.display()));
+        }
+    };
     let end = RunEnd {
         reason: if summary.aborted {
             "interrupted"
