@@ -24,17 +24,22 @@ pub struct Launch {
     pub run: RunPrefix,
     /// The world-server.
     pub world: Proc,
-    /// The agents, by block.
-    pub agents: Vec<Proc>,
+    /// The agents, by block; `None` for a block left to an external agent
+    /// (`--external-agent`), which the launcher neither starts nor supervises.
+    pub agents: Vec<Option<Proc>>,
     /// The recorder (`swarm record`), when the run is recorded.
     pub recorder: Option<Proc>,
-    agent_bin: PathBuf,
+    /// How agents are started: robot-agent, or the user's `--agent-cmd`.
+    agent_cmd: AgentCmd,
     /// `swarm`, to start recorders with.
     swarm_bin: PathBuf,
     /// The scenario, for recorders.
     scenario_toml: String,
     /// Every child's --connect-timeout, in seconds.
     connect: String,
+    /// Robots and blocks of the run (for the agents' `SWARMLAB_ROBOTS`).
+    robots: u32,
+    blocks: u32,
     /// Reads the world's standard output (its summary, as JSON) to its end.
     world_out: Option<JoinHandle<Vec<u8>>>,
 }
@@ -92,6 +97,64 @@ fn scenario_flags(config: &Config) -> Vec<String> {
     out
 }
 
+/// The program an agent block runs, with its arguments before the block's own.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct AgentCmd {
+    /// The program (a path, or a name looked up in `PATH`).
+    pub program: PathBuf,
+    /// Its arguments, before `--run P --agent K --connect-timeout S`.
+    pub args: Vec<String>,
+    /// Whether it is the user's `--agent-cmd` (not robot-agent).
+    pub custom: bool,
+}
+
+impl AgentCmd {
+    /// Splits a `--agent-cmd` value as a POSIX shell would split words (quotes and
+    /// backslashes; no variables, globs or redirections).
+    pub fn parse(cmd: &str) -> Result<AgentCmd, String> {
+        let words = shlex::split(cmd).ok_or_else(|| {
+            format!("--agent-cmd '{cmd}': unbalanced quotes or a trailing backslash")
+        })?;
+        let (program, args) = words
+            .split_first()
+            .ok_or_else(|| "--agent-cmd is empty: give a program and its arguments".to_string())?;
+        Ok(AgentCmd {
+            program: PathBuf::from(program),
+            args: args.to_vec(),
+            custom: true,
+        })
+    }
+
+    /// The arguments and environment variables that tell an agent its run and block, as
+    /// `--agent-cmd` programs get them (README, "Python agents").
+    pub fn contract(run: &RunPrefix, k: usize, robots: &str, connect: &str) -> ContractArgs {
+        ContractArgs {
+            args: vec![
+                "--run".into(),
+                run.to_string(),
+                "--agent".into(),
+                k.to_string(),
+                "--connect-timeout".into(),
+                connect.into(),
+            ],
+            env: vec![
+                ("SWARMLAB_RUN", run.to_string()),
+                ("SWARMLAB_AGENT", k.to_string()),
+                ("SWARMLAB_ROBOTS", robots.to_string()),
+                ("SWARMLAB_CONNECT_TIMEOUT", connect.to_string()),
+            ],
+        }
+    }
+}
+
+/// What an agent process is given: arguments appended to its command, and environment.
+pub struct ContractArgs {
+    /// `--run P --agent K --connect-timeout S`.
+    pub args: Vec<String>,
+    /// `SWARMLAB_RUN`, `SWARMLAB_AGENT`, `SWARMLAB_ROBOTS` (`A-B`), `SWARMLAB_CONNECT_TIMEOUT`.
+    pub env: Vec<(&'static str, String)>,
+}
+
 /// Another run is live under the run prefix: refused before anything of it was touched.
 #[derive(Debug, thiserror::Error)]
 #[error("run prefix '{run}' is in use by a live run{}; choose another --run-prefix", pid.map(|p| format!(" (world-server pid {p})")).unwrap_or_default())]
@@ -127,6 +190,10 @@ pub struct Start<'a> {
     pub connect_timeout: Duration,
     /// Set by a signal handler: the set-up is given up.
     pub stop: &'a AtomicBool,
+    /// The user's `--agent-cmd`, started instead of robot-agent for every block.
+    pub agent_cmd: Option<AgentCmd>,
+    /// Blocks left to agents the user starts (`--external-agent`).
+    pub external: &'a [u32],
 }
 
 /// Waits until `world` publishes the run's information (it then holds every service of the
@@ -187,7 +254,14 @@ impl Launch {
         let trace = start.trace;
         let connect = format!("{}", start.connect_timeout.as_secs_f64());
         let world_bin = find_binary("world-server")?;
-        let agent_bin = find_binary("robot-agent")?;
+        let agent_cmd = match &start.agent_cmd {
+            Some(c) => c.clone(),
+            None => AgentCmd {
+                program: find_binary("robot-agent")?,
+                args: Vec::new(),
+                custom: false,
+            },
+        };
         // The world first, and nothing else until it owns the run prefix: a recorder or an
         // agent started beside a world that lost the prefix to a live run would join that
         // run.
@@ -233,8 +307,10 @@ impl Launch {
             world,
             agents: Vec::new(),
             recorder: None,
-            agent_bin,
+            agent_cmd,
             swarm_bin,
+            robots: config.robots,
+            blocks: config.agents,
             scenario_toml: config.to_toml(),
             connect,
             world_out,
@@ -246,8 +322,12 @@ impl Launch {
             if start.stop.load(Ordering::Relaxed) {
                 anyhow::bail!("stopped while the agents were starting");
             }
+            if start.external.contains(&(k as u32)) {
+                launch.agents.push(None);
+                continue;
+            }
             let agent = launch.spawn_agent(k)?;
-            launch.agents.push(agent);
+            launch.agents.push(Some(agent));
         }
         Ok(launch)
     }
@@ -285,26 +365,37 @@ impl Launch {
     }
 
     fn spawn_agent(&self, k: usize) -> anyhow::Result<Proc> {
-        spawn(
-            format!("robot-agent {k}"),
-            &self.agent_bin,
-            &[
-                "--run".into(),
-                self.run.to_string(),
-                "--agent".into(),
-                k.to_string(),
-                "--connect-timeout".into(),
-                self.connect.clone(),
-            ],
-            false,
-        )
+        let block = swarmlab_services::layout::block(self.robots, self.blocks, k as u32);
+        let robots = format!("{}-{}", block.start, block.end - 1);
+        let contract = AgentCmd::contract(&self.run, k, &robots, &self.connect);
+        let cmd = &self.agent_cmd;
+        let mut c = Command::new(&cmd.program);
+        c.args(&cmd.args)
+            .args(&contract.args)
+            .envs(contract.env)
+            .stdin(Stdio::null());
+        let role = if cmd.custom {
+            format!("agent {k} ({})", cmd.program.display())
+        } else {
+            format!("robot-agent {k}")
+        };
+        Proc::spawn(role, c, Options::default())
+            .with_context(|| format!("starting the agent of block {k}: {}", cmd.program.display()))
     }
 
     /// Starts agent `k` again (after it was killed or crashed); it resumes its robots.
+    /// A block left to an external agent is not started here.
     pub fn respawn_agent(&mut self, k: usize) -> anyhow::Result<()> {
-        self.agents[k].kill();
-        self.agents[k] = self.spawn_agent(k)?;
+        if let Some(old) = self.agents[k].as_mut() {
+            old.kill();
+            self.agents[k] = Some(self.spawn_agent(k)?);
+        }
         Ok(())
+    }
+
+    /// The agents the launcher started (not the external ones).
+    fn own_agents(&mut self) -> impl Iterator<Item = &mut Proc> {
+        self.agents.iter_mut().flatten()
     }
 
     /// What the world-server printed on its standard output (its summary as JSON, or
@@ -317,21 +408,22 @@ impl Launch {
 
     /// Signals every process still running, waits up to `grace`, then kills the rest.
     pub fn stop_all(&mut self, sig: i32, grace: Duration) {
-        for p in std::iter::once(&mut self.world).chain(self.agents.iter_mut()) {
+        self.world.signal(sig);
+        for p in self.own_agents() {
             p.signal(sig);
         }
         let until = Instant::now() + grace;
         while Instant::now() < until {
-            let running = std::iter::once(&mut self.world)
-                .chain(self.agents.iter_mut())
-                .filter_map(|p| if p.poll().is_none() { Some(()) } else { None })
-                .count();
+            let world = self.world.poll().is_none() as usize;
+            let agents: usize = self.own_agents().map(|p| p.poll().is_none() as usize).sum();
+            let running = world + agents;
             if running == 0 {
                 return;
             }
             std::thread::sleep(Duration::from_millis(10));
         }
-        for p in std::iter::once(&mut self.world).chain(self.agents.iter_mut()) {
+        self.world.kill();
+        for p in self.own_agents() {
             p.kill();
         }
     }
@@ -355,7 +447,7 @@ impl Launch {
     pub fn wait_agents(&mut self, grace: Duration) -> bool {
         let until = Instant::now() + grace;
         loop {
-            if self.agents.iter_mut().all(|p| p.poll().is_some()) {
+            if self.own_agents().all(|p| p.poll().is_some()) {
                 return true;
             }
             if Instant::now() >= until {
@@ -371,14 +463,20 @@ impl crate::supervise::Agents for Launch {
     fn count(&self) -> usize {
         self.agents.len()
     }
+    // An external block reads as neither running nor failed: never a chaos victim, never
+    // restarted (its process is the user's).
     fn running(&mut self, k: usize) -> bool {
-        self.agents[k].poll().is_none()
+        self.agents[k].as_mut().is_some_and(|p| p.poll().is_none())
     }
     fn failed(&mut self, k: usize) -> bool {
-        self.agents[k].poll().is_some_and(|s| !s.success())
+        self.agents[k]
+            .as_mut()
+            .is_some_and(|p| p.poll().is_some_and(|s| !s.success()))
     }
     fn signal(&mut self, k: usize, signal: i32) {
-        self.agents[k].signal(signal);
+        if let Some(p) = self.agents[k].as_mut() {
+            p.signal(signal);
+        }
     }
     fn respawn(&mut self, k: usize) -> anyhow::Result<()> {
         self.respawn_agent(k)

@@ -176,8 +176,9 @@ pub(super) fn await_hellos(
             }
             let missing = ports
                 .iter()
-                .filter(|p| !p.connected)
-                .map(|p| format!("{}-{}", p.block.start, p.block.end - 1))
+                .enumerate()
+                .filter(|(_, p)| !p.connected)
+                .map(|(k, p)| format!("block {k} (robots {}-{})", p.block.start, p.block.end - 1))
                 .collect::<Vec<_>>()
                 .join(", ");
             return Err(ServerError::AgentsMissing {

@@ -66,9 +66,9 @@ pub enum ServerError {
     #[error(transparent)]
     World(#[from] WorldError),
     /// Some agent blocks never connected.
-    #[error("no agent connected for robots {missing} within {timeout:?} (start robot-agent --run {run} --robots <range> for each)")]
+    #[error("no agent connected for {missing} within {timeout:?}; start one for each, e.g. `robot-agent --run {run} --agent K` (or an agent of your own, such as `python3 examples/python/wander.py --run {run} --agent K`)")]
     AgentsMissing {
-        /// The blocks, as robot ranges.
+        /// The blocks, each as `block K (robots A-B)`.
         missing: String,
         /// The wait.
         timeout: Duration,

@@ -59,6 +59,15 @@ pub struct RunArgs {
     /// (backoff from 100 ms, doubling, at most 5 times per agent).
     #[arg(long, default_value = "never", value_parser = ["never", "on-failure"])]
     pub restart: String,
+    /// Leave agent block K to an agent process the user starts (repeatable); the world waits
+    /// for its hello up to --connect-timeout. Such a block is not supervised.
+    #[arg(long, value_name = "K")]
+    pub external_agent: Vec<u32>,
+    /// Start CMD instead of robot-agent for every block (split into words as a shell would),
+    /// with `--run P --agent K --connect-timeout S` appended and SWARMLAB_RUN, SWARMLAB_AGENT,
+    /// SWARMLAB_ROBOTS and SWARMLAB_CONNECT_TIMEOUT in its environment.
+    #[arg(long, value_name = "CMD")]
+    pub agent_cmd: Option<String>,
 }
 
 impl RunArgs {
@@ -83,6 +92,24 @@ impl RunArgs {
                     end: config.steps,
                 }),
             };
+        if self.in_process && (!self.external_agent.is_empty() || self.agent_cmd.is_some()) {
+            return Err(
+                "--external-agent and --agent-cmd name agent processes; they have no meaning with --in-process"
+                    .into(),
+            );
+        }
+        for (i, &k) in self.external_agent.iter().enumerate() {
+            if k >= config.agents {
+                return Err(format!(
+                    "--external-agent {k}: the run has blocks 0..={} (--agents {})",
+                    config.agents - 1,
+                    config.agents
+                ));
+            }
+            if self.external_agent[..i].contains(&k) {
+                return Err(format!("--external-agent {k} is given twice"));
+            }
+        }
         let policy = match self.restart.as_str() {
             "on-failure" => RestartPolicy::OnFailure { max: 5 },
             _ => RestartPolicy::Never,
@@ -161,6 +188,15 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         Ok(x) => x,
         Err(e) => return Ok(Outcome::BadInput(e)),
     };
+    let agent_cmd = match args
+        .agent_cmd
+        .as_deref()
+        .map(crate::launch::AgentCmd::parse)
+    {
+        Some(Err(e)) => return Ok(Outcome::BadInput(e)),
+        Some(Ok(c)) => Some(c),
+        None => None,
+    };
     let mut supervisor = Supervisor::new(plan, policy, config.agents as usize);
     let run = match &args.run_prefix {
         Some(p) => match RunPrefix::new(p) {
@@ -215,6 +251,10 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
     } else {
         let path = trace.map(|(path, _)| path);
         let connect = Duration::from_secs_f64(args.connect_timeout);
+        let agents = AgentStart {
+            cmd: agent_cmd,
+            external: &args.external_agent,
+        };
         let procs = run_processes(
             run,
             &config,
@@ -223,6 +263,7 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
             path.as_deref(),
             &mut supervisor,
             connect,
+            agents,
         );
         match procs {
             Ok(Some((s, recording))) => {
@@ -356,6 +397,31 @@ fn progress_bar(steps: u64, quiet: bool) -> ProgressBar {
     bar
 }
 
+/// How a run's agents are started: by `--agent-cmd` or robot-agent, and which blocks are
+/// left to external agents.
+struct AgentStart<'a> {
+    cmd: Option<crate::launch::AgentCmd>,
+    external: &'a [u32],
+}
+
+/// What to tell a user who left blocks to external agents: how to start each.
+fn external_hint(run: &RunPrefix, config: &Config, external: &[u32]) -> String {
+    external
+        .iter()
+        .map(|&k| {
+            let b = swarmlab_services::layout::block(config.robots, config.agents, k);
+            format!(
+                "block {k} (robots {}-{}): `robot-agent --run {run} --agent {k}` or \
+                 `python3 examples/python/wander.py --run {run} --agent {k}`",
+                b.start,
+                b.end - 1
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+#[allow(clippy::too_many_arguments)] // the run's parts, each from its own flag
 fn run_processes(
     run: RunPrefix,
     config: &Config,
@@ -364,7 +430,9 @@ fn run_processes(
     trace: Option<&Path>,
     supervisor: &mut Supervisor,
     connect_timeout: Duration,
+    agents: AgentStart,
 ) -> anyhow::Result<Option<(RunSummary, Recording)>> {
+    let external = agents.external;
     let node = match ipc::node(&run.node("swarm-run")) {
         Err(_) if stop.load(Ordering::Relaxed) => return Ok(None),
         other => other?,
@@ -373,7 +441,17 @@ fn run_processes(
         trace,
         connect_timeout,
         stop,
+        agent_cmd: agents.cmd,
+        external,
     };
+    if !external.is_empty() {
+        bar.suspend(|| {
+            eprintln!(
+                "swarm run: waiting up to {connect_timeout:?} (--connect-timeout) for the external agents of {}",
+                external_hint(&run, config, external)
+            )
+        });
+    }
     let mut launch = match Launch::start_recorded(run.clone(), config, &started, &node) {
         Err(_) if stop.load(Ordering::Relaxed) => return Ok(None),
         other => other?,
@@ -432,7 +510,11 @@ fn run_processes(
                 });
             }
         }
-        for (k, a) in launch.agents.iter_mut().enumerate().filter(|_| !chaos) {
+        let own = launch.agents.iter_mut().enumerate();
+        for (k, a) in own
+            .filter_map(|(k, a)| Some((k, a.as_mut()?)))
+            .filter(|_| !chaos)
+        {
             if let Some(s) = a.poll() {
                 if !s.success() && !reported.contains(&(k, a.pid())) {
                     bar.suspend(|| eprintln!("swarm: {} exited early ({s})", a.role()));
@@ -488,6 +570,14 @@ fn run_processes(
     let interrupted = stop.load(Ordering::Relaxed);
     if !world_status.success() && !interrupted {
         launch.stop_all(libc::SIGTERM, Duration::from_secs(3));
+        if !started && !external.is_empty() {
+            bail!(
+                "the world-server exited with {world_status} before the run started; blocks left \
+                 to external agents (--external-agent) must each be taken within \
+                 --connect-timeout ({connect_timeout:?}), by starting: {}",
+                external_hint(&run, config, external)
+            );
+        }
         bail!("the world-server exited with {world_status}; see its message above");
     }
     if !launch.wait_agents(Duration::from_secs(2)) {
