@@ -1,7 +1,8 @@
 """Wander and forage: a minimal swarmlab controller in Python. Every robot keeps the colour
 it starts with; each tick it turns away from an obstacle its IR sensors see, grasps a puck
 of its colour within reach, heads for the closest one in view, or wanders (full speed after
-a small random turn). One numpy pass over the whole block, no loop over robots.
+a small random turn). One numpy pass over the whole block, no loop over robots; the noise is
+drawn from (seed, robot, tick), so the same seed gives the same run in any process layout.
 
     swarm run --agent-cmd 'python3 examples/python/wander.py'
     python3 examples/python/wander.py --run demo --agent 3   # a block left by --external-agent 3
@@ -10,12 +11,12 @@ a small random turn). One numpy pass over the whole block, no loop over robots.
 import numpy as np
 
 import swarmlab
+from swarmlab.random import normal
 
-rng = np.random.default_rng()
 
-
-def wander(frames, commands):
-    n = len(frames)
+def forage(run, frames, commands, color):
+    """Avoid, grasp, approach or wander, for robots foraging `color` (a byte per robot)."""
+    n, tick = len(frames), int(frames["tick"][0])
     rows = np.arange(n)
     hit = np.isfinite(frames["ir"])
     right, left = hit[:, :4].any(axis=1), hit[:, 4:].any(axis=1)
@@ -23,7 +24,7 @@ def wander(frames, commands):
     # The closest puck of the robot's colour among those in view.
     pucks = frames["pucks"]
     seen = np.arange(pucks.shape[1]) < frames["n_pucks"][:, None]
-    mine = seen & (pucks["color"] == frames["color"][:, None])
+    mine = seen & (pucks["color"] == color[:, None])
     dist = np.where(mine, pucks["distance"], np.inf)
     j = dist.argmin(axis=1)
     d = dist[rows, j]
@@ -31,7 +32,8 @@ def wander(frames, commands):
     grasp = target & (d < swarmlab.GRASP_DISTANCE)
     approach = target & ~grasp
 
-    turn = rng.normal(0.0, np.pi / 12, n)                       # wander
+    noise = normal(run.seed, run.ids, tick, (0, 1))
+    turn = np.pi / 12 * noise[0]                                # wander
     speed = np.full(n, swarmlab.MAX_SPEED)
     behaviour = np.full(n, swarmlab.WANDER, np.uint8)
     bearing = pucks["bearing"][rows, j]
@@ -41,7 +43,7 @@ def wander(frames, commands):
     turn[grasp], speed[grasp] = 0.0, 0.0
     behaviour[grasp] = swarmlab.GRASP
     base = np.where(left & right, np.pi, np.where(left, -np.pi / 4, np.pi / 4))
-    turn[avoid] = base[avoid] + rng.normal(0.0, np.pi / 18, int(avoid.sum()))
+    turn[avoid] = (base + np.pi / 18 * noise[1])[avoid]
     speed[avoid] = 0.0
     behaviour[avoid] = swarmlab.AVOID
 
@@ -52,5 +54,13 @@ def wander(frames, commands):
     commands["grasp"] = np.where(grasp, pucks["id"][rows, j], swarmlab.NO_PUCK)
 
 
+class Wander(swarmlab.Controller):
+    def start(self, run, resumed):
+        self.run = run
+
+    def decide(self, frames, commands):
+        forage(self.run, frames, commands, frames["color"])
+
+
 if __name__ == "__main__":
-    swarmlab.run(wander)
+    swarmlab.run(Wander())

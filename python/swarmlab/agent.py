@@ -93,10 +93,34 @@ class _FunctionController(Controller):
         self.fn(frames, commands)
 
 
-def _elements(sample, t):
-    """Elements in a received slice sample (the binding's slice length is in bytes for a
-    service created from Rust)."""
-    return sample.payload().len() // ctypes.sizeof(t)
+_FRAME_HEADER = ctypes.POINTER(L.FrameHeader)
+_COMMAND_HEADER = ctypes.POINTER(L.CommandHeader)
+
+
+class _Views:
+    """numpy views on sample memory, cached by address (a bounded number recur)."""
+
+    def __init__(self, dtype, count, writeable):
+        self.dtype, self.count, self.writeable, self.cache = dtype, count, writeable, {}
+
+    def at(self, address):
+        v = self.cache.get(address)
+        if v is None:
+            if len(self.cache) >= 256:
+                self.cache.clear()
+            arr = L.array_at(address, self.count, self.dtype, self.writeable)
+            if self.writeable:
+                v = (arr, arr.view(np.uint8).reshape(self.count, self.dtype.itemsize))
+            else:
+                v = arr
+            self.cache[address] = v
+        return v
+
+
+def _elements(sample):
+    """Elements in a received slice sample (from its header: the binding's `payload().len()`
+    counts bytes for a service created from Rust)."""
+    return sample.header.number_of_elements
 
 
 def _block(robots, agents, k):
@@ -201,7 +225,7 @@ class Agent:
             s = resume.receive()
             if s is not None:
                 header = s.user_header().contents
-                got = _elements(s, L.ControllerState)
+                got = _elements(s)
                 if got != self.len:
                     raise AgentError(f"the world sent {got} states for a block of {self.len} robots")
                 self.states = L.array_at(s.payload_ptr, self.len, L.STATE_DTYPE, False).copy()
@@ -229,11 +253,20 @@ class Agent:
         frames, commands, wake = self.frames, self.commands, self.wake
         world_wake, world_node = self.world_wake, n.node("world")
         slice_ = ipc.iox2.Duration.from_millis(WAIT_SLICE_MS)
-        frame_dtype, cmd_dtype, size = L.FRAME_DTYPE, L.COMMAND_DTYPE, L.COMMAND_DTYPE.itemsize * self.len
-        null = np.zeros(self.len, cmd_dtype)
+        if self.len == 0:
+            raise AgentError("the block has no robots")
+        size = L.COMMAND_DTYPE.itemsize * self.len
+        null = np.zeros(self.len, L.COMMAND_DTYPE)
         null["robot"] = self.run.ids
         null["grasp"] = L.NO_PUCK
         null["behaviour"] = L.IDLE
+        null_ptr = null.ctypes.data
+        # The controller's states, as bytes, for a plain copy into each command's `state`.
+        state_at = L.COMMAND_DTYPE.fields["state"][1]
+        state_bytes = self.states.view(np.uint8).reshape(self.len, L.STATE_DTYPE.itemsize)
+        # Views on the samples' memory, by address: the publishers' pools are fixed, so a
+        # few addresses recur and no array is built per tick.
+        frame_views, command_views = _Views(L.FRAME_DTYPE, self.len, False), _Views(L.COMMAND_DTYPE, self.len, True)
         spin_ok = os.environ.get("SWARMLAB_SPIN", "").lower() != "off"
         last_tick, last_frame, world_spins = None, time.monotonic(), False
         perf = time.perf_counter
@@ -257,7 +290,7 @@ class Agent:
                     break
                 t0 = perf()
                 last_frame = time.monotonic()
-                h = s.user_header().contents
+                h = ctypes.cast(s.user_header_ptr, _FRAME_HEADER).contents
                 tick, flags = h.tick, h.flags
                 if flags & L.FRAME_FINAL:
                     s.delete()
@@ -266,21 +299,21 @@ class Agent:
                 if last_tick is not None and tick <= last_tick:
                     s.delete()
                     continue
-                got = _elements(s, L.RobotFrame)
-                if got != self.len:
-                    raise AgentError(f"the world sent {got} frames for a block of {self.len} robots")
-                fr = L.array_at(s.payload_ptr, self.len, frame_dtype, False)
+                if h.robots != self.len or s.header.number_of_elements != self.len:
+                    raise AgentError(f"the world sent {h.robots} frames for a block of {self.len} robots")
+                fr = frame_views.at(s.payload_ptr)
                 out = commands.loan_slice_uninit(self.len)
-                ch = out.user_header().contents
+                ch = ctypes.cast(out.user_header_ptr, _COMMAND_HEADER).contents
                 ch.tick, ch.agent, ch.flags = tick, k, 0
-                cmd = L.array_at(out.payload_ptr, self.len, cmd_dtype, True)
-                ctypes.memmove(out.payload_ptr, null.ctypes.data, size)
+                ptr = out.payload_ptr
+                ctypes.memmove(ptr, null_ptr, size)
+                cmd, cmd_bytes = command_views.at(ptr)
                 cmd["tick"] = tick
                 cmd["color"] = fr["color"]
                 t1 = perf()
                 ctl.decide(fr, cmd)
                 t2 = perf()
-                cmd["state"] = self.states
+                cmd_bytes[:, state_at:] = state_bytes
                 out.assume_init().send()
                 s.delete()
                 world_wake.notify()
