@@ -33,31 +33,32 @@ class History1(swarmlab.Controller):
         s["thresholds"][fresh] = np.stack([red, 1.0 - red], axis=1)[fresh]
         s["color"][fresh] = np.where(run.ids < run.robots // 2, swarmlab.RED, swarmlab.GREEN)[fresh]
         s["valid"] = 1
+        # Views on the states' fields, taken once: the queue of robot i is bits[i], length[i].
+        self.bits, self.length = s["queue"]["bits"], s["queue"]["len"]
 
     def push(self, i, pucks):
         """Pushes robot i's shot into its queue: bit k is entry k, oldest first, 1 green."""
-        q = self.states["queue"][i]
-        bits, length = int(q["bits"]), int(q["len"])
+        bits, length = int(self.bits[i]), int(self.length[i])
         for c in pucks:
             if length == self.n:
                 bits >>= 1
                 length -= 1
             bits |= int(c) << length
             length += 1
-        q["bits"], q["len"] = bits, length
+        self.bits[i], self.length[i] = bits, length
 
     def decide(self, frames, commands):
         s = self.states
         s["color"] = frames["color"]  # the world's record of the colour is authoritative
         shot = frames["odometry"] >= s["next_shot_at"]
+        colours, seen = frames["pucks"]["color"], frames["n_pucks"]
         for i in np.flatnonzero(shot):
-            seen = frames["pucks"][i][: frames["n_pucks"][i]]
-            colours = seen["color"][::-1]  # farthest first
-            self.push(i, colours[colours <= swarmlab.GREEN])
+            c = colours[i, : seen[i]][::-1]  # farthest first
+            self.push(i, c[c <= swarmlab.GREEN].tolist())
         if shot.any():
-            q = s["queue"][shot]
-            green = np.array([bin(int(b)).count("1") for b in q["bits"]], dtype=np.float64)
-            shares = np.stack([q["len"] - green, green], axis=1) / self.n
+            bits = self.bits[shot]
+            green = np.unpackbits(bits.view(np.uint8)).reshape(len(bits), 64).sum(axis=1)
+            shares = np.stack([self.length[shot] - green, green], axis=1) / self.n
             scores = shares / s["thresholds"][shot]
             current = s["color"][shot]
             choice = np.where(scores[:, 0] > scores[:, 1], swarmlab.RED,

@@ -362,13 +362,14 @@ def run(controller, argv=None):
     def stop():
         return bool(stopped)
 
-    agent = Agent(a.run, a.agent, a.connect_timeout, stop)
+    agent = None
     try:
+        agent = Agent(a.run, a.agent, a.connect_timeout, stop)
         code = agent.serve(ctl) if agent.join() else EXIT_STOPPED
     except (ValueError, AgentError, ipc.SetupError) as e:
         print(f"swarmlab agent: {e}", file=sys.stderr)
         code = EXIT_STOPPED if stopped else getattr(e, "code", EXIT_USAGE if isinstance(e, ValueError) else EXIT_FAILED)
-    if a.stats and agent.ticks:
+    if a.stats and agent is not None and agent.ticks:
         print(f"swarmlab agent: {agent.ticks} ticks, package overhead "
               f"{agent.overhead / agent.ticks * 1e6:.1f} us per tick", file=sys.stderr)
     sys.stdout.flush()
