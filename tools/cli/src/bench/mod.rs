@@ -7,6 +7,7 @@
 
 pub mod floor;
 pub mod procs;
+pub mod python;
 
 use anyhow::{bail, Context};
 use serde::Serialize;
@@ -72,6 +73,11 @@ pub struct Row {
     pub world_cores: Option<f64>,
     /// `idle-cpu`: cores the other (running) agents used meanwhile.
     pub agent_cores: Option<f64>,
+    /// `python-agent`: the agent command.
+    pub agent_cmd: Option<String>,
+    /// `python-agent`: the swarmlab package's own time per tick in an agent, microseconds
+    /// (not the controller's code), mean over agents and repetitions.
+    pub python_package_us_per_tick: Option<f64>,
     /// Why the row was not measured.
     pub skipped: Option<String>,
 }
@@ -130,6 +136,8 @@ pub struct Plan {
     pub record: bool,
     /// Whether to measure idle CPU.
     pub idle: bool,
+    /// The Python agents' command (`python::DEFAULT_AGENT`), or `None`: no Python rows.
+    pub python: Option<String>,
 }
 
 impl Plan {
@@ -145,6 +153,7 @@ impl Plan {
             scale_agents: vec![2, 8],
             record: true,
             idle: true,
+            python: Some(python::DEFAULT_AGENT.into()),
         }
     }
 
@@ -160,6 +169,7 @@ impl Plan {
             scale_agents: vec![2],
             record: true,
             idle: true,
+            python: Some(python::DEFAULT_AGENT.into()),
         }
     }
 }
@@ -199,6 +209,16 @@ pub fn run(plan: &Plan, stop: &AtomicBool, mut row: impl FnMut(&Row)) -> anyhow:
                 &record_flags,
             );
             push(r, &mut rows);
+        }
+    }
+    // 1b: the paper scenario on Python agents, beside the Rust agents' rows.
+    if let Some(cmd) = &plan.python {
+        for &k in &python::AGENTS {
+            check_stop!();
+            push(
+                python::row(&exe, cmd, k, plan.paper_steps, plan.reps),
+                &mut rows,
+            );
         }
     }
     // 2: in-process.

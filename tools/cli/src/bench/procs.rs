@@ -52,6 +52,16 @@ impl PeakRss {
             .max()
     }
 
+    /// Largest peak among processes whose name starts with `prefix` (`python` for
+    /// `python3`, `python3.11`, ...).
+    pub fn max_prefixed(&self, prefix: &str) -> Option<u64> {
+        self.by_pid
+            .values()
+            .filter(|(n, _)| n.starts_with(prefix))
+            .map(|(_, p)| *p)
+            .max()
+    }
+
     /// Sum of the peaks of processes named `name`.
     pub fn sum(&self, name: &str) -> u64 {
         self.by_pid

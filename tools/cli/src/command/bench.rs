@@ -21,6 +21,13 @@ pub struct BenchArgs {
     /// Repetitions per row (at least 3).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(3..=100))]
     pub reps: u32,
+    /// The command of the Python agent rows (run from the current folder, as `swarm run
+    /// --agent-cmd` runs it).
+    #[arg(long, value_name = "CMD", default_value = bench::python::DEFAULT_AGENT)]
+    pub python_agent: String,
+    /// Leave out the Python agent rows.
+    #[arg(long)]
+    pub no_python: bool,
 }
 
 /// Flags of the hidden `swarm bench-probe`.
@@ -78,6 +85,7 @@ pub fn run(args: &BenchArgs, stop: &AtomicBool) -> anyhow::Result<Vec<Row>> {
         Plan::full()
     };
     plan.reps = args.reps as usize;
+    plan.python = (!args.no_python).then(|| args.python_agent.clone());
     if !args.json {
         eprintln!("{}", machine_line());
         eprintln!("{}", payload_line());
@@ -254,6 +262,19 @@ pub fn render(rows: &[Row]) -> String {
                 "cores while waiting on a stopped agent: world {c:.3}, other agent {:.3}",
                 r.agent_cores.unwrap_or(0.0)
             );
+        } else if r.kind == "python-agent" {
+            let rust = rows
+                .iter()
+                .find(|x| {
+                    x.kind == "runtime" && !x.record && x.robots == r.robots && x.agents == r.agents
+                })
+                .and_then(|x| x.ticks_per_second);
+            if let (Some(t), Some(rust)) = (r.ticks_per_second, rust) {
+                note = format!("{:.2} × Rust agents", t / rust);
+            }
+            if let Some(us) = r.python_package_us_per_tick {
+                let _ = write!(note, "; package {us:.1} µs/tick per agent");
+            }
         } else if r.kind == "runtime" {
             if let (Some(t), Some(f)) = (r.ticks_per_second, floor_of(r.robots, r.agents)) {
                 note = format!("{:.2} × floor-iceoryx2", t / f);

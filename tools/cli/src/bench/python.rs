@@ -1,0 +1,95 @@
+//! The Python agents' rows of `swarm bench`: the paper scenario through `swarm run
+//! --agent-cmd CMD` (by default the swarmlab package's wander-and-forage example), in 1 and
+//! 2 agent processes, no recording, beside the Rust agents' `runtime` rows. Each agent runs
+//! with `--stats` and reports the package's own time per tick (receiving the frames, the
+//! views, loaning, filling and sending the commands; not the controller's code), which the
+//! row keeps as the mean over agents and repetitions.
+
+use super::{parse_json, procs, scenario_args, tps_of, Row, PAPER};
+use std::process::Command;
+use std::time::Duration;
+
+/// The agent command the rows use unless `swarm bench --python-agent` names another.
+pub const DEFAULT_AGENT: &str = "python3 examples/python/wander.py";
+
+/// Agent process counts of the Python rows.
+pub const AGENTS: [u32; 2] = [1, 2];
+
+/// The mean of the package times per tick that the agents printed on standard error
+/// (`swarmlab agent: N ticks, package overhead X us per tick`).
+pub fn package_us(stderr: &str) -> Vec<f64> {
+    stderr
+        .lines()
+        .filter_map(|l| {
+            l.split_once("package overhead ")?
+                .1
+                .split_once(" us per tick")
+        })
+        .filter_map(|(x, _)| x.trim().parse().ok())
+        .collect()
+}
+
+/// One Python row: `agents` processes of `cmd`, `steps` ticks, `reps` times.
+pub fn row(exe: &std::path::Path, cmd: &str, agents: u32, steps: u64, reps: usize) -> Row {
+    let mut row = Row::new("python-agent", PAPER, agents, false, steps);
+    row.agent_cmd = Some(cmd.to_string());
+    let result = (|| -> anyhow::Result<()> {
+        let mut tps = Vec::new();
+        let mut package = Vec::new();
+        for _ in 0..reps {
+            let mut c = Command::new(exe);
+            c.args([
+                "run",
+                "--json",
+                "--no-record",
+                "--agents",
+                &agents.to_string(),
+            ])
+            .args(["--agent-cmd", &format!("{cmd} --stats")]);
+            scenario_args(&mut c, PAPER, steps);
+            let timeout = Duration::from_secs(120 + steps / 10);
+            let (out, peaks) = procs::run_sampled(
+                c,
+                "swarm run",
+                1 + agents as usize,
+                Duration::from_millis(100),
+                timeout,
+            )?;
+            let v = parse_json(&out, "swarm run --agent-cmd")?;
+            if v["commands_missed"].as_u64() != Some(0) {
+                anyhow::bail!(
+                    "the Python agents missed deadlines: {}",
+                    v["commands_missed"]
+                );
+            }
+            tps.push(tps_of(&v)?);
+            package.extend(package_us(&String::from_utf8_lossy(&out.stderr)));
+            let world = peaks.max("world-server");
+            row.peak_rss_world_bytes = row.peak_rss_world_bytes.max(world);
+            let agent = peaks.max_prefixed("python");
+            row.peak_rss_agent_bytes = row.peak_rss_agent_bytes.max(agent);
+        }
+        if !package.is_empty() {
+            row.python_package_us_per_tick =
+                Some(package.iter().sum::<f64>() / package.len() as f64);
+        }
+        row.set_rates(tps);
+        Ok(())
+    })();
+    if let Err(e) = result {
+        row.skipped = Some(format!(
+            "{e:#} (is the swarmlab package installed for this python, and the example at {DEFAULT_AGENT:?} relative to here? see README, Python agents)"
+        ));
+    }
+    row
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn package_times_are_read_from_every_agent() {
+        let err = "swarmlab agent: 1000 ticks, package overhead 31.5 us per tick\nother\n\
+                   swarmlab agent: 1000 ticks, package overhead 28.5 us per tick\n";
+        assert_eq!(super::package_us(err), vec![31.5, 28.5]);
+    }
+}
