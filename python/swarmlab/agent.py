@@ -93,10 +93,6 @@ class _FunctionController(Controller):
         self.fn(frames, commands)
 
 
-_FRAME_HEADER = ctypes.POINTER(L.FrameHeader)
-_COMMAND_HEADER = ctypes.POINTER(L.CommandHeader)
-
-
 class _Views:
     """numpy views on sample memory, cached by address (a bounded number recur)."""
 
@@ -135,8 +131,10 @@ class Agent:
         self.k = block
         self.connect_timeout = connect_timeout
         self.stop = stop
-        #: Seconds spent in the package per tick (not in user code), for the benchmark.
+        #: Seconds spent in the package (not in user code), for the benchmark; of which
+        #: waking the world (the notification after the commands).
         self.overhead = 0.0
+        self.waking = 0.0
         self.ticks = 0
 
     def join(self):
@@ -268,8 +266,9 @@ class Agent:
         # few addresses recur and no array is built per tick.
         frame_views, command_views = _Views(L.FRAME_DTYPE, self.len, False), _Views(L.COMMAND_DTYPE, self.len, True)
         spin_ok = os.environ.get("SWARMLAB_SPIN", "").lower() != "off"
-        last_tick, last_frame, world_spins = None, time.monotonic(), False
         perf = time.perf_counter
+        last_tick, last_frame, world_spins = None, perf(), False
+        FrameHeader, CommandHeader = L.FrameHeader, L.CommandHeader
         while True:
             if self.stop():
                 return EXIT_STOPPED
@@ -288,9 +287,8 @@ class Agent:
                 s = frames.receive()
                 if s is None:
                     break
-                t0 = perf()
-                last_frame = time.monotonic()
-                h = ctypes.cast(s.user_header_ptr, _FRAME_HEADER).contents
+                t0 = last_frame = perf()
+                h = FrameHeader.from_address(s.user_header_ptr)
                 tick, flags = h.tick, h.flags
                 if flags & L.FRAME_FINAL:
                     s.delete()
@@ -303,7 +301,7 @@ class Agent:
                     raise AgentError(f"the world sent {h.robots} frames for a block of {self.len} robots")
                 fr = frame_views.at(s.payload_ptr)
                 out = commands.loan_slice_uninit(self.len)
-                ch = ctypes.cast(out.user_header_ptr, _COMMAND_HEADER).contents
+                ch = CommandHeader.from_address(out.user_header_ptr)
                 ch.tick, ch.agent, ch.flags = tick, k, 0
                 ptr = out.payload_ptr
                 ctypes.memmove(ptr, null_ptr, size)
@@ -316,17 +314,20 @@ class Agent:
                 cmd_bytes[:, state_at:] = state_bytes
                 out.assume_init().send()
                 s.delete()
+                t3 = perf()
                 world_wake.notify()
+                t4 = perf()
                 last_tick = tick
                 self.ticks += 1
-                self.overhead += (t1 - t0) + (perf() - t2)
-            if time.monotonic() - last_frame >= WORLD_TIMEOUT:
+                self.overhead += (t1 - t0) + (t4 - t2)
+                self.waking += t4 - t3
+            if perf() - last_frame >= WORLD_TIMEOUT:
                 if not ipc.node_alive(self.cfg, world_node):
                     raise AgentError(
                         f"the world-server of run '{n.run}' is gone (last frame: tick {last_tick})",
                         EXIT_WORLD_GONE,
                     )
-                last_frame = time.monotonic()
+                last_frame = perf()
 
 
 def _args(argv):
@@ -371,6 +372,7 @@ def run(controller, argv=None):
         code = EXIT_STOPPED if stopped else getattr(e, "code", EXIT_USAGE if isinstance(e, ValueError) else EXIT_FAILED)
     if a.stats and agent is not None and agent.ticks:
         print(f"swarmlab agent: {agent.ticks} ticks, package overhead "
-              f"{agent.overhead / agent.ticks * 1e6:.1f} us per tick", file=sys.stderr)
+              f"{agent.overhead / agent.ticks * 1e6:.1f} us per tick, of which waking the world "
+              f"{agent.waking / agent.ticks * 1e6:.1f} us", file=sys.stderr)
     sys.stdout.flush()
     sys.exit(code)

@@ -1,6 +1,8 @@
 """Python agents in real runs: beside Rust agents, deterministic, killed and resumed, and
 refused when they send garbage. Every run goes through the real `swarm` launcher."""
 
+import pathlib
+import signal
 import subprocess
 import sys
 import time
@@ -97,3 +99,15 @@ def test_an_agent_without_a_world_or_a_block_says_so(swarm, procs, prefix):
     p = procs.start(example("wander.py") + ["--run", "bad/prefix", "--agent", "0"])
     code, _, err = finish(p, 30)
     assert code == 2 and "invalid" in err, err
+
+
+def test_an_agent_whose_world_dies_exits_3(swarm, procs, prefix):
+    world_bin = str(pathlib.Path(swarm).with_name("world-server"))
+    world = procs.start([world_bin, "--run", prefix, "--agents", "1", "--steps", "100000000",
+                         "--connect-timeout", "60"])
+    agent = procs.start(example("wander.py") + ["--run", prefix, "--agent", "0"])
+    time.sleep(3)
+    assert world.poll() is None and agent.poll() is None, "the run is going"
+    world.send_signal(signal.SIGKILL)
+    code, _, err = finish(agent, 30)
+    assert code == 3 and f"the world-server of run '{prefix}' is gone" in err, err

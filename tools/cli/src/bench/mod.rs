@@ -78,6 +78,8 @@ pub struct Row {
     /// `python-agent`: the swarmlab package's own time per tick in an agent, microseconds
     /// (not the controller's code), mean over agents and repetitions.
     pub python_package_us_per_tick: Option<f64>,
+    /// `python-agent`: of that, the notification that wakes the world after the commands.
+    pub python_waking_us_per_tick: Option<f64>,
     /// Why the row was not measured.
     pub skipped: Option<String>,
 }

@@ -88,8 +88,9 @@ pub fn row(exe: &std::path::Path, cmd: &str, agents: u32, steps: u64, reps: usiz
 mod tests {
     #[test]
     fn package_times_are_read_from_every_agent() {
-        let err = "swarmlab agent: 1000 ticks, package overhead 31.5 us per tick\nother\n\
-                   swarmlab agent: 1000 ticks, package overhead 28.5 us per tick\n";
-        assert_eq!(super::package_us(err), vec![31.5, 28.5]);
+        let err = "swarmlab agent: 1000 ticks, package overhead 31.5 us per tick, of which \
+                   waking the world 20.5 us\nother\nswarmlab agent: 1000 ticks, package \
+                   overhead 28.5 us per tick, of which waking the world 19 us\n";
+        assert_eq!(super::package_us(err), vec![(31.5, 20.5), (28.5, 19.0)]);
     }
 }

@@ -273,7 +273,11 @@ pub fn render(rows: &[Row]) -> String {
                 note = format!("{:.2} × Rust agents", t / rust);
             }
             if let Some(us) = r.python_package_us_per_tick {
-                let _ = write!(note, "; package {us:.1} µs/tick per agent");
+                let wake = r.python_waking_us_per_tick.unwrap_or(0.0);
+                let _ = write!(
+                    note,
+                    "; package {us:.1} µs/tick per agent, of which {wake:.1} waking the world"
+                );
             }
         } else if r.kind == "runtime" {
             if let (Some(t), Some(f)) = (r.ticks_per_second, floor_of(r.robots, r.agents)) {
