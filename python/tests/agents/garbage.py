@@ -13,4 +13,5 @@ def garbage(frames, commands):
 
 
 if __name__ == "__main__":
+    print("a controller's print goes to stderr, not into swarm run's --json summary")
     swarmlab.run(garbage)

@@ -8,6 +8,7 @@
 use anyhow::Context;
 use iceoryx2::prelude::Node;
 use std::io::Read;
+use std::os::fd::AsFd;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -374,6 +375,13 @@ impl Launch {
             .args(&contract.args)
             .envs(contract.env)
             .stdin(Stdio::null());
+        if cmd.custom {
+            // What a user's controller prints goes to stderr: stdout is the run's summary
+            // (`swarm run --json`).
+            if let Ok(err) = std::io::stderr().as_fd().try_clone_to_owned() {
+                c.stdout(Stdio::from(err));
+            }
+        }
         let role = if cmd.custom {
             format!("agent {k} ({})", cmd.program.display())
         } else {
