@@ -15,7 +15,7 @@ stream, so runs match the Rust History1 in law, not bit for bit.
 import numpy as np
 
 import swarmlab
-from swarmlab.random import uniform
+from swarmlab.random import Draws, uniform
 from wander import forage
 
 THRESHOLD_STREAM = 7
@@ -25,7 +25,7 @@ class History1(swarmlab.Controller):
     def start(self, run, resumed):
         if not 1 <= run.queue_len <= 64:
             raise swarmlab.AgentError(f"queue_len {run.queue_len}: this port keeps at most 64")
-        self.run, self.n = run, run.queue_len
+        self.run, self.n, self.draws = run, run.queue_len, Draws(run.seed, run.ids, (0, 1))
         s, fresh = self.states, ~resumed
         red = uniform(run.seed, run.ids, 0, (THRESHOLD_STREAM,))[0]
         if run.readings["thresholds"] == "equal":
@@ -74,7 +74,7 @@ class History1(swarmlab.Controller):
         report["scores"] = s["estimate"][:, 2:]
         report["thresholds"] = s["thresholds"]
         report["shots"] = s["shots"]
-        forage(self.run, frames, commands, s["color"])
+        forage(self.run, frames, commands, s["color"], self.draws)
 
 
 if __name__ == "__main__":

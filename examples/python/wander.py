@@ -11,11 +11,12 @@ drawn from (seed, robot, tick), so the same seed gives the same run in any proce
 import numpy as np
 
 import swarmlab
-from swarmlab.random import normal
+from swarmlab.random import Draws
 
 
-def forage(run, frames, commands, color):
-    """Avoid, grasp, approach or wander, for robots foraging `color` (a byte per robot)."""
+def forage(run, frames, commands, color, draws):
+    """Avoid, grasp, approach or wander, for robots foraging `color` (a byte per robot);
+    `draws`: a `Draws(seed, ids, (0, 1))` for the wander and avoidance noise."""
     n, tick = len(frames), int(frames["tick"][0])
     rows = np.arange(n)
     hit = np.isfinite(frames["ir"])
@@ -32,7 +33,7 @@ def forage(run, frames, commands, color):
     grasp = target & (d < swarmlab.GRASP_DISTANCE)
     approach = target & ~grasp
 
-    noise = normal(run.seed, run.ids, tick, (0, 1))
+    noise = draws.normal(tick)
     turn = np.pi / 12 * noise[0]                                # wander
     speed = np.full(n, swarmlab.MAX_SPEED)
     behaviour = np.full(n, swarmlab.WANDER, np.uint8)
@@ -56,10 +57,10 @@ def forage(run, frames, commands, color):
 
 class Wander(swarmlab.Controller):
     def start(self, run, resumed):
-        self.run = run
+        self.run, self.draws = run, Draws(run.seed, run.ids, (0, 1))
 
     def decide(self, frames, commands):
-        forage(self.run, frames, commands, frames["color"])
+        forage(self.run, frames, commands, frames["color"], self.draws)
 
 
 if __name__ == "__main__":

@@ -20,24 +20,57 @@ def _mix(x):
     return x ^ (x >> _S31)
 
 
+def _key(seed, tick):
+    return np.uint64((seed * _GOLDEN + tick) & _MASK)
+
+
+def _base(robots, streams):
+    r = np.asarray(robots, dtype=np.uint64)
+    s = (np.asarray(streams, dtype=np.uint64) * np.uint64(_GOLDEN))[:, None]
+    return _mix(r[None, :] + s)
+
+
+def _unit(b):
+    return ((b >> _S11).astype(np.float64) + 0.5) * 2.0**-53
+
+
+def _box_muller(u, n):
+    return np.sqrt(-2.0 * np.log(u[:n])) * np.cos(2.0 * np.pi * u[n:])
+
+
+class Draws:
+    """The same draws as `bits`, `uniform` and `normal`, for one block's robots and fixed
+    streams, with the per-robot part of the hash computed once (a controller's per-tick
+    draws then cost a few numpy operations)."""
+
+    def __init__(self, seed, robots, streams=(0,)):
+        k = np.asarray(streams, dtype=np.uint64)
+        self.seed, self.n = seed, len(k)
+        self.base = _base(robots, k)
+        self.normal_base = _base(robots, np.concatenate([2 * k, 2 * k + 1]))
+
+    def uniform(self, tick):
+        """Uniform in (0, 1), shape (streams, robots), as `uniform(seed, robots, tick, streams)`."""
+        return _unit(_mix(self.base ^ _key(self.seed, tick)))
+
+    def normal(self, tick):
+        """Standard normal, as `normal(seed, robots, tick, streams)`."""
+        return _box_muller(_unit(_mix(self.normal_base ^ _key(self.seed, tick))), self.n)
+
+
 def bits(seed, robots, tick, streams=(0,)):
     """uint64 draws, shape (len(streams), len(robots)), for `tick`: row i is stream
     `streams[i]`, column j robot `robots[j]` (an array of ids)."""
-    r = np.asarray(robots, dtype=np.uint64)
-    key = (seed * _GOLDEN + tick) & _MASK
-    s = (np.asarray(streams, dtype=np.uint64) * np.uint64(_GOLDEN))[:, None]
-    return _mix(_mix(r[None, :] + s) ^ np.uint64(key))
+    return _mix(_base(robots, streams) ^ _key(seed, tick))
 
 
 def uniform(seed, robots, tick, streams=(0,)):
     """Uniform in (0, 1), shape (len(streams), len(robots))."""
-    return ((bits(seed, robots, tick, streams) >> _S11).astype(np.float64) + 0.5) * 2.0**-53
+    return _unit(bits(seed, robots, tick, streams))
 
 
 def normal(seed, robots, tick, streams=(0,)):
     """Standard normal, shape (len(streams), len(robots)) (Box-Muller, each stream k drawing
     two uniforms from streams 2k and 2k+1)."""
     k = np.asarray(streams, dtype=np.uint64)
-    u = uniform(seed, robots, tick, np.concatenate([2 * k, 2 * k + 1]))
-    n = len(k)
-    return np.sqrt(-2.0 * np.log(u[:n])) * np.cos(2.0 * np.pi * u[n:])
+    return _box_muller(uniform(seed, robots, tick, np.concatenate([2 * k, 2 * k + 1])), len(k))

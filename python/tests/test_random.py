@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from swarmlab.random import bits, normal, uniform
+from swarmlab.random import Draws, bits, normal, uniform
 
 
 def test_draws_depend_on_each_input_and_on_nothing_else():
@@ -22,3 +22,11 @@ def test_the_distributions_are_uniform_and_normal():
     assert abs(u.mean() - 0.5) < 0.005
     z = normal(3, np.arange(200_000), 9)[0]
     assert abs(z.mean()) < 0.01 and abs(z.std() - 1) < 0.01
+
+
+def test_a_blocks_draws_are_the_same_draws():
+    ids = np.arange(5, 15)
+    d = Draws(9, ids, (0, 3))
+    for tick in (0, 1, 77):
+        assert (d.uniform(tick) == uniform(9, ids, tick, (0, 3))).all()
+        assert (d.normal(tick) == normal(9, ids, tick, (0, 3))).all()

@@ -73,7 +73,7 @@ pub struct Row {
     pub world_cores: Option<f64>,
     /// `idle-cpu`: cores the other (running) agents used meanwhile.
     pub agent_cores: Option<f64>,
-    /// `python-agent`: the agent command.
+    /// `python-agent`, `python-package`: the agent command.
     pub agent_cmd: Option<String>,
     /// `python-agent`: the swarmlab package's own time per tick in an agent, microseconds
     /// (not the controller's code), mean over agents and repetitions.
@@ -138,7 +138,8 @@ pub struct Plan {
     pub record: bool,
     /// Whether to measure idle CPU.
     pub idle: bool,
-    /// The Python agents' command (`python::DEFAULT_AGENT`), or `None`: no Python rows.
+    /// The Python interpreter of the Python rows (`python::DEFAULT_PYTHON`), or `None`: no
+    /// Python rows.
     pub python: Option<String>,
 }
 
@@ -155,7 +156,7 @@ impl Plan {
             scale_agents: vec![2, 8],
             record: true,
             idle: true,
-            python: Some(python::DEFAULT_AGENT.into()),
+            python: Some(python::DEFAULT_PYTHON.into()),
         }
     }
 
@@ -171,7 +172,7 @@ impl Plan {
             scale_agents: vec![2],
             record: true,
             idle: true,
-            python: Some(python::DEFAULT_AGENT.into()),
+            python: Some(python::DEFAULT_PYTHON.into()),
         }
     }
 }
@@ -214,13 +215,14 @@ pub fn run(plan: &Plan, stop: &AtomicBool, mut row: impl FnMut(&Row)) -> anyhow:
         }
     }
     // 1b: the paper scenario on Python agents, beside the Rust agents' rows.
-    if let Some(cmd) = &plan.python {
-        for &k in &python::AGENTS {
-            check_stop!();
-            push(
-                python::row(&exe, cmd, k, plan.paper_steps, plan.reps),
-                &mut rows,
-            );
+    if let Some(interpreter) = &plan.python {
+        for (kind, agent) in python::ROWS {
+            for &k in &python::AGENTS {
+                check_stop!();
+                let cmd = format!("{interpreter} {agent}");
+                let r = python::row(&exe, kind, &cmd, k, plan.paper_steps, plan.reps);
+                push(r, &mut rows);
+            }
         }
     }
     // 2: in-process.

@@ -1,16 +1,24 @@
 //! The Python agents' rows of `swarm bench`: the paper scenario through `swarm run
-//! --agent-cmd CMD` (by default the swarmlab package's wander-and-forage example), in 1 and
-//! 2 agent processes, no recording, beside the Rust agents' `runtime` rows. Each agent runs
-//! with `--stats` and reports the package's own time per tick (receiving the frames, the
-//! views, loaning, filling and sending the commands; not the controller's code), which the
+//! --agent-cmd`, in 1 and 2 agent processes, no recording, beside the Rust agents' `runtime`
+//! rows: `python-agent` runs the wander-and-forage example (`PYTHON examples/python/wander.py`,
+//! from the current folder), `python-package` the package with a controller that does
+//! nothing (`PYTHON -m swarmlab`: the package's own cost). Each agent runs with `--stats` and
+//! reports the package's own time per tick (receiving the frames, the views, loaning,
+//! filling and sending the commands, waking the world; not the controller's code), which the
 //! row keeps as the mean over agents and repetitions.
 
 use super::{parse_json, procs, scenario_args, tps_of, Row, PAPER};
 use std::process::Command;
 use std::time::Duration;
 
-/// The agent command the rows use unless `swarm bench --python-agent` names another.
-pub const DEFAULT_AGENT: &str = "python3 examples/python/wander.py";
+/// The Python interpreter unless `swarm bench --python` names another.
+pub const DEFAULT_PYTHON: &str = "python3";
+
+/// The rows' kinds and the agent command of each, after the interpreter.
+pub const ROWS: [(&str, &str); 2] = [
+    ("python-agent", "examples/python/wander.py"),
+    ("python-package", "-m swarmlab"),
+];
 
 /// Agent process counts of the Python rows.
 pub const AGENTS: [u32; 2] = [1, 2];
@@ -29,9 +37,16 @@ pub fn package_us(stderr: &str) -> Vec<f64> {
         .collect()
 }
 
-/// One Python row: `agents` processes of `cmd`, `steps` ticks, `reps` times.
-pub fn row(exe: &std::path::Path, cmd: &str, agents: u32, steps: u64, reps: usize) -> Row {
-    let mut row = Row::new("python-agent", PAPER, agents, false, steps);
+/// One Python row of kind `kind`: `agents` processes of `cmd`, `steps` ticks, `reps` times.
+pub fn row(
+    exe: &std::path::Path,
+    kind: &str,
+    cmd: &str,
+    agents: u32,
+    steps: u64,
+    reps: usize,
+) -> Row {
+    let mut row = Row::new(kind, PAPER, agents, false, steps);
     row.agent_cmd = Some(cmd.to_string());
     let result = (|| -> anyhow::Result<()> {
         let mut tps = Vec::new();
@@ -78,7 +93,7 @@ pub fn row(exe: &std::path::Path, cmd: &str, agents: u32, steps: u64, reps: usiz
     })();
     if let Err(e) = result {
         row.skipped = Some(format!(
-            "{e:#} (is the swarmlab package installed for this python, and the example at {DEFAULT_AGENT:?} relative to here? see README, Python agents)"
+            "{e:#} (is the swarmlab package installed for this python (swarm bench --python), and examples/python/ in the current folder? see README, Python agents)"
         ));
     }
     row

@@ -21,10 +21,11 @@ pub struct BenchArgs {
     /// Repetitions per row (at least 3).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(3..=100))]
     pub reps: u32,
-    /// The command of the Python agent rows (run from the current folder, as `swarm run
-    /// --agent-cmd` runs it).
-    #[arg(long, value_name = "CMD", default_value = bench::python::DEFAULT_AGENT)]
-    pub python_agent: String,
+    /// The Python interpreter of the Python agent rows (with the swarmlab package installed;
+    /// the rows run `PYTHON examples/python/wander.py` from the current folder and `PYTHON -m
+    /// swarmlab`).
+    #[arg(long, value_name = "PYTHON", default_value = bench::python::DEFAULT_PYTHON)]
+    pub python: String,
     /// Leave out the Python agent rows.
     #[arg(long)]
     pub no_python: bool,
@@ -85,7 +86,7 @@ pub fn run(args: &BenchArgs, stop: &AtomicBool) -> anyhow::Result<Vec<Row>> {
         Plan::full()
     };
     plan.reps = args.reps as usize;
-    plan.python = (!args.no_python).then(|| args.python_agent.clone());
+    plan.python = (!args.no_python).then(|| args.python.clone());
     if !args.json {
         eprintln!("{}", machine_line());
         eprintln!("{}", payload_line());
@@ -262,7 +263,7 @@ pub fn render(rows: &[Row]) -> String {
                 "cores while waiting on a stopped agent: world {c:.3}, other agent {:.3}",
                 r.agent_cores.unwrap_or(0.0)
             );
-        } else if r.kind == "python-agent" {
+        } else if r.kind.starts_with("python-") {
             let rust = rows
                 .iter()
                 .find(|x| {
