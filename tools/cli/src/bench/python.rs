@@ -23,17 +23,17 @@ pub const ROWS: [(&str, &str); 2] = [
 /// Agent process counts of the Python rows.
 pub const AGENTS: [u32; 2] = [1, 2];
 
-/// The mean of the package times per tick that the agents printed on standard error
-/// (`swarmlab agent: N ticks, package overhead X us per tick`).
-pub fn package_us(stderr: &str) -> Vec<f64> {
+/// The package times per tick that the agents printed on standard error (`swarmlab agent:
+/// N ticks, package overhead X us per tick, of which waking the world Y us`): (X, Y) each.
+pub fn package_us(stderr: &str) -> Vec<(f64, f64)> {
+    let num = |s: &str| s.trim().parse::<f64>().ok();
     stderr
         .lines()
         .filter_map(|l| {
-            l.split_once("package overhead ")?
-                .1
-                .split_once(" us per tick")
+            let rest = l.split_once("package overhead ")?.1;
+            let (x, rest) = rest.split_once(" us per tick, of which waking the world ")?;
+            Some((num(x)?, num(rest.strip_suffix(" us")?)?))
         })
-        .filter_map(|(x, _)| x.trim().parse().ok())
         .collect()
 }
 
@@ -85,8 +85,9 @@ pub fn row(
             row.peak_rss_agent_bytes = row.peak_rss_agent_bytes.max(agent);
         }
         if !package.is_empty() {
-            row.python_package_us_per_tick =
-                Some(package.iter().sum::<f64>() / package.len() as f64);
+            let n = package.len() as f64;
+            row.python_package_us_per_tick = Some(package.iter().map(|p| p.0).sum::<f64>() / n);
+            row.python_waking_us_per_tick = Some(package.iter().map(|p| p.1).sum::<f64>() / n);
         }
         row.set_rates(tps);
         Ok(())
