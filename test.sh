@@ -22,5 +22,5 @@ if [ ! -x "$venv/bin/python" ]; then
   }
 fi
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r python/requirements-test.txt
-"$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps ./python
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation ./python
 SWARMLAB_BIN_DIR="$(cd "$target/debug" && pwd)" "$venv/bin/python" -m pytest python/tests
