@@ -1,6 +1,7 @@
 """Python agents in real runs: beside Rust agents, deterministic, killed and resumed, and
 refused when they send garbage. Every run goes through the real `swarm` launcher."""
 
+import json
 import pathlib
 import signal
 import subprocess
@@ -51,31 +52,51 @@ def test_the_same_seed_gives_the_same_digest_in_one_or_two_python_processes(swar
     assert digests[0] == digests[1]
 
 
-def test_a_killed_python_agent_is_restarted_and_resumes(swarm, procs, prefix):
-    p = procs.start([swarm, "run", "--run-prefix", prefix, "--model", "history1", "--agents", "2",
-                     "--steps", "24000", "--chaos-kill-every", "12000", "--chaos-restart-after", "50",
-                     "--agent-cmd", agent_cmd(*example("history1.py")), *RUN])
-    code, summary, err = finish(p)
-    assert code == 0, err
+def run_until(procs, args, cwd, seen, act=None, timeout=120):
+    """Starts `swarm run ARGS` for a run too long to end by itself, calls `act()` every
+    0.5 s until it returns true (when given), waits until every string of `seen` is on its
+    stderr, then stops it with SIGINT: a restarted agent must not race the run's end on a
+    loaded machine. Returns (exit code, JSON summary, stderr)."""
+    path = cwd / "stderr.txt"
+    with open(path, "w") as log:
+        p = subprocess.Popen(args, cwd=cwd, stdout=subprocess.PIPE, stderr=log,
+                             stdin=subprocess.DEVNULL, text=True)
+    procs.procs.append(p)
+    until, err, acted = time.monotonic() + timeout, "", act is None
+    while time.monotonic() < until and not (acted and all(s in err for s in seen)):
+        time.sleep(0.5)
+        acted = acted or act()
+        err = path.read_text()
+    assert acted and all(s in err for s in seen), err
+    p.send_signal(signal.SIGINT)
+    out, _ = p.communicate(timeout=60)
+    return p.returncode, json.loads(out.strip()), path.read_text()
+
+
+def test_a_killed_python_agent_is_restarted_and_resumes(swarm, procs, prefix, tmp_path):
+    code, summary, err = run_until(
+        procs,
+        [swarm, "run", "--run-prefix", prefix, "--model", "history1", "--agents", "2",
+         "--steps", "100000000", "--chaos-kill-every", "3000", "--chaos-restart-after", "50",
+         "--agent-cmd", agent_cmd(*example("history1.py")), *RUN],
+        tmp_path, ["resumed 10 controllers", "is back"])
+    assert code == 130, err
     faults = summary["faults"]
-    assert faults["kills"] == 1 and faults["restarts"] == 1, faults
-    assert "resumed 10 controllers" in err, err
+    assert faults["kills"] >= 1 and faults["restarts"] >= 1, faults
     assert summary["commands_rejected"] == {}
 
 
-def test_swarm_kill_and_restart_on_failure_work_for_python_agents(swarm, procs, prefix):
-    p = procs.start([swarm, "run", "--run-prefix", prefix, "--agents", "2", "--steps", "6000",
-                     "--restart", "on-failure", "--agent-cmd", agent_cmd(*example("wander.py")), *RUN])
-    killed = None
-    until = time.monotonic() + 60
-    while killed is None and time.monotonic() < until:
-        time.sleep(0.5)
+def test_swarm_kill_and_restart_on_failure_work_for_python_agents(swarm, procs, prefix, tmp_path):
+    def kill():
         k = subprocess.run([swarm, "kill", "--run", prefix, "--agent", "1"], capture_output=True, text=True)
-        if k.returncode == 0:
-            killed = k
-    assert killed is not None, "swarm kill found no Python agent to kill"
-    code, summary, err = finish(p)
-    assert code == 0, err
+        return k.returncode == 0
+
+    code, summary, err = run_until(
+        procs,
+        [swarm, "run", "--run-prefix", prefix, "--agents", "2", "--steps", "100000000",
+         "--restart", "on-failure", "--agent-cmd", agent_cmd(*example("wander.py")), *RUN],
+        tmp_path, ["agent 1 (robots 10-19) is back"], act=kill)
+    assert code == 130, err
     assert summary["faults"]["restarts"] >= 1, summary["faults"]
     assert any(r["action"] == "crash" for r in summary["faults"]["log"]), summary["faults"]
 
