@@ -1,6 +1,7 @@
 //! `swarm run`: one experiment, with a world-server process and robot-agent processes (or
 //! the in-process engine), ending with the summary.
 
+use crate::command::run_agents::{external_hint, AgentStart};
 use crate::launch::Launch;
 use crate::supervise::{ChaosPlan, RestartPolicy, Supervisor, EXHAUSTED};
 use anyhow::{bail, Context};
@@ -92,24 +93,12 @@ impl RunArgs {
                     end: config.steps,
                 }),
             };
-        if self.in_process && (!self.external_agent.is_empty() || self.agent_cmd.is_some()) {
-            return Err(
-                "--external-agent and --agent-cmd name agent processes; they have no meaning with --in-process"
-                    .into(),
-            );
-        }
-        for (i, &k) in self.external_agent.iter().enumerate() {
-            if k >= config.agents {
-                return Err(format!(
-                    "--external-agent {k}: the run has blocks 0..={} (--agents {})",
-                    config.agents - 1,
-                    config.agents
-                ));
-            }
-            if self.external_agent[..i].contains(&k) {
-                return Err(format!("--external-agent {k} is given twice"));
-            }
-        }
+        crate::command::run_agents::check(
+            &self.external_agent,
+            self.agent_cmd.is_some(),
+            self.in_process,
+            config.agents,
+        )?;
         let policy = match self.restart.as_str() {
             "on-failure" => RestartPolicy::OnFailure { max: 5 },
             _ => RestartPolicy::Never,
@@ -397,30 +386,6 @@ fn progress_bar(steps: u64, quiet: bool) -> ProgressBar {
     bar
 }
 
-/// How a run's agents are started: by `--agent-cmd` or robot-agent, and which blocks are
-/// left to external agents.
-struct AgentStart<'a> {
-    cmd: Option<crate::launch::AgentCmd>,
-    external: &'a [u32],
-}
-
-/// What to tell a user who left blocks to external agents: how to start each.
-fn external_hint(run: &RunPrefix, config: &Config, external: &[u32]) -> String {
-    external
-        .iter()
-        .map(|&k| {
-            let b = swarmlab_services::layout::block(config.robots, config.agents, k);
-            format!(
-                "block {k} (robots {}-{}): `robot-agent --run {run} --agent {k}` or \
-                 `python3 examples/python/wander.py --run {run} --agent {k}`",
-                b.start,
-                b.end - 1
-            )
-        })
-        .collect::<Vec<_>>()
-        .join("; ")
-}
-
 #[allow(clippy::too_many_arguments)] // the run's parts, each from its own flag
 fn run_processes(
     run: RunPrefix,
@@ -624,50 +589,5 @@ impl Recording {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use swarmlab_services::summary::FaultLog;
-
-    fn report() -> RunReport {
-        let engine = Engine::new(&Config::default()).unwrap();
-        RunReport {
-            summary: swarmlab_world_server::summary::summarise(
-                engine.world(),
-                "multi-process",
-                20,
-                0.0,
-            ),
-            trace: None,
-            recording_incomplete: None,
-            continuations: Vec::new(),
-        }
-    }
-
-    #[test]
-    fn a_clean_run_has_no_unresolved_fault() {
-        let mut r = report();
-        assert!(r.unresolved_faults().is_empty());
-        // Lost and restored again: resolved.
-        r.summary.faults.agents_lost = 2;
-        r.summary.faults.restarts = 2;
-        assert!(r.unresolved_faults().is_empty());
-    }
-
-    #[test]
-    fn lost_agents_exhausted_restarts_and_a_cut_recording_are_unresolved() {
-        let mut r = report();
-        r.summary.faults.agents_lost = 3;
-        r.summary.faults.restarts = 1;
-        r.summary.faults.log.push(FaultLog {
-            tick: 77,
-            action: EXHAUSTED.into(),
-            agent: 4,
-        });
-        r.recording_incomplete = Some("the recorder exited with signal 9".into());
-        let f = r.unresolved_faults();
-        assert_eq!(f.len(), 3, "{f:?}");
-        assert_eq!(f[0], "2 agent blocks lost and not restored");
-        assert_eq!(f[1], "robot-agent 4 ran out of restarts at tick 77");
-        assert!(f[2].contains("recording is incomplete"), "{f:?}");
-    }
-}
+#[path = "run_tests.rs"]
+mod tests;

@@ -1,0 +1,59 @@
+//! `swarm run`'s agents from outside: how they are started (`--agent-cmd`, `--external-agent`)
+//! and what to tell a user who left blocks to external agents.
+
+use swarmlab_services::names::RunPrefix;
+use swarmlab_services::Config;
+
+/// How a run's agents are started: by `--agent-cmd` or robot-agent, and which blocks are
+/// left to external agents.
+pub struct AgentStart<'a> {
+    /// The user's `--agent-cmd`, when given.
+    pub cmd: Option<crate::launch::AgentCmd>,
+    /// Blocks left to external agents.
+    pub external: &'a [u32],
+}
+
+/// What to tell a user who left blocks to external agents: how to start each.
+pub fn external_hint(run: &RunPrefix, config: &Config, external: &[u32]) -> String {
+    external
+        .iter()
+        .map(|&k| {
+            let b = swarmlab_services::layout::block(config.robots, config.agents, k);
+            format!(
+                "block {k} (robots {}-{}): `robot-agent --run {run} --agent {k}` or \
+                 `python3 examples/python/wander.py --run {run} --agent {k}`",
+                b.start,
+                b.end - 1
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// Refuses `--external-agent` blocks outside the layout or given twice, and agents from
+/// outside with `--in-process`.
+pub fn check(
+    external: &[u32],
+    agent_cmd: bool,
+    in_process: bool,
+    agents: u32,
+) -> Result<(), String> {
+    if in_process && (!external.is_empty() || agent_cmd) {
+        return Err(
+            "--external-agent and --agent-cmd name agent processes; they have no meaning with --in-process"
+                .into(),
+        );
+    }
+    for (i, &k) in external.iter().enumerate() {
+        if k >= agents {
+            return Err(format!(
+                "--external-agent {k}: the run has blocks 0..={} (--agents {agents})",
+                agents - 1
+            ));
+        }
+        if external[..i].contains(&k) {
+            return Err(format!("--external-agent {k} is given twice"));
+        }
+    }
+    Ok(())
+}
