@@ -9,6 +9,7 @@ pub mod info;
 pub mod kill;
 pub mod record;
 pub mod run;
+pub mod run_agents;
 
 /// Exit code of `swarm run` for a run that completed with faults it did not recover from
 /// (agents lost and not restored, restarts exhausted, recording incomplete).

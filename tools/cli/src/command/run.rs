@@ -1,6 +1,7 @@
 //! `swarm run`: one experiment, with a world-server process and robot-agent processes (or
 //! the in-process engine), ending with the summary.
 
+use crate::command::run_agents::{external_hint, AgentStart};
 use crate::launch::Launch;
 use crate::supervise::{ChaosPlan, RestartPolicy, Supervisor, EXHAUSTED};
 use anyhow::{bail, Context};
@@ -63,6 +64,15 @@ pub struct RunArgs {
     /// (backoff from 100 ms, doubling, at most 5 times per agent).
     #[arg(long, default_value = "never", value_parser = ["never", "on-failure"])]
     pub restart: String,
+    /// Leave agent block K to an agent process the user starts (repeatable); the world waits
+    /// for its hello up to --connect-timeout. Such a block is not supervised.
+    #[arg(long, value_name = "K")]
+    pub external_agent: Vec<u32>,
+    /// Start CMD instead of robot-agent for every block (split into words as a shell would),
+    /// with `--run P --agent K --connect-timeout S` appended and SWARMLAB_RUN, SWARMLAB_AGENT,
+    /// SWARMLAB_ROBOTS and SWARMLAB_CONNECT_TIMEOUT in its environment.
+    #[arg(long, value_name = "CMD")]
+    pub agent_cmd: Option<String>,
 }
 
 impl RunArgs {
@@ -87,6 +97,12 @@ impl RunArgs {
                     end: config.steps,
                 }),
             };
+        crate::command::run_agents::check(
+            &self.external_agent,
+            self.agent_cmd.is_some(),
+            self.in_process,
+            config.agents,
+        )?;
         let policy = match self.restart.as_str() {
             "on-failure" => RestartPolicy::OnFailure { max: 5 },
             _ => RestartPolicy::Never,
@@ -165,6 +181,15 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         Ok(x) => x,
         Err(e) => return Ok(Outcome::BadInput(e)),
     };
+    let agent_cmd = match args
+        .agent_cmd
+        .as_deref()
+        .map(crate::launch::AgentCmd::parse)
+    {
+        Some(Err(e)) => return Ok(Outcome::BadInput(e)),
+        Some(Ok(c)) => Some(c),
+        None => None,
+    };
     let mut supervisor = Supervisor::new(plan, policy, config.agents as usize);
     let run = match &args.run_prefix {
         Some(p) => match RunPrefix::new(p) {
@@ -219,6 +244,10 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
     } else {
         let path = trace.map(|(path, _)| path);
         let connect = Duration::from_secs_f64(args.connect_timeout);
+        let agents = AgentStart {
+            cmd: agent_cmd,
+            external: &args.external_agent,
+        };
         let procs = run_processes(
             run,
             &config,
@@ -227,6 +256,7 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
             path.as_deref(),
             &mut supervisor,
             connect,
+            agents,
         );
         match procs {
             Ok(Some((s, recording))) => {
@@ -403,6 +433,7 @@ fn progress_bar(steps: u64, quiet: bool) -> ProgressBar {
     bar
 }
 
+#[allow(clippy::too_many_arguments)] // the run's parts, each from its own flag
 fn run_processes(
     run: RunPrefix,
     config: &Config,
@@ -411,7 +442,9 @@ fn run_processes(
     trace: Option<&Path>,
     supervisor: &mut Supervisor,
     connect_timeout: Duration,
+    agents: AgentStart,
 ) -> anyhow::Result<Option<(RunSummary, Recording)>> {
+    let external = agents.external;
     let node = match ipc::node(&run.node("swarm-run")) {
         Err(_) if stop.load(Ordering::Relaxed) => return Ok(None),
         other => other?,
@@ -420,7 +453,17 @@ fn run_processes(
         trace,
         connect_timeout,
         stop,
+        agent_cmd: agents.cmd,
+        external,
     };
+    if !external.is_empty() {
+        bar.suspend(|| {
+            eprintln!(
+                "swarm run: waiting up to {connect_timeout:?} (--connect-timeout) for the external agents of {}",
+                external_hint(&run, config, external)
+            )
+        });
+    }
     let mut launch = match Launch::start_recorded(run.clone(), config, &started, &node) {
         Err(_) if stop.load(Ordering::Relaxed) => return Ok(None),
         other => other?,
@@ -479,7 +522,11 @@ fn run_processes(
                 });
             }
         }
-        for (k, a) in launch.agents.iter_mut().enumerate().filter(|_| !chaos) {
+        let own = launch.agents.iter_mut().enumerate();
+        for (k, a) in own
+            .filter_map(|(k, a)| Some((k, a.as_mut()?)))
+            .filter(|_| !chaos)
+        {
             if let Some(s) = a.poll() {
                 if !s.success() && !reported.contains(&(k, a.pid())) {
                     bar.suspend(|| eprintln!("swarm: {} exited early ({s})", a.role()));
@@ -548,6 +595,14 @@ fn run_processes(
     let interrupted = stop.load(Ordering::Relaxed);
     if !world_status.success() && !interrupted {
         launch.stop_all(libc::SIGTERM, Duration::from_secs(3));
+        if !started && !external.is_empty() {
+            bail!(
+                "the world-server exited with {world_status} before the run started; blocks left \
+                 to external agents (--external-agent) must each be taken within \
+                 --connect-timeout ({connect_timeout:?}), by starting: {}",
+                external_hint(&run, config, external)
+            );
+        }
         bail!("the world-server exited with {world_status}; see its message above");
     }
     if !launch.wait_agents(Duration::from_secs(2)) {
@@ -594,50 +649,5 @@ impl Recording {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use swarmlab_services::summary::FaultLog;
-
-    fn report() -> RunReport {
-        let engine = Engine::new(&Config::default()).unwrap();
-        RunReport {
-            summary: swarmlab_world_server::summary::summarise(
-                engine.world(),
-                "multi-process",
-                20,
-                0.0,
-            ),
-            trace: None,
-            recording_incomplete: None,
-            continuations: Vec::new(),
-        }
-    }
-
-    #[test]
-    fn a_clean_run_has_no_unresolved_fault() {
-        let mut r = report();
-        assert!(r.unresolved_faults().is_empty());
-        // Lost and restored again: resolved.
-        r.summary.faults.agents_lost = 2;
-        r.summary.faults.restarts = 2;
-        assert!(r.unresolved_faults().is_empty());
-    }
-
-    #[test]
-    fn lost_agents_exhausted_restarts_and_a_cut_recording_are_unresolved() {
-        let mut r = report();
-        r.summary.faults.agents_lost = 3;
-        r.summary.faults.restarts = 1;
-        r.summary.faults.log.push(FaultLog {
-            tick: 77,
-            action: EXHAUSTED.into(),
-            agent: 4,
-        });
-        r.recording_incomplete = Some("the recorder exited with signal 9".into());
-        let f = r.unresolved_faults();
-        assert_eq!(f.len(), 3, "{f:?}");
-        assert_eq!(f[0], "2 agent blocks lost and not restored");
-        assert_eq!(f[1], "robot-agent 4 ran out of restarts at tick 77");
-        assert!(f[2].contains("recording is incomplete"), "{f:?}");
-    }
-}
+#[path = "run_tests.rs"]
+mod tests;
