@@ -103,7 +103,7 @@ fn analyze_refuses_devices_and_fifos_with_exit_1() {
 /// The pid of the launcher's robot-agent for block `k` (a child of `launcher` whose command
 /// line ends in `--agent k`), if one runs.
 fn agent_pid(launcher: u32, k: u32) -> Option<u32> {
-    swarmlab_tests::children_of(launcher)
+    swarmlab_proc::procfs::children_of(launcher)
         .into_iter()
         .find(|&pid| {
             let cmdline = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
@@ -613,4 +613,39 @@ fn a_full_disk_stops_the_recording_with_a_message_and_the_run_goes_on() {
     let a = analysed(&mut t, &trace);
     assert_eq!(a["recording"]["truncated"], true);
     assert_eq!(a["recording"]["last_tick"], files[0]["last_tick"]);
+}
+
+#[test]
+fn sigterm_during_set_up_exits_130_and_leaves_no_process() {
+    // Block 1 is left to an external agent nobody starts: the run stays in its set-up (the
+    // world waits for that block's hello) for as long as the test needs.
+    let mut t = setup("termsetup");
+    let mut cmd = t.swarm_run();
+    cmd.args(["--json", "--no-record", "--robots", "4", "--agents", "2"])
+        .args(["--external-agent", "1", "--connect-timeout", "120"]);
+    let i = t.spawn(cmd);
+    assert!(
+        t.wait_for_tick(0, Duration::from_secs(60)),
+        "the world never came up"
+    );
+    let launcher = t.pid(i);
+    let kids = swarmlab_proc::procfs::children_of(launcher);
+    assert!(
+        !kids.is_empty(),
+        "the launcher has started its world and agent"
+    );
+    t.signal(i, libc::SIGTERM);
+    let out = t.wait(i, Duration::from_secs(30));
+    assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("stopped before the run started"),
+        "{}",
+        stderr(&out)
+    );
+    for k in kids {
+        assert!(
+            !swarmlab_proc::procfs::alive(k),
+            "process {k} outlived the stopped set-up"
+        );
+    }
 }

@@ -100,10 +100,13 @@ impl RunPorts {
         Ok(())
     }
 
-    /// Lets subscribers that joined late get the info and the scenario from the history.
+    /// Lets subscribers that joined late get the info, the scenario and the last status
+    /// from the history (a progress bar or a probe that joins during the set-up sees it
+    /// waiting).
     pub(super) fn update_connections(&self) {
         let _ = self.info.update_connections();
         let _ = self.scenario.update_connections();
+        let _ = self.status.update_connections();
     }
 
     /// Publishes the world's status.
