@@ -1,0 +1,49 @@
+"""swarmlab.trace.load against `swarm analyze`: the same run read by the stock mcap reader and
+the descriptors in the file, and by the Rust analysis, gives the same counts."""
+
+import json
+
+import pytest
+
+from conftest import finish
+from swarmlab import trace
+
+
+def test_the_trace_reader_agrees_with_swarm_analyze(swarm, procs, prefix, tmp_path):
+    path = tmp_path / "t.mcap"
+    p = procs.start([swarm, "run", "--run-prefix", prefix, "--robots", "10", "--agents", "2",
+                     "--steps", "600", "--seed", "5", "--json", "--record", str(path)])
+    code, summary, err = finish(p)
+    assert code == 0, err
+    p = procs.start([swarm, "analyze", "--no-plots", "--out", str(tmp_path / "an"), str(path)])
+    code, _, err = finish(p)
+    assert code == 0, err
+    analysed = json.loads((tmp_path / "an" / "summary.json").read_text())
+
+    t = trace.load(path)
+    assert not t.truncated and t.run_end["reason"] == "final"
+    assert t.scenario["seed"] == "5" and t.scenario["robots"] == "10"
+    assert t.run_end["state_digest"] == analysed["state_digest"] == summary["state_digest"]
+    assert sorted(t.robots.tick.unique()) == list(range(601))
+    assert len(t.robots) == 601 * 10
+    last = t.robots[t.robots.tick == 600].set_index("id")
+    for r in analysed["robots"]:
+        row = last.loc[r["id"]]
+        for key in ("foraged_red", "foraged_green", "changes_to_red", "changes_to_green"):
+            assert row[key] == r[key], (r["id"], key)
+        assert row["color"] == r["final_color"]
+    assert analysed["foraged"] == {"red": int(last.foraged_red.sum()),
+                                   "green": int(last.foraged_green.sum())}
+    # Every grasp and colour change is an event, and the event rows say so.
+    grasps = t.events[t.events.kind == "grasp"]
+    assert len(grasps) == sum(analysed["foraged"].values())
+    changes = t.events[t.events.kind == "color_change"]
+    assert len(changes) == sum(analysed["task_changes"].values())
+    assert set(t.pucks.color.unique()) <= {"red", "green"}
+
+
+def test_a_file_that_is_not_a_trace_is_refused_by_name(tmp_path):
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"not an mcap file at all")
+    with pytest.raises(ValueError, match="junk.mcap is not an MCAP file"):
+        trace.load(junk)
