@@ -153,3 +153,41 @@ fn ctrl_c_stops_every_process_and_the_next_run_starts_clean() {
     let out = t.output(again, Duration::from_secs(60));
     assert!(out.status.success(), "{}", stderr(&out));
 }
+
+#[test]
+fn usage_errors_exit_2_in_every_verb() {
+    let mut t = setup("usage");
+    let cases: &[&[&str]] = &[
+        &["run", "--agents", "0"],
+        &["run", "--connect-timeout", "0"],
+        &["run", "--agent-cmd", ""],
+        &["run", "--external-agent", "99"],
+        &["record", "--run", "bad name!"],
+        &["record", "--run", "x", "--connect-timeout=-1"],
+        &["kill", "--run", "bad name!", "--agent", "1"],
+        &["experiment", "--models", "foo"],
+        &["export", "t.mcap", "--format", "parquet", "--out", "x"],
+        &["analyze"],
+        &["info"],
+        &["bench", "--no-such-flag"],
+        &["no-such-verb"],
+    ];
+    for args in cases {
+        let mut cmd = t.swarm();
+        cmd.args(*args);
+        let out = t.output(cmd, Duration::from_secs(60));
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "swarm {}: {}",
+            args.join(" "),
+            stderr(&out)
+        );
+        let err = stderr(&out);
+        assert!(
+            err.starts_with("error:") || err.starts_with(&format!("swarm {}:", args[0])),
+            "swarm {}: one prefix style: {err}",
+            args.join(" ")
+        );
+    }
+}

@@ -118,7 +118,7 @@ fn main() -> ExitCode {
             }
             Err(e) => {
                 eprintln!("swarm kill: {e:#}");
-                ExitCode::FAILURE
+                ExitCode::from(command::exit_code_of(&e))
             }
         },
         Verb::Run(args) => match command::run::run(&args, stop.clone()) {
@@ -204,7 +204,7 @@ fn record(args: &command::record::RecordArgs, stop: Arc<AtomicBool>) -> ExitCode
             }
             None => {
                 eprintln!("swarm record: {e:#}");
-                ExitCode::FAILURE
+                ExitCode::from(command::exit_code_of(&e))
             }
         },
     }

@@ -43,7 +43,7 @@ pub fn signal_number(name: &str) -> i32 {
 
 /// Finds the process and signals it; returns what was killed.
 pub fn kill(args: &KillArgs) -> anyhow::Result<String> {
-    let run = RunPrefix::new(&args.run)?;
+    let run = RunPrefix::new(&args.run).map_err(|e| super::Usage(e.to_string()))?;
     let node = ipc::node(&run.node("swarm-kill"))?;
     let no_run = || format!("no run '{run}' is going on this machine");
     let (what, pids) = if args.world {

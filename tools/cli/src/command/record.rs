@@ -1,7 +1,6 @@
 //! `swarm record`: the recorder verb. Its flags, the CPU priority and the messages; the
 //! recording itself is [`swarmlab_trace::recorder`].
 
-use anyhow::bail;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
@@ -104,9 +103,9 @@ fn set_idle_priority() {
 
 /// Records the run `args.run` until it ends, a signal sets `stop`, or the world dies.
 pub fn run(args: &RecordArgs, stop: &AtomicBool) -> anyhow::Result<Recorded> {
-    let run = RunPrefix::new(&args.run)?;
+    let run = RunPrefix::new(&args.run).map_err(|e| super::Usage(e.to_string()))?;
     if !(args.connect_timeout.is_finite() && args.connect_timeout > 0.0) {
-        bail!("--connect-timeout must be a positive number of seconds");
+        super::usage!("--connect-timeout must be a positive number of seconds");
     }
     if args.priority == Priority::Idle {
         set_idle_priority();
