@@ -6,6 +6,7 @@
 //! Each is repeated (at least 3 times) and reported as median, min and max.
 
 pub mod floor;
+mod pairs;
 pub mod procs;
 pub mod python;
 
@@ -80,6 +81,10 @@ pub struct Row {
     pub python_package_us_per_tick: Option<f64>,
     /// `python-agent`: of that, the notification that wakes the world after the commands.
     pub python_waking_us_per_tick: Option<f64>,
+    /// `recording-cost`: recorded ÷ unrecorded ticks per second of each alternating pair.
+    pub pair_ratios: Vec<f64>,
+    /// `recording-cost`: the median of `pair_ratios`.
+    pub recording_ratio: Option<f64>,
     /// Why the row was not measured.
     pub skipped: Option<String>,
 }
@@ -138,6 +143,9 @@ pub struct Plan {
     pub record: bool,
     /// Whether to measure idle CPU.
     pub idle: bool,
+    /// Alternating unrecorded / recorded pairs of the recording-cost rows (paper scenario in
+    /// 20 agent processes and in-process); 0: none.
+    pub recording_pairs: usize,
     /// The Python interpreter of the Python rows (`python::DEFAULT_PYTHON`), or `None`: no
     /// Python rows.
     pub python: Option<String>,
@@ -156,6 +164,7 @@ impl Plan {
             scale_agents: vec![2, 8],
             record: true,
             idle: true,
+            recording_pairs: 5,
             python: Some(python::DEFAULT_PYTHON.into()),
         }
     }
@@ -172,6 +181,7 @@ impl Plan {
             scale_agents: vec![2],
             record: true,
             idle: true,
+            recording_pairs: 5,
             python: Some(python::DEFAULT_PYTHON.into()),
         }
     }
@@ -211,6 +221,17 @@ pub fn run(plan: &Plan, stop: &AtomicBool, mut row: impl FnMut(&Row)) -> anyhow:
                 plan.reps,
                 &record_flags,
             );
+            push(r, &mut rows);
+        }
+    }
+    // 1a: what recording costs, as alternating pairs: 20 agent processes, then in-process.
+    if plan.record {
+        for (k, steps) in [(20, plan.paper_steps), (0, plan.inprocess_steps)] {
+            if plan.recording_pairs == 0 {
+                break;
+            }
+            check_stop!();
+            let r = pairs::recording_cost_row(&exe, k, steps, plan.recording_pairs, &record_flags);
             push(r, &mut rows);
         }
     }

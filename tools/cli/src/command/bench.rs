@@ -280,6 +280,14 @@ pub fn render(rows: &[Row]) -> String {
                     "; package {us:.1} µs/tick per agent, of which {wake:.1} waking the world"
                 );
             }
+        } else if let Some(ratio) = r.recording_ratio {
+            let pairs: Vec<String> = r.pair_ratios.iter().map(|x| format!("{x:.2}")).collect();
+            note = format!(
+                "recorded ÷ unrecorded {ratio:.2} (cost {:.0} %), median of {} alternating pairs: {}",
+                (1.0 - ratio) * 100.0,
+                r.pair_ratios.len(),
+                pairs.join(", ")
+            );
         } else if r.kind == "runtime" {
             if let (Some(t), Some(f)) = (r.ticks_per_second, floor_of(r.robots, r.agents)) {
                 note = format!("{:.2} × floor-iceoryx2", t / f);

@@ -1,0 +1,89 @@
+//! The cost of recording, measured as a ratio in one bench run: alternating unrecorded and
+//! recorded runs of the paper scenario (a shared machine slows both alike), the median of the
+//! pairs' ratios.
+
+use super::{parse_json, scenario_args, tps_of, RecordFlags, Row, TempFile, PAPER};
+use std::process::Command;
+
+/// `pairs` alternating `--no-record` / `--record` runs of the paper scenario in `agents`
+/// agent processes (0: in-process); the row's rates are the recorded runs', its
+/// `recording_ratio` the median of recorded ÷ unrecorded over the pairs.
+pub(super) fn recording_cost_row(
+    exe: &std::path::Path,
+    agents: u32,
+    steps: u64,
+    pairs: usize,
+    flags: &RecordFlags,
+) -> Row {
+    let mut row = Row::new("recording-cost", PAPER, agents, true, steps);
+    if !(flags.record && flags.no_record) {
+        row.skipped = Some("this build's swarm run has no --record PATH / --no-record".into());
+        return row;
+    }
+    let result = (|| -> anyhow::Result<()> {
+        let mut recorded = Vec::new();
+        for i in 0..pairs {
+            let off = run_once(exe, agents, steps, None)?;
+            let trace = TempFile(std::env::temp_dir().join(format!(
+                "swarmlab-bench-pair-{}-{agents}-{i}.mcap",
+                std::process::id()
+            )));
+            let on = run_once(exe, agents, steps, Some(&trace.0))?;
+            if let Ok(m) = std::fs::metadata(&trace.0) {
+                let robot_ticks = f64::from(PAPER.0) * (steps + 1) as f64;
+                row.trace_bytes_per_robot_tick = Some(m.len() as f64 / robot_ticks);
+            }
+            row.pair_ratios.push(on / off);
+            recorded.push(on);
+        }
+        row.recording_ratio = median(&row.pair_ratios);
+        row.set_rates(recorded);
+        Ok(())
+    })();
+    if let Err(e) = result {
+        row.skipped = Some(format!("{e:#}"));
+    }
+    row
+}
+
+fn run_once(
+    exe: &std::path::Path,
+    agents: u32,
+    steps: u64,
+    trace: Option<&std::path::Path>,
+) -> anyhow::Result<f64> {
+    let mut cmd = Command::new(exe);
+    cmd.args(["run", "--json", "--quiet"]);
+    if agents == 0 {
+        cmd.arg("--in-process");
+    } else {
+        cmd.args(["--agents", &agents.to_string()]);
+    }
+    scenario_args(&mut cmd, PAPER, steps);
+    match trace {
+        Some(p) => cmd.arg("--record").arg(p),
+        None => cmd.arg("--no-record"),
+    };
+    let out = cmd.output()?;
+    tps_of(&parse_json(&out, "swarm run")?)
+}
+
+fn median(xs: &[f64]) -> Option<f64> {
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => None,
+        n if n % 2 == 1 => Some(v[n / 2]),
+        n => Some((v[n / 2 - 1] + v[n / 2]) / 2.0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_median_of_pairs() {
+        assert_eq!(super::median(&[]), None);
+        assert_eq!(super::median(&[0.9, 1.3, 0.7]), Some(0.9));
+        assert_eq!(super::median(&[0.9, 1.3, 0.7, 1.0]), Some(0.95));
+    }
+}
