@@ -261,12 +261,9 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         match procs {
             Ok(Some((s, recording))) => {
                 recording_incomplete = recording.incomplete();
-                // A continuation whose recorder started as the run ended holds nothing.
+                // Every continuation started is listed, one whose recorder died before it
+                // wrote a tick too (its ticks then read as none in the `recording` object).
                 continuations = recording.continuations;
-                continuations.retain(|p| {
-                    remove_if_empty(Some(p));
-                    p.exists()
-                });
                 (s, path)
             }
             Ok(None) => {
