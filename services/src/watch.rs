@@ -20,7 +20,6 @@ use std::os::fd::{AsRawFd, FromRawFd, OwnedFd};
 #[derive(Debug)]
 pub struct PeerWatch {
     pidfd: Option<OwnedFd>,
-    pid: Option<i32>,
 }
 
 impl PeerWatch {
@@ -49,15 +48,7 @@ impl PeerWatch {
         if !publisher_alive(node, service) {
             return None;
         }
-        Some(Self {
-            pidfd,
-            pid: Some(pid),
-        })
-    }
-
-    /// The watched process id.
-    pub fn pid(&self) -> Option<i32> {
-        self.pid
+        Some(Self { pidfd })
     }
 
     /// Whether the watched process still runs. Without a process descriptor (a kernel

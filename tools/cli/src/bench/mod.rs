@@ -106,13 +106,8 @@ impl Row {
     fn set_rates(&mut self, mut tps: Vec<f64>) {
         tps.sort_by(f64::total_cmp);
         self.reps = tps.len();
-        if tps.is_empty() {
+        let Some(median) = median(&tps) else {
             return;
-        }
-        let median = if tps.len() % 2 == 1 {
-            tps[tps.len() / 2]
-        } else {
-            (tps[tps.len() / 2 - 1] + tps[tps.len() / 2]) / 2.0
         };
         self.ticks_per_second = Some(median);
         self.ticks_per_second_min = tps.first().copied();
@@ -337,6 +332,17 @@ fn tps_of(v: &serde_json::Value) -> anyhow::Result<f64> {
     v["ticks_per_second"]
         .as_f64()
         .context("the summary has no ticks_per_second")
+}
+
+/// The median of `xs`, `None` when it is empty.
+fn median(xs: &[f64]) -> Option<f64> {
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => None,
+        n if n % 2 == 1 => Some(v[n / 2]),
+        n => Some((v[n / 2 - 1] + v[n / 2]) / 2.0),
+    }
 }
 
 /// A temporary trace path, removed on drop.

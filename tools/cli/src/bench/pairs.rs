@@ -2,7 +2,7 @@
 //! recorded runs of the paper scenario (a shared machine slows both alike), the median of the
 //! pairs' ratios.
 
-use super::{parse_json, scenario_args, tps_of, RecordFlags, Row, TempFile, PAPER};
+use super::{median, parse_json, scenario_args, tps_of, RecordFlags, Row, TempFile, PAPER};
 use std::process::Command;
 
 /// `pairs` alternating `--no-record` / `--record` runs of the paper scenario in `agents`
@@ -66,16 +66,6 @@ fn run_once(
     };
     let out = cmd.output()?;
     tps_of(&parse_json(&out, "swarm run")?)
-}
-
-fn median(xs: &[f64]) -> Option<f64> {
-    let mut v = xs.to_vec();
-    v.sort_by(f64::total_cmp);
-    match v.len() {
-        0 => None,
-        n if n % 2 == 1 => Some(v[n / 2]),
-        n => Some((v[n / 2 - 1] + v[n / 2]) / 2.0),
-    }
 }
 
 #[cfg(test)]
