@@ -19,6 +19,7 @@ pub mod ids;
 pub mod info;
 pub mod ipc;
 pub mod layout;
+pub mod live;
 pub mod models;
 pub mod names;
 pub mod readings;

@@ -113,6 +113,26 @@ impl RunPrefix {
         self.service("scenario")
     }
 
+    /// Every robot's state after each step, for a live viewer (lossy: a ring of samples).
+    pub fn live_robots(&self) -> String {
+        self.service("live/robots")
+    }
+
+    /// Every puck after each step, for a live viewer.
+    pub fn live_pucks(&self) -> String {
+        self.service("live/pucks")
+    }
+
+    /// The events of each step, for a live viewer.
+    pub fn live_events(&self) -> String {
+        self.service("live/events")
+    }
+
+    /// Event the world notifies when live samples are waiting.
+    pub fn live_wake(&self) -> String {
+        self.service("live/wake")
+    }
+
     /// Node name of a process of this run, e.g. `world` or `agent-3`.
     pub fn node(&self, role: &str) -> String {
         format!("swarmlab/{}/{role}", self.0)
@@ -134,6 +154,7 @@ mod tests {
         let p = RunPrefix::new("t1").unwrap();
         assert_eq!(p.agent_frame(3), "swarmlab/t1/agent/3/frame");
         assert_eq!(p.info(), "swarmlab/t1/info");
+        assert_eq!(p.live_robots(), "swarmlab/t1/live/robots");
         assert_ne!(
             RunPrefix::new("a").unwrap().world_wake(),
             RunPrefix::new("b").unwrap().world_wake()

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::time::Duration;
 use swarmlab_services::names::RunPrefix;
 use swarmlab_world_server::flags::ScenarioFlags;
-use swarmlab_world_server::server::{serve, ServerError, ServerOptions};
+use swarmlab_world_server::server::{serve, ServerError, ServerOptions, Watch};
 
 /// Serves a swarmlab arena: publishes sensor frames, collects robot commands, steps the
 /// world, tick by tick.
@@ -33,6 +33,14 @@ struct Args {
     /// Wait for a recorder (`swarm record`) to attach before tick 0.
     #[arg(long)]
     expect_recorder: bool,
+    /// Publish every tick for a live viewer too (`swarm run --live` serves it); the world
+    /// never waits on a viewer.
+    #[arg(long)]
+    live: bool,
+    /// Pace the run to simulated time times FACTOR (100 × FACTOR ticks per second)
+    /// [default: as fast as it goes].
+    #[arg(long, value_name = "FACTOR", value_parser = swarmlab_world_server::server::parse_realtime)]
+    realtime: Option<f64>,
 }
 
 fn main() -> ExitCode {
@@ -67,6 +75,10 @@ fn main() -> ExitCode {
         connect_timeout: Duration::from_secs_f64(args.connect_timeout),
         stop: stop.clone(),
         expect_recorder: args.expect_recorder,
+        watch: Watch {
+            live: args.live,
+            realtime: args.realtime,
+        },
     };
     match run_server(&opts, &args) {
         Ok(aborted) if aborted || stop.load(Ordering::Relaxed) => ExitCode::from(130),

@@ -205,6 +205,8 @@ pub struct Start<'a> {
     pub agent_cmd: Option<AgentCmd>,
     /// Blocks left to agents the user starts (`--external-agent`).
     pub external: &'a [u32],
+    /// More world-server flags (`--live`, `--realtime`).
+    pub world_args: Vec<String>,
 }
 
 /// Waits until `world` publishes the run's information (it then holds every service of the
@@ -302,6 +304,7 @@ impl Launch {
         if trace.is_some() {
             world_args.push("--expect-recorder".into());
         }
+        world_args.extend(start.world_args.iter().cloned());
         let mut world = spawn_with(
             "world-server".into(),
             &world_bin,

@@ -23,6 +23,8 @@ enum Verb {
     Record(command::record::RecordArgs),
     /// Analyse traces: the paper's tables and figures from MCAP files alone.
     Analyze(command::analyze::AnalyzeArgs),
+    /// Serve a recorded trace live to Foxglove (WebSocket protocol), at its simulated pace.
+    Replay(command::replay::ReplayArgs),
     /// What a trace holds: ticks, topics with schemas and message counts, scenario, size.
     Info(command::info::InfoArgs),
     /// Export a trace's topics as tables (robots, pucks, events) for pandas.
@@ -48,6 +50,32 @@ fn main() -> ExitCode {
     swarmlab_services::ipc::watch_stop(stop.clone());
     match cli.command {
         Verb::Record(args) => record(&args, stop),
+        Verb::Replay(args) => match command::replay::run(&args, &stop) {
+            Ok(r) => {
+                if !args.quiet {
+                    let ticks = r
+                        .ticks
+                        .map(|(a, b)| format!("ticks {a}..={b}"))
+                        .unwrap_or_else(|| "no tick".into());
+                    eprintln!(
+                        "swarm replay: {} messages served ({ticks}) to {} viewer{}{}",
+                        r.messages,
+                        r.viewers,
+                        if r.viewers == 1 { "" } else { "s" },
+                        if r.interrupted { "; stopped" } else { "" }
+                    );
+                }
+                if r.interrupted {
+                    ExitCode::from(command::EXIT_INTERRUPTED)
+                } else {
+                    ExitCode::SUCCESS
+                }
+            }
+            Err(e) => {
+                eprintln!("swarm replay: {e:#}");
+                ExitCode::from(command::exit_code_of(&e))
+            }
+        },
         Verb::Experiment(args) => match command::experiment::run(&args, &stop) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {

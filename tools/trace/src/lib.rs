@@ -6,11 +6,13 @@
 //! transforms, [`writer`] encodes ticks into MCAP records
 //! with no I/O of its own, [`file`] picks and creates trace files, [`read`] reads a file back
 //! as far as it is intact, [`assemble`] lines the three per-tick streams up into ticks, and
-//! [`recorder`] attaches to a running world over iceoryx2 and writes its trace.
+//! [`recorder`] attaches to a running world over iceoryx2 and writes its trace; [`live`]
+//! encodes the same messages for a live viewer.
 //! `docs/trace-format.md` documents the format.
 
 pub mod assemble;
 pub mod file;
+pub mod live;
 pub mod messages;
 pub mod numbers;
 pub mod proto;

@@ -8,6 +8,7 @@
 //! commands into the world's command array in `merge`.
 
 mod agents;
+mod live_out;
 mod merge;
 mod run_ports;
 mod trace_out;
@@ -30,6 +31,8 @@ use swarmlab_services::spin::{Spin, SpinMode};
 use swarmlab_services::RunSummary;
 use swarmlab_services::{Config, RobotCommand, RunState, TraceEventKind};
 use trace_out::TracePorts;
+
+pub use live_out::{parse_realtime, Watch, SIM_TICKS_PER_SECOND};
 
 /// Longest single wait on the wake-up listener: a lost wake-up costs at most this.
 const WAIT_SLICE: Duration = Duration::from_millis(20);
@@ -54,6 +57,8 @@ pub struct ServerOptions {
     pub stop: Arc<AtomicBool>,
     /// Wait for a recorder to attach before tick 0 (as `swarm run` does when recording).
     pub expect_recorder: bool,
+    /// A live viewer's samples and real-time pacing (`swarm run --live`, `--realtime`).
+    pub watch: Watch,
 }
 
 /// Why serving a run failed.
@@ -118,6 +123,11 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
         other => other?,
     };
     let mut tracer = TracePorts::open(&node, run, cfg)?;
+    let mut live = match opts.watch.live {
+        true => Some(live_out::LivePorts::open(&node, run, cfg)?),
+        false => None,
+    };
+    let mut pacer = opts.watch.realtime.map(live_out::Pacer::new);
     let mut ports = agents::open_ports(&node, run, cfg, &opts.stop)?;
     // Drawn from the system's randomness, not the seed: two runs of one seed differ in it.
     let nonce = rand::random::<u64>();
@@ -135,6 +145,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
         &world,
         &mut ports,
         &mut tracer,
+        live.as_mut(),
         &commands,
         opts,
     )?;
@@ -143,11 +154,14 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     let listener = &run_ports.listener;
     let deadline = Duration::from_millis(cfg.deadline_ms as u64);
     // The world and every agent wait on each other in turn; a recorder needs a core too.
-    let recorder = tracer.recorder_next.is_some() as usize;
+    let recorder = tracer.recorder_next.is_some() as usize + live.is_some() as usize;
     let mut spin = Spin::new(agents + 1 + recorder, SpinMode::from_env());
     let started = Instant::now();
     while !world.finished() && !opts.stop.load(Ordering::Relaxed) {
         let tick = world.tick();
+        if let Some(p) = pacer.as_mut() {
+            p.wait(tick, &opts.stop);
+        }
         // Agents spin only when the world does: only the world knows the whole lockstep.
         let frame_flags = if spin.enabled() { FRAME_SPIN } else { 0 };
         agents::rejoin_returning(&mut world, &mut ports, &commands, &mut tracer, &mut faults);
@@ -180,6 +194,9 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
         }
         events.clear();
         world.step(&commands, &mut events);
+        if let Some(l) = live.as_mut() {
+            l.publish(&world, &events, &tracer.pending);
+        }
         tracer.publish(&node, listener, &world, &events)?;
         if world.tick().is_multiple_of(STATUS_EVERY) {
             run_ports.update_connections();
@@ -189,6 +206,9 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     }
     let elapsed = started.elapsed().as_secs_f64();
     agents::send_final_frames(&mut world, &mut ports, run);
+    if let Some(l) = live.as_mut() {
+        l.finish(&world);
+    }
     tracer.finish(&node, listener, &world);
     Ok(sum_up(
         &run_ports, &world, &ports, faults, elapsed, cfg.agents,
@@ -203,12 +223,16 @@ fn start(
     world: &World,
     ports: &mut [AgentPorts],
     tracer: &mut TracePorts,
+    live: Option<&mut live_out::LivePorts>,
     commands: &[RobotCommand],
     opts: &ServerOptions,
 ) -> Result<(), ServerError> {
     agents::await_hellos(ports, run_ports, tracer, commands, opts)?;
     for (k, p) in ports.iter().enumerate() {
         tracer.pending.push(p.event(TraceEventKind::AgentJoined, k));
+    }
+    if let Some(l) = live {
+        l.publish(world, &[], &tracer.pending);
     }
     tracer.publish(node, &run_ports.listener, world, &[])?;
     Ok(())

@@ -8,8 +8,10 @@ pub mod export;
 pub mod info;
 pub mod kill;
 pub mod record;
+pub mod replay;
 pub mod run;
 pub mod run_agents;
+pub mod run_live;
 
 /// Exit code of `swarm run` for a run that completed with faults it did not recover from
 /// (agents lost and not restored, restarts exhausted, recording incomplete).

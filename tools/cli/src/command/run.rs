@@ -2,6 +2,7 @@
 //! the in-process engine), ending with the summary.
 
 use crate::command::run_agents::{external_hint, AgentStart};
+use crate::command::run_live::{LiveReport, LiveRun, WatchFlags};
 use crate::launch::Launch;
 use crate::supervise::{ChaosPlan, RestartPolicy, Supervisor, EXHAUSTED};
 use anyhow::{bail, Context};
@@ -73,6 +74,8 @@ pub struct RunArgs {
     /// SWARMLAB_ROBOTS and SWARMLAB_CONNECT_TIMEOUT in its environment.
     #[arg(long, value_name = "CMD")]
     pub agent_cmd: Option<String>,
+    #[command(flatten)]
+    pub watch: WatchFlags,
 }
 
 impl RunArgs {
@@ -122,6 +125,8 @@ pub struct RunReport {
     pub recording_incomplete: Option<String>,
     /// Continuations of the trace, written by recorders started again after one died.
     pub continuations: Vec<PathBuf>,
+    /// What the live view served and dropped, when the run was served (`--live`).
+    pub live: Option<LiveReport>,
 }
 
 /// Times `swarm run` starts a recorder again after one died mid-run; after that, the run
@@ -181,6 +186,9 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         Ok(x) => x,
         Err(e) => return Ok(Outcome::BadInput(e)),
     };
+    if let Err(e) = args.watch.check(args.in_process) {
+        return Ok(Outcome::BadInput(e));
+    }
     let agent_cmd = match args
         .agent_cmd
         .as_deref()
@@ -212,6 +220,8 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
             return Ok(Outcome::BadInput(e.to_string()));
         }
     }
+    // Before the trace file and any process: a taken port fails the run at once.
+    let mut live = LiveRun::start(&args.watch, &config, &run, args.quiet)?;
     let trace = if args.no_record {
         None
     } else {
@@ -248,6 +258,10 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
             cmd: agent_cmd,
             external: &args.external_agent,
         };
+        let watch = Watching {
+            world_args: args.watch.world_args(),
+            live: live.as_mut(),
+        };
         let procs = run_processes(
             run,
             &config,
@@ -257,6 +271,7 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
             &mut supervisor,
             connect,
             agents,
+            watch,
         );
         match procs {
             Ok(Some((s, recording))) => {
@@ -280,11 +295,16 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         }
     };
     bar.finish_and_clear();
+    let live = live.map(LiveRun::finish);
+    if let Some(l) = live.as_ref().filter(|_| !args.quiet) {
+        eprintln!("swarm run: {}", l.line());
+    }
     Ok(Outcome::Done(Box::new(RunReport {
         summary,
         trace,
         recording_incomplete,
         continuations,
+        live,
     })))
 }
 
@@ -401,6 +421,9 @@ pub fn print(report: &RunReport, json: bool) -> anyhow::Result<()> {
             }
             obj.insert("recording".into(), recording_json(trace, report));
         }
+        if let (Some(obj), Some(live)) = (v.as_object_mut(), &report.live) {
+            obj.insert("live".into(), live.json());
+        }
         println!("{}", serde_json::to_string(&v)?);
     } else {
         let mut text = String::new();
@@ -440,6 +463,7 @@ fn run_processes(
     supervisor: &mut Supervisor,
     connect_timeout: Duration,
     agents: AgentStart,
+    watch: Watching,
 ) -> anyhow::Result<Option<(RunSummary, Recording)>> {
     let external = agents.external;
     let node = match ipc::node(&run.node("swarm-run")) {
@@ -452,6 +476,7 @@ fn run_processes(
         stop,
         agent_cmd: agents.cmd,
         external,
+        world_args: watch.world_args,
     };
     if !external.is_empty() {
         bar.suspend(|| {
@@ -465,6 +490,9 @@ fn run_processes(
         Err(_) if stop.load(Ordering::Relaxed) => return Ok(None),
         other => other?,
     };
+    if let Some(live) = watch.live {
+        live.start_feed(&run, config, connect_timeout);
+    }
     let chaos = supervisor.active();
     // Agents whose early exit was reported (block, pid): each exit is said once.
     let mut reported: Vec<(usize, u32)> = Vec::new();
@@ -626,6 +654,12 @@ fn run_processes(
     summary.faults.kills = supervisor.kills();
     summary.faults.log = supervisor.log.clone();
     Ok(Some((summary, recording)))
+}
+
+/// What the run does for a person watching: the world-server's flags, and the live view.
+struct Watching<'a> {
+    world_args: Vec<String>,
+    live: Option<&'a mut LiveRun>,
 }
 
 /// What became of a run's recording: every recorder that died, and the continuation files

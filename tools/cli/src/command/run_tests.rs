@@ -15,6 +15,7 @@ fn report() -> RunReport {
         trace: None,
         recording_incomplete: None,
         continuations: Vec::new(),
+        live: None,
     }
 }
 

@@ -1,0 +1,323 @@
+//! [`LiveEncoder`]: a run's messages for a live viewer, tick by tick, with no I/O: the same
+//! topics, schemas and bytes as a trace file's ([`crate::writer`]), from the same encoders
+//! ([`proto::Robots`], [`PuckCache`], [`SceneEncoder`]) on the same schedule (`/robots`
+//! every tick, `/events` when a step had some, `/pucks` when they changed, `/scene` and
+//! `/transforms` every `scene_every` ticks, a keyframe every `keyframe_every`). Two things
+//! differ, both because a viewer comes and goes: a topic nobody watches is not encoded, and
+//! [`LiveEncoder::restart`] (a viewer subscribed) makes the next tick encode as a file's
+//! first tick does (every event message, the pucks, a keyframe), so a viewer that joins has
+//! the whole scene at once.
+
+use crate::proto;
+use crate::scene::SceneEncoder;
+use crate::writer::{PuckCache, RecorderOptions, TickSample, SCENE_PUCKS_EVERY, TICK_NS};
+use prost::Message;
+use swarmlab_services::Config;
+
+/// Index of a topic in [`crate::TOPICS`] (`/robots`, `/pucks`, `/events`, `/scene`,
+/// `/transforms`), as [`LiveEncoder::encode_tick`] names them.
+pub mod slot {
+    /// `/robots`.
+    pub const ROBOTS: usize = 0;
+    /// `/pucks`.
+    pub const PUCKS: usize = 1;
+    /// `/events`.
+    pub const EVENTS: usize = 2;
+    /// `/scene`.
+    pub const SCENE: usize = 3;
+    /// `/transforms`.
+    pub const TRANSFORMS: usize = 4;
+}
+
+/// The schema name, schema encoding and schema data of each topic, in
+/// [`crate::TOPICS`] order: the same as a trace file's channels.
+pub fn schemas() -> [(&'static str, &'static str, Vec<u8>); 5] {
+    use crate::schema;
+    let ours = schema::swarmlab_descriptor_set();
+    [
+        (schema::ROBOTS, schema::SCHEMA_ENCODING, ours.clone()),
+        (schema::PUCKS, schema::SCHEMA_ENCODING, ours.clone()),
+        (schema::EVENTS, schema::SCHEMA_ENCODING, ours),
+        (schema::SCENE, schema::SCHEMA_ENCODING, schema::scene()),
+        (
+            schema::TRANSFORMS,
+            schema::SCHEMA_ENCODING,
+            schema::transforms(),
+        ),
+    ]
+}
+
+/// Encodes ticks into live messages; allocates nothing per tick once the swarm's messages
+/// have their size.
+pub struct LiveEncoder {
+    options: RecorderOptions,
+    scene: SceneEncoder,
+    buf: Vec<u8>,
+    robots: proto::Robots,
+    events: proto::Events,
+    pucks: PuckCache,
+    last_tick: Option<u64>,
+    last_scene_pucks: u64,
+    scene_pucks_stale: bool,
+    /// The next tick encodes as a first tick.
+    restart: bool,
+}
+
+impl LiveEncoder {
+    /// An encoder for a run of `config`, scheduled as a trace file with the default
+    /// [`RecorderOptions`].
+    pub fn new(config: &Config) -> LiveEncoder {
+        LiveEncoder {
+            options: RecorderOptions::default(),
+            scene: SceneEncoder::new(config.arena_radius),
+            buf: Vec::with_capacity(64 * 1024),
+            robots: proto::Robots::default(),
+            events: proto::Events::default(),
+            pucks: PuckCache::with_capacity(config.pucks as usize),
+            last_tick: None,
+            last_scene_pucks: 0,
+            scene_pucks_stale: false,
+            restart: true,
+        }
+    }
+
+    /// The next tick is encoded as a file's first tick: the events message even when empty,
+    /// the pucks, and a keyframe of the scene (every entity).
+    pub fn restart(&mut self) {
+        self.restart = true;
+    }
+
+    /// Encodes tick `s`, calling `emit(slot, log_time_ns, bytes)` for each message, in the
+    /// order a trace file has them; a topic whose `wanted` entry (by [`slot`]) is false is
+    /// neither encoded nor emitted. A tick not after the last one is ignored.
+    pub fn encode_tick(
+        &mut self,
+        s: &TickSample<'_>,
+        wanted: [bool; 5],
+        mut emit: impl FnMut(usize, u64, &[u8]),
+    ) {
+        if self.last_tick.is_some_and(|last| s.tick <= last) {
+            return;
+        }
+        self.last_tick = Some(s.tick);
+        let first = std::mem::take(&mut self.restart);
+        let t = s.tick.saturating_mul(TICK_NS);
+        if wanted[slot::ROBOTS] {
+            self.robots.fill(s.tick, s.robots);
+            self.buf.clear();
+            self.robots.encode_raw(&mut self.buf);
+            emit(slot::ROBOTS, t, &self.buf);
+        }
+        if let Some(events) = s.events.filter(|e| first || !e.is_empty()) {
+            if wanted[slot::EVENTS] {
+                self.events.tick = s.tick;
+                self.events.events.clear();
+                self.events
+                    .events
+                    .extend(events.iter().map(proto::Event::from_record));
+                self.buf.clear();
+                self.events.encode_raw(&mut self.buf);
+                emit(slot::EVENTS, t, &self.buf);
+            }
+        }
+        let changed = match s.pucks {
+            Some(p) => self.pucks.update(p) || first,
+            None => false,
+        };
+        if changed && wanted[slot::PUCKS] {
+            self.pucks.message_into(s.tick, &mut self.buf);
+            emit(slot::PUCKS, t, &self.buf);
+        }
+        self.scene_pucks_stale |= changed;
+        let every = |n: u64| n > 0 && s.tick.is_multiple_of(n);
+        let keyframe = first || every(self.options.keyframe_every);
+        if !(keyframe || every(self.options.scene_every)) {
+            return;
+        }
+        if wanted[slot::TRANSFORMS] {
+            self.scene.transforms_into(t, s.robots, &mut self.buf);
+            emit(slot::TRANSFORMS, t, &self.buf);
+        }
+        if !wanted[slot::SCENE] {
+            // What the scene last drew is now unknown: the next subscriber restarts it.
+            return;
+        }
+        let pucks_due = keyframe
+            || (self.scene_pucks_stale
+                && s.tick.saturating_sub(self.last_scene_pucks) >= SCENE_PUCKS_EVERY);
+        let entities = self.scene.scene_into(
+            t,
+            s.robots,
+            pucks_due.then_some(self.pucks.records()),
+            keyframe,
+            keyframe,
+            &mut self.buf,
+        );
+        if entities > 0 {
+            emit(slot::SCENE, t, &self.buf);
+        }
+        if pucks_due {
+            self.last_scene_pucks = s.tick;
+            self.scene_pucks_stale = false;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::writer::{RunEnd, TraceMeta, TraceWriter};
+    use crate::TOPICS;
+    use std::io::Cursor;
+    use swarmlab_services::{Color, PuckRecord, RobotRecord, Scenario, TraceEvent, TraceEventKind};
+
+    fn config() -> Config {
+        Scenario {
+            robots: Some(5),
+            pucks: Some(4),
+            ..Scenario::default()
+        }
+        .validate()
+        .unwrap()
+    }
+
+    /// A made-up run: robots circle, one changes colour every 37 ticks, a puck moves every
+    /// 13 ticks with a grasp event.
+    fn ticks(n: u64) -> Vec<(Vec<RobotRecord>, Vec<PuckRecord>, Vec<TraceEvent>)> {
+        (0..n)
+            .map(|t| {
+                let robots = (0..5u32)
+                    .map(|i| RobotRecord {
+                        x: (t as f64 * 0.01 + i as f64).cos() * 3.0,
+                        y: (t as f64 * 0.01 + i as f64).sin() * 3.0,
+                        heading: t as f64 * 0.01,
+                        robot: i,
+                        color: if (t / 37 + i as u64) % 2 == 0 {
+                            Color::Red.to_wire()
+                        } else {
+                            Color::Green.to_wire()
+                        },
+                        online: 1,
+                        ..RobotRecord::default()
+                    })
+                    .collect();
+                let pucks = (0..4u32)
+                    .map(|k| PuckRecord {
+                        id: k + 4 * (t / 13) as u32,
+                        color: Color::Red.to_wire(),
+                        x: k as f32 + (t / 13) as f32 * 0.25,
+                        y: 1.0,
+                        ..PuckRecord::default()
+                    })
+                    .collect();
+                let events = if t % 13 == 0 && t > 0 {
+                    vec![TraceEvent {
+                        kind: TraceEventKind::Grasp as u8,
+                        robot: 1,
+                        ..TraceEvent::default()
+                    }]
+                } else {
+                    Vec::new()
+                };
+                (robots, pucks, events)
+            })
+            .collect()
+    }
+
+    fn sample<'a>(
+        t: u64,
+        x: &'a (Vec<RobotRecord>, Vec<PuckRecord>, Vec<TraceEvent>),
+    ) -> TickSample<'a> {
+        TickSample {
+            seq: t,
+            tick: t,
+            robots: &x.0,
+            pucks: Some(&x.1),
+            events: Some(&x.2),
+        }
+    }
+
+    type Messages = Vec<(String, u64, Vec<u8>)>;
+
+    fn live(data: &[(Vec<RobotRecord>, Vec<PuckRecord>, Vec<TraceEvent>)]) -> Messages {
+        let mut enc = LiveEncoder::new(&config());
+        let mut out = Vec::new();
+        for (t, x) in data.iter().enumerate() {
+            enc.encode_tick(&sample(t as u64, x), [true; 5], |slot, time, bytes| {
+                out.push((TOPICS[slot].to_string(), time, bytes.to_vec()))
+            });
+        }
+        out
+    }
+
+    #[test]
+    fn live_messages_are_the_files_messages() {
+        let data = ticks(350);
+        let meta = TraceMeta {
+            config: config(),
+            scenario_source: "test".into(),
+            engine: "in-process".into(),
+            resumed: false,
+            started_utc: "2026-06-15T04:30:00Z".into(),
+        };
+        let mut w =
+            TraceWriter::new(Cursor::new(Vec::new()), &meta, RecorderOptions::default()).unwrap();
+        for (t, x) in data.iter().enumerate() {
+            w.write_tick(&sample(t as u64, x)).unwrap();
+        }
+        let (_, out) = w.finish(&RunEnd::default()).unwrap();
+        let bytes = out.into_inner();
+        let file: Messages = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| {
+                let m = m.unwrap();
+                (m.channel.topic.clone(), m.log_time, m.data.into_owned())
+            })
+            .collect();
+        let live = live(&data);
+        // The file may draw its last tick once more when it is finished; the rest is equal,
+        // message for message, byte for byte.
+        assert!(live.len() > 350 + 70, "{}", live.len());
+        assert_eq!(&file[..live.len()], &live[..]);
+        // The schemas are the file's.
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        for (topic, (name, encoding, data)) in TOPICS.iter().zip(schemas()) {
+            let channel = summary
+                .channels
+                .values()
+                .find(|c| c.topic == *topic)
+                .unwrap();
+            let schema = channel.schema.as_ref().unwrap();
+            assert_eq!((schema.name.as_str(), schema.encoding.as_str()), (name, encoding));
+            assert_eq!(&schema.data[..], &data[..]);
+        }
+    }
+
+    #[test]
+    fn a_restart_draws_every_robot_and_unwatched_topics_are_not_encoded() {
+        let data = ticks(30);
+        let mut enc = LiveEncoder::new(&config());
+        let mut scenes = Vec::new();
+        let wanted = [false, false, false, true, false];
+        for (t, x) in data.iter().enumerate().take(25) {
+            if t == 23 {
+                enc.restart();
+            }
+            enc.encode_tick(&sample(t as u64, x), wanted, |slot, time, bytes| {
+                assert_eq!(slot, slot::SCENE);
+                scenes.push((time / TICK_NS, crate::scene::decode_scene(bytes).unwrap()));
+            });
+        }
+        let ticks: Vec<u64> = scenes.iter().map(|(t, _)| *t).collect();
+        // Tick 0 is a keyframe; 10 has nothing new to draw, 20 the pucks changed at 13; 23
+        // is the restart, off the scene's clock.
+        assert_eq!(ticks, [0, 20, 23]);
+        let (_, keyframe) = scenes.last().unwrap();
+        let robots = keyframe
+            .entities
+            .iter()
+            .filter(|e| e.id.starts_with("robot_"))
+            .count();
+        assert_eq!(robots, 5);
+    }
+}
