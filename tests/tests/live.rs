@@ -193,9 +193,11 @@ fn a_replay_serves_the_files_own_messages() {
     let mut t = setup("live-replay");
     let trace = t.path("run.mcap");
     let mut cmd = t.swarm_run();
-    cmd.args(["--robots", "4", "--agents", "1", "--steps", "300", "--quiet"])
-        .arg("--record")
-        .arg(&trace);
+    cmd.args([
+        "--robots", "4", "--agents", "1", "--steps", "300", "--quiet",
+    ])
+    .arg("--record")
+    .arg(&trace);
     let out = t.output(cmd, LIMIT);
     assert!(out.status.success(), "{}", stderr(&out));
     let port = free_port();
@@ -209,11 +211,11 @@ fn a_replay_serves_the_files_own_messages() {
     subscribe(&mut ws, &channels, &["/scene"]);
     // Playback starts with the subscription: the first scene is the file's first, a
     // keyframe with every robot, byte for byte.
-    let (time, data) = next_data(&mut ws);
+    let (_, time, data) = next_data(&mut ws);
     let file = file_scenes(&trace);
     assert_eq!((time, &data), (file[0].0, &file[0].1));
     assert_eq!(robot_entities(&data), 4);
-    let (time, data) = next_data(&mut ws);
+    let (_, time, data) = next_data(&mut ws);
     assert_eq!((time, &data), (file[1].0, &file[1].1));
     let out = t.wait(replay, LIMIT);
     assert!(out.status.success(), "{}", stderr(&out));
@@ -263,8 +265,16 @@ fn bad_addresses_taken_ports_and_a_replay_without_live_are_refused() {
     let holder = TcpListener::bind("127.0.0.1:0").unwrap();
     let port = holder.local_addr().unwrap().port();
     let mut cmd = t.swarm_run();
-    cmd.args(["--steps", "10", "--no-record", "--agents", "1", "--robots", "2"])
-        .args(["--live", &format!("127.0.0.1:{port}")]);
+    cmd.args([
+        "--steps",
+        "10",
+        "--no-record",
+        "--agents",
+        "1",
+        "--robots",
+        "2",
+    ])
+    .args(["--live", &format!("127.0.0.1:{port}")]);
     let out = t.output(cmd, LIMIT);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     let err = stderr(&out);

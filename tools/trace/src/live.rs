@@ -192,7 +192,7 @@ mod tests {
                         y: (t as f64 * 0.01 + i as f64).sin() * 3.0,
                         heading: t as f64 * 0.01,
                         robot: i,
-                        color: if (t / 37 + i as u64) % 2 == 0 {
+                        color: if (t / 37 + i as u64).is_multiple_of(2) {
                             Color::Red.to_wire()
                         } else {
                             Color::Green.to_wire()
@@ -210,7 +210,7 @@ mod tests {
                         ..PuckRecord::default()
                     })
                     .collect();
-                let events = if t % 13 == 0 && t > 0 {
+                let events = if t.is_multiple_of(13) && t > 0 {
                     vec![TraceEvent {
                         kind: TraceEventKind::Grasp as u8,
                         robot: 1,
@@ -288,7 +288,10 @@ mod tests {
                 .find(|c| c.topic == *topic)
                 .unwrap();
             let schema = channel.schema.as_ref().unwrap();
-            assert_eq!((schema.name.as_str(), schema.encoding.as_str()), (name, encoding));
+            assert_eq!(
+                (schema.name.as_str(), schema.encoding.as_str()),
+                (name, encoding)
+            );
             assert_eq!(&schema.data[..], &data[..]);
         }
     }

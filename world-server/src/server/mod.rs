@@ -139,22 +139,20 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     // resumes from.
     let mut commands = vec![RobotCommand::default(); cfg.robots as usize];
     let mut faults = AgentFaults::default();
-    start(
-        &node,
-        &run_ports,
-        &world,
-        &mut ports,
-        &mut tracer,
-        live.as_mut(),
-        &commands,
-        opts,
-    )?;
+    start(&run_ports, &mut ports, &mut tracer, &commands, opts)?;
+    // Sample 0, with the agents joining, for the viewer too.
+    if let Some(l) = live.as_mut() {
+        l.publish(&world, &[], &tracer.pending);
+    }
+    tracer.publish(&node, &run_ports.listener, &world, &[])?;
     let mut events: Vec<WorldEvent> = Vec::with_capacity(64);
 
     let listener = &run_ports.listener;
     let deadline = Duration::from_millis(cfg.deadline_ms as u64);
     // The world and every agent wait on each other in turn; a recorder needs a core too.
-    let recorder = tracer.recorder_next.is_some() as usize + live.is_some() as usize;
+    // (Not the live viewer's feed: it is not in the lockstep, and idles while nobody
+    // watches; the spin policy's load check sees it when it works.)
+    let recorder = tracer.recorder_next.is_some() as usize;
     let mut spin = Spin::new(agents + 1 + recorder, SpinMode::from_env());
     let started = Instant::now();
     while !world.finished() && !opts.stop.load(Ordering::Relaxed) {
@@ -216,14 +214,12 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
 }
 
 /// Set-up before tick 0: waits for every agent's hello (and the recorder, if expected),
-/// then records the agents joining in trace sample 0 (a sample without world events).
+/// then adds the agents joining to trace sample 0 (a sample without world events), which
+/// the caller publishes.
 fn start(
-    node: &Node<Ipc>,
     run_ports: &RunPorts,
-    world: &World,
     ports: &mut [AgentPorts],
     tracer: &mut TracePorts,
-    live: Option<&mut live_out::LivePorts>,
     commands: &[RobotCommand],
     opts: &ServerOptions,
 ) -> Result<(), ServerError> {
@@ -231,10 +227,6 @@ fn start(
     for (k, p) in ports.iter().enumerate() {
         tracer.pending.push(p.event(TraceEventKind::AgentJoined, k));
     }
-    if let Some(l) = live {
-        l.publish(world, &[], &tracer.pending);
-    }
-    tracer.publish(node, &run_ports.listener, world, &[])?;
     Ok(())
 }
 

@@ -40,7 +40,9 @@ impl WatchFlags {
             return Err("--live serves the world-server's live samples; it has no meaning with --in-process".into());
         }
         if in_process && self.realtime.is_some() {
-            return Err("--realtime paces the world-server; it has no meaning with --in-process".into());
+            return Err(
+                "--realtime paces the world-server; it has no meaning with --in-process".into(),
+            );
         }
         Ok(())
     }

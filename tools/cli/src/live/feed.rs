@@ -123,10 +123,12 @@ fn open(
     .buffer_size(ring)
     .create()
     .map_err(sub_err(run.live_events()))?;
-    let wake = ipc::open_waiting(until, end, || live::live_wake_service(node, run, Side::Open))?
-        .listener_builder()
-        .create()
-        .map_err(|e| IpcError::new("cannot listen on", &run.live_wake(), e))?;
+    let wake = ipc::open_waiting(until, end, || {
+        live::live_wake_service(node, run, Side::Open)
+    })?
+    .listener_builder()
+    .create()
+    .map_err(|e| IpcError::new("cannot listen on", &run.live_wake(), e))?;
     Ok(Ports {
         robots,
         pucks,
@@ -157,14 +159,28 @@ fn pump(
     let mut last_liveness = Instant::now();
     loop {
         let mut progressed = false;
-        if robots.is_none() {
-            robots = ports.robots.receive().ok().flatten();
-        }
-        if pucks.is_none() {
-            pucks = ports.pucks.receive().ok().flatten();
-        }
-        if events.is_none() {
-            events = ports.events.receive().ok().flatten();
+        if !channels.iter().any(|c| c.has_sinks()) {
+            // Nobody watches: the rings are emptied and nothing is encoded or counted; a
+            // viewer that subscribes gets a whole scene (`restart`) from the next tick.
+            let (final_seen, any) = idle_drain(&ports, &mut robots, &mut pucks, &mut events);
+            next_seq = None;
+            if final_seen {
+                break;
+            }
+            encoder.restart();
+            if any {
+                continue;
+            }
+        } else {
+            if robots.is_none() {
+                robots = ports.robots.receive().ok().flatten();
+            }
+            if pucks.is_none() {
+                pucks = ports.pucks.receive().ok().flatten();
+            }
+            if events.is_none() {
+                events = ports.events.receive().ok().flatten();
+            }
         }
         if let Some(r) = &robots {
             let h = *r.user_header();
@@ -252,4 +268,27 @@ fn pump(
     }
     stats.viewers = server.viewers();
     Ok(stats)
+}
+
+/// Empties the rings while nobody watches (the held samples too); whether the world's final
+/// sample was among them, and whether there was any sample.
+fn idle_drain(
+    ports: &Ports,
+    robots: &mut Option<LiveSample<RobotRecord>>,
+    pucks: &mut Option<LiveSample<PuckRecord>>,
+    events: &mut Option<LiveSample<TraceEvent>>,
+) -> (bool, bool) {
+    let mut any = robots.take().is_some() | pucks.take().is_some() | events.take().is_some();
+    let mut final_seen = false;
+    while let Ok(Some(s)) = ports.robots.receive() {
+        any = true;
+        final_seen |= s.user_header().flags & TRACE_FINAL != 0;
+    }
+    while let Ok(Some(_)) = ports.pucks.receive() {
+        any = true;
+    }
+    while let Ok(Some(_)) = ports.events.receive() {
+        any = true;
+    }
+    (final_seen, any)
 }

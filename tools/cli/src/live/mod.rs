@@ -270,12 +270,25 @@ mod tests {
 
     #[test]
     fn addresses_parse_and_bad_ones_say_why() {
-        assert_eq!(parse_addr("127.0.0.1:8765").unwrap().to_string(), "127.0.0.1:8765");
+        assert_eq!(
+            parse_addr("127.0.0.1:8765").unwrap().to_string(),
+            "127.0.0.1:8765"
+        );
         assert_eq!(parse_addr("9000").unwrap().to_string(), "127.0.0.1:9000");
-        assert_eq!(parse_addr("localhost:9001").unwrap().to_string(), "127.0.0.1:9001");
+        assert_eq!(
+            parse_addr("localhost:9001").unwrap().to_string(),
+            "127.0.0.1:9001"
+        );
         assert_eq!(parse_addr("[::1]:9002").unwrap().to_string(), "[::1]:9002");
         assert!(parse_addr("0.0.0.0:8765").is_ok());
-        for bad in ["", "x", "127.0.0.1", "127.0.0.1:99999", "a b:1", "no-such-host-x:80"] {
+        for bad in [
+            "",
+            "x",
+            "127.0.0.1",
+            "127.0.0.1:99999",
+            "a b:1",
+            "no-such-host-x:80",
+        ] {
             let e = parse_addr(bad).unwrap_err();
             assert!(e.contains(bad.trim()), "{e}");
         }

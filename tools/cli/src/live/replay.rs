@@ -83,7 +83,8 @@ pub fn play(
         // A file cut short ends at its first damaged record.
         let Ok(m) = m else { break };
         let (t0_wall, t0) = *start.get_or_insert((Instant::now(), m.log_time));
-        let due = t0_wall + Duration::from_secs_f64(m.log_time.saturating_sub(t0) as f64 / 1e9 / factor);
+        let due =
+            t0_wall + Duration::from_secs_f64(m.log_time.saturating_sub(t0) as f64 / 1e9 / factor);
         loop {
             if stop.load(Ordering::Relaxed) {
                 done.interrupted = true;
