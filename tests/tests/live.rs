@@ -247,6 +247,19 @@ fn a_viewer_that_never_reads_does_not_hold_the_run() {
 }
 
 #[test]
+fn realtime_paces_a_run_without_a_live_view_to_its_end() {
+    let mut t = setup("live-realtime");
+    let mut cmd = t.swarm_run();
+    cmd.args(["--robots", "4", "--agents", "1", "--steps", "200"])
+        .args(["--no-record", "--json", "--quiet", "--realtime", "20"]);
+    let out = t.output(cmd, LIMIT);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v = json(&out);
+    assert_eq!(v["ticks"], 200, "{v}");
+    assert!(v.get("live").is_none(), "{v}");
+}
+
+#[test]
 fn bad_addresses_taken_ports_and_a_replay_without_live_are_refused() {
     let mut t = setup("live-bad");
     for bad in ["nonsense", "127.0.0.1:99999", "example.org:80"] {

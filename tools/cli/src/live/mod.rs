@@ -39,6 +39,12 @@ pub fn parse_addr(s: &str) -> Result<SocketAddr, String> {
     if s.is_empty() {
         return Err(bad());
     }
+    if s.ends_with(".mcap") {
+        return Err(format!(
+            "'{s}' is not an address to serve on: give the trace before --live \
+             (swarm replay TRACE --live [ADDR]), or the address as --live=ADDR"
+        ));
+    }
     if let Ok(port) = s.parse::<u16>() {
         return Ok(SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), port));
     }
@@ -81,10 +87,11 @@ pub enum LiveError {
 /// What the live server did, for the run's summary.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct LiveStats {
-    /// Ticks the server received and served.
+    /// Ticks encoded for viewers (while at least one was subscribed to some topic).
     pub ticks_served: u64,
-    /// Ticks the world published that the server never got: its ring overflowed while it
-    /// was behind (counted from the sequence numbers).
+    /// Ticks the world published that the server never got while a viewer was subscribed:
+    /// its ring overflowed while it was behind (counted from the sequence numbers). While
+    /// nobody watches nothing is counted.
     pub ticks_dropped: u64,
     /// Messages handed to the SDK for at least one subscribed viewer.
     pub messages_sent: u64,
@@ -281,6 +288,9 @@ mod tests {
         );
         assert_eq!(parse_addr("[::1]:9002").unwrap().to_string(), "[::1]:9002");
         assert!(parse_addr("0.0.0.0:8765").is_ok());
+        assert!(parse_addr("runs/a.mcap")
+            .unwrap_err()
+            .contains("before --live"));
         for bad in [
             "",
             "x",
