@@ -47,3 +47,36 @@ def test_a_file_that_is_not_a_trace_is_refused_by_name(tmp_path):
     junk.write_bytes(b"not an mcap file at all")
     with pytest.raises(ValueError, match="junk.mcap is not an MCAP file"):
         trace.load(junk)
+
+
+def test_swarm_export_tables_load_in_pandas_as_the_trace_reader_reads_them(swarm, procs, prefix,
+                                                                          tmp_path):
+    pd = pytest.importorskip("pandas")
+    path = tmp_path / "t.mcap"
+    p = procs.start([swarm, "run", "--run-prefix", prefix, "--robots", "6", "--agents", "2",
+                     "--steps", "300", "--seed", "3", "--json", "--record", str(path)])
+    code, summary, err = finish(p)
+    assert code == 0, err
+    tables = {}
+    for fmt in ("csv", "parquet"):
+        p = procs.start([swarm, "export", str(path), "--format", fmt,
+                         "--out", str(tmp_path / fmt)])
+        code, _, err = finish(p)
+        assert code == 0, err
+        read = pd.read_csv if fmt == "csv" else pd.read_parquet
+        tables[fmt] = {t: read(tmp_path / fmt / f"{t}.{fmt}")
+                       for t in ("robots", "pucks", "events")}
+    t = trace.load(path)
+    for fmt, (robots, pucks, events) in ((f, tables[f].values()) for f in tables):
+        assert len(robots) == 301 * 6, fmt
+        last = robots[robots.tick == robots.tick.max()]
+        assert int(last.foraged_red.sum()) == summary["foraged"]["red"], fmt
+        assert int(last.foraged_green.sum()) == summary["foraged"]["green"], fmt
+        assert len(pucks) == len(t.pucks), fmt
+        assert (events.kind == "grasp").sum() == (t.events.kind == "grasp").sum(), fmt
+    # Parquet keeps the types: counts unsigned, colours as text, absent fields as nulls.
+    robots = tables["parquet"]["robots"]
+    assert str(robots.foraged_red.dtype) == "uint32"
+    assert set(robots.color.unique()) <= {"red", "green"}
+    grasps = tables["parquet"]["events"].query("kind == 'grasp'")
+    assert grasps.reason.isna().all() and grasps.robot.notna().all()

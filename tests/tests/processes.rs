@@ -166,7 +166,7 @@ fn usage_errors_exit_2_in_every_verb() {
         &["record", "--run", "x", "--connect-timeout=-1"],
         &["kill", "--run", "bad name!", "--agent", "1"],
         &["experiment", "--models", "foo"],
-        &["export", "t.mcap", "--format", "parquet", "--out", "x"],
+        &["export", "t.mcap", "--format", "xlsx", "--out", "x"],
         &["analyze"],
         &["info"],
         &["bench", "--no-such-flag"],

@@ -3,6 +3,8 @@
 //! what `swarm run --json` printed; a recorder killed mid-run leaves a trace that still
 //! analyses, flagged truncated.
 
+use parquet::file::reader::{FileReader, SerializedFileReader};
+use parquet::record::RowAccessor;
 use prost_reflect::{DescriptorPool, DynamicMessage, MessageDescriptor};
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -372,6 +374,54 @@ fn info_and_export_describe_the_run(t: &mut Setup, trace: &Path, run: &Value) {
         "{}",
         &pucks[..60]
     );
+
+    // Parquet: the same tables, the same columns, the same rows, read back by the parquet
+    // crate's own reader.
+    let pq = t.dir.join("parquet");
+    let mut cmd = t.swarm();
+    cmd.args(["export", "--format", "parquet", "--out"])
+        .arg(&pq)
+        .arg(trace);
+    ok(&t.output(cmd, LIMIT));
+    let csv_rows = |name: &str| {
+        std::fs::read_to_string(out.join(format!("{name}.csv")))
+            .unwrap()
+            .lines()
+            .count()
+            - 1
+    };
+    for name in ["robots", "pucks", "events"] {
+        let csv = std::fs::read_to_string(out.join(format!("{name}.csv"))).unwrap();
+        let header: Vec<String> = csv
+            .lines()
+            .next()
+            .unwrap()
+            .split(',')
+            .map(String::from)
+            .collect();
+        let file = std::fs::File::open(pq.join(format!("{name}.parquet"))).unwrap();
+        let reader = SerializedFileReader::new(file).unwrap();
+        let meta = reader.metadata().file_metadata();
+        assert_eq!(meta.num_rows() as usize, csv_rows(name), "{name}: rows");
+        let columns: Vec<String> = meta
+            .schema_descr()
+            .columns()
+            .iter()
+            .map(|c| c.name().to_string())
+            .collect();
+        assert_eq!(columns, header, "{name}: the columns of the CSV table");
+    }
+    // The last tick's rows hold the run's totals, as in the CSV.
+    let file = std::fs::File::open(pq.join("robots.parquet")).unwrap();
+    let reader = SerializedFileReader::new(file).unwrap();
+    let red: u64 = reader
+        .get_row_iter(None)
+        .unwrap()
+        .map(|row| row.unwrap())
+        .filter(|row| row.get_long(0).unwrap() == 300)
+        .map(|row| row.get_uint(10).unwrap() as u64)
+        .sum();
+    assert_eq!(red, run["foraged"]["red"].as_u64().unwrap());
 }
 
 /// The message data of every topic of `trace`: topic, log time, sequence, bytes.

@@ -1,10 +1,9 @@
-//! `swarm export TRACE --format csv --out DIR`: one table per topic, for pandas and
-//! spreadsheets. `robots.csv` has one row per robot per tick with every field of `/robots`
-//! (positions in metres, headings in radians, as the analysis reads them), `pucks.csv` one
+//! `swarm export TRACE --format csv|parquet --out DIR`: one table per topic, for pandas and
+//! spreadsheets. `robots` has one row per robot per tick with every field of `/robots`
+//! (positions in metres, headings in radians, as the analysis reads them), `pucks` one
 //! row per puck of every `/pucks` message (the set at the first tick and at every tick it
-//! changed), `events.csv` one row per event with the fields of its kind (the others empty).
-//! Parquet is not offered: the `parquet` and `arrow` crates would more than double the
-//! project's cold build, and `pandas.read_csv` reads these tables as they are.
+//! changed), `events` one row per event with the fields of its kind (the others empty). The
+//! Parquet tables have the same columns, typed ([`super::export_parquet`]).
 
 use anyhow::Context;
 use std::io::{BufWriter, Write};
@@ -16,6 +15,18 @@ use swarmlab_analysis::{read_trace, Trace};
 pub enum Format {
     /// Comma-separated values with a header row.
     Csv,
+    /// Apache Parquet, zstd-compressed, typed columns.
+    Parquet,
+}
+
+impl Format {
+    /// The file name extension of its tables.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Csv => "csv",
+            Format::Parquet => "parquet",
+        }
+    }
 }
 
 /// Flags of `swarm export`.
@@ -27,7 +38,7 @@ pub struct ExportArgs {
     /// Table format.
     #[arg(long, value_enum, default_value = "csv")]
     pub format: Format,
-    /// Folder for robots.csv, pucks.csv and events.csv (created if missing).
+    /// Folder for the robots, pucks and events tables (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
 }
@@ -74,11 +85,15 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<(Vec<PathBuf>, Exported)> {
     trace.config()?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    let mut done = Exported::default();
-    let paths: Vec<PathBuf> = ["robots.csv", "pucks.csv", "events.csv"]
+    let paths: Vec<PathBuf> = ["robots", "pucks", "events"]
         .iter()
-        .map(|n| args.out.join(n))
+        .map(|n| args.out.join(format!("{n}.{}", args.format.extension())))
         .collect();
+    if args.format == Format::Parquet {
+        let done = super::export_parquet::write(&trace, &args.out)?;
+        return Ok((paths, done));
+    }
+    let mut done = Exported::default();
     write_table(&paths[0], |w| {
         done.robots = robots(&trace, w)?;
         Ok(())

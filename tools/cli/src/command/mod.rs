@@ -5,6 +5,7 @@ pub mod analyze;
 pub mod bench;
 pub mod experiment;
 pub mod export;
+pub mod export_parquet;
 pub mod info;
 pub mod kill;
 pub mod record;
