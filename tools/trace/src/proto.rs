@@ -5,9 +5,10 @@
 //! millimetres and headings of milliradians, and the field names say so (`x_mm`,
 //! `heading_mrad`); the model internals are f32 as the agents report them.
 //!
-//! The writer fills one reused message per topic from the world's records (no allocation
-//! once the columns have grown to the swarm's size); the reader decodes them and turns them
-//! back into the rows of [`crate::messages`].
+//! The writer encodes `/robots` straight from the world's records ([`encode_robots`], the
+//! recorder's largest message, every tick) and fills one reused message for the other
+//! topics (no allocation once the columns have grown to the swarm's size); the reader
+//! decodes them and turns them back into the rows of [`crate::messages`].
 
 use crate::messages::{color_of, rejection_name, EventJson, PuckJson, RobotJson};
 use crate::numbers::round;
@@ -228,6 +229,71 @@ impl Robots {
             })
             .collect())
     }
+}
+
+/// Encodes the `/robots` message of `tick` straight from the world's records into `buf`
+/// (cleared first): the same bytes as [`Robots::fill`] then `encode_raw` give (a unit test
+/// holds them equal), in one pass over the records per column and without the message's
+/// 22 columns in between. `column` is scratch space for one column (reused; no allocation
+/// once it has grown to a column's size).
+pub fn encode_robots(tick: u64, robots: &[RobotRecord], column: &mut Vec<u8>, buf: &mut Vec<u8>) {
+    use prost::encoding::{encode_key, encode_varint, WireType};
+    buf.clear();
+    if tick != 0 {
+        encode_key(1, WireType::Varint, buf);
+        encode_varint(tick, buf);
+    }
+    if robots.is_empty() {
+        return;
+    }
+    // A packed column: key, byte length, values; `column` holds the values first.
+    let mut packed = |tag: u32, column: &mut Vec<u8>, buf: &mut Vec<u8>| {
+        encode_key(tag, WireType::LengthDelimited, buf);
+        encode_varint(column.len() as u64, buf);
+        buf.extend_from_slice(column);
+        column.clear();
+    };
+    let zigzag = |v: i32| ((v << 1) ^ (v >> 31)) as u32 as u64;
+    macro_rules! varints {
+        ($tag:expr, |$r:ident| $v:expr) => {{
+            column.clear();
+            for $r in robots {
+                encode_varint($v, column);
+            }
+            packed($tag, column, buf);
+        }};
+    }
+    macro_rules! fixed {
+        ($tag:expr, |$r:ident| $v:expr) => {{
+            column.clear();
+            for $r in robots {
+                column.extend_from_slice(&f32::to_le_bytes($v));
+            }
+            packed($tag, column, buf);
+        }};
+    }
+    varints!(2, |r| r.robot as u64);
+    varints!(3, |r| zigzag(thousandths(r.x)));
+    varints!(4, |r| zigzag(thousandths(r.y)));
+    varints!(5, |r| zigzag(round(r.heading * MRAD) as i32));
+    varints!(6, |r| zigzag(thousandths(r.odometry)));
+    varints!(7, |r| color_of(r.color) as i32 as u64);
+    varints!(8, |r| WireBehaviour::from_wire(r.behaviour) as i32 as u64);
+    varints!(9, |r| (r.online != 0) as u64);
+    varints!(10, |r| (r.blocked != 0) as u64);
+    varints!(11, |r| r.foraged[0] as u64);
+    varints!(12, |r| r.foraged[1] as u64);
+    varints!(13, |r| r.changes_to[0] as u64);
+    varints!(14, |r| r.changes_to[1] as u64);
+    varints!(15, |r| r.rejected as u64);
+    varints!(16, |r| r.missed as u64);
+    fixed!(17, |r| r.report.shares[0]);
+    fixed!(18, |r| r.report.shares[1]);
+    fixed!(19, |r| r.report.scores[0]);
+    fixed!(20, |r| r.report.scores[1]);
+    fixed!(21, |r| r.report.thresholds[0]);
+    fixed!(22, |r| r.report.thresholds[1]);
+    varints!(23, |r| r.report.shots as u64);
 }
 
 /// Why a `/robots` message did not decode: the topic, the tick when known and the column

@@ -543,7 +543,61 @@ fn a_ragged_robots_message_is_an_error_naming_the_column() {
     assert!(err.to_string().contains("swarmlab.Robots"), "{err}");
 }
 
+/// A robot record from arbitrary numbers: positions and headings anywhere (saturating
+/// ones included), any colour and behaviour byte, any counts and model values (NaN too).
+fn arbitrary_robot(id: u32, f: [f64; 4], b: [u8; 4], n: [u32; 7], m: [f32; 6]) -> RobotRecord {
+    RobotRecord {
+        x: f[0],
+        y: f[1],
+        heading: f[2],
+        odometry: f[3],
+        robot: id,
+        color: b[0] % 3,
+        behaviour: b[1],
+        online: b[2] % 2,
+        blocked: b[3] % 2,
+        foraged: [n[0], n[1]],
+        changes_to: [n[2], n[3]],
+        rejected: n[4],
+        missed: n[5],
+        report: ModelReport {
+            shares: [m[0], m[1]],
+            scores: [m[2], m[3]],
+            thresholds: [m[4], m[5]],
+            shots: n[6],
+        },
+    }
+}
+
 proptest::proptest! {
+    #[test]
+    fn the_direct_robots_encoder_writes_the_bytes_prost_writes(
+        tick in proptest::prelude::any::<u64>(),
+        rows in proptest::collection::vec(
+            (
+                proptest::array::uniform4(-3.0e6f64..3.0e6),
+                proptest::array::uniform4(proptest::prelude::any::<u8>()),
+                proptest::array::uniform7(proptest::prelude::any::<u32>()),
+                proptest::array::uniform6(proptest::prelude::any::<f32>()),
+            ),
+            0..40,
+        ),
+    ) {
+        use prost::Message;
+        let robots: Vec<RobotRecord> = rows
+            .iter()
+            .enumerate()
+            .map(|(i, (f, b, n, m))| arbitrary_robot(i as u32 * 7, *f, *b, *n, *m))
+            .collect();
+        let mut message = crate::proto::Robots::default();
+        message.fill(tick, &robots);
+        let mut want = Vec::new();
+        message.encode_raw(&mut want);
+        let (mut column, mut got) = (Vec::new(), vec![1, 2, 3]);
+        crate::proto::encode_robots(tick, &robots, &mut column, &mut got);
+        proptest::prop_assert_eq!(got, want);
+    }
+
     #[test]
     fn fuzz_robots_messages_never_panic(bytes in proptest::collection::vec(0u8..=255, 0..256)) {
         let _ = RobotsIn::decode(&bytes);
