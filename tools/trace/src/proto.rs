@@ -247,7 +247,7 @@ pub fn encode_robots(tick: u64, robots: &[RobotRecord], column: &mut Vec<u8>, bu
         return;
     }
     // A packed column: key, byte length, values; `column` holds the values first.
-    let mut packed = |tag: u32, column: &mut Vec<u8>, buf: &mut Vec<u8>| {
+    let packed = |tag: u32, column: &mut Vec<u8>, buf: &mut Vec<u8>| {
         encode_key(tag, WireType::LengthDelimited, buf);
         encode_varint(column.len() as u64, buf);
         buf.extend_from_slice(column);
