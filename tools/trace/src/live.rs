@@ -1,6 +1,6 @@
 //! [`LiveEncoder`]: a run's messages for a live viewer, tick by tick, with no I/O: the same
 //! topics, schemas and bytes as a trace file's ([`crate::writer`]), from the same encoders
-//! ([`proto::Robots`], [`PuckCache`], [`SceneEncoder`]) on the same schedule (`/robots`
+//! ([`proto::encode_robots`], [`PuckCache`], [`SceneEncoder`]) on the same schedule (`/robots`
 //! every tick, `/events` when a step had some, `/pucks` when they changed, `/scene` and
 //! `/transforms` every `scene_every` ticks, a keyframe every `keyframe_every`). Two things
 //! differ, both because a viewer comes and goes: a topic nobody watches is not encoded, and
@@ -53,7 +53,8 @@ pub struct LiveEncoder {
     options: RecorderOptions,
     scene: SceneEncoder,
     buf: Vec<u8>,
-    robots: proto::Robots,
+    /// Scratch for one `/robots` column.
+    column: Vec<u8>,
     events: proto::Events,
     pucks: PuckCache,
     last_tick: Option<u64>,
@@ -71,7 +72,7 @@ impl LiveEncoder {
             options: RecorderOptions::default(),
             scene: SceneEncoder::new(config.arena_radius),
             buf: Vec::with_capacity(64 * 1024),
-            robots: proto::Robots::default(),
+            column: Vec::with_capacity(16 * config.robots.max(1) as usize),
             events: proto::Events::default(),
             pucks: PuckCache::with_capacity(config.pucks as usize),
             last_tick: None,
@@ -103,9 +104,7 @@ impl LiveEncoder {
         let first = std::mem::take(&mut self.restart);
         let t = s.tick.saturating_mul(TICK_NS);
         if wanted[slot::ROBOTS] {
-            self.robots.fill(s.tick, s.robots);
-            self.buf.clear();
-            self.robots.encode_raw(&mut self.buf);
+            proto::encode_robots(s.tick, s.robots, &mut self.column, &mut self.buf);
             emit(slot::ROBOTS, t, &self.buf);
         }
         if let Some(events) = s.events.filter(|e| first || !e.is_empty()) {
