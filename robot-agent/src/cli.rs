@@ -2,7 +2,7 @@
 //! around [`drive_with`], so a binary of one's own is its controller and one call.
 
 use crate::agent::{
-    drive_with, AgentError, AgentExit, AgentOptions, BlockSelect, Brain, RobotStart,
+    drive_with, AgentError, AgentExit, AgentOptions, BlockSelect, Brain, RemoteJoin, RobotStart,
 };
 use clap::{CommandFactory, FromArgMatches, Parser};
 use std::process::ExitCode;
@@ -28,6 +28,13 @@ struct Args {
     /// Seconds to wait for the world-server to appear.
     #[arg(long, default_value_t = 60.0)]
     connect_timeout: f64,
+    /// Join a world on another machine over the network (Zenoh) at this endpoint, e.g.
+    /// tcp/192.0.2.10:7447 (the world's --zenoh-listen), instead of shared memory.
+    #[arg(long, value_name = "ENDPOINT")]
+    zenoh_connect: Option<String>,
+    /// Security file (TOML) of the network link: user/password authentication (README).
+    #[arg(long, value_name = "FILE", requires = "zenoh_connect")]
+    zenoh_security: Option<std::path::PathBuf>,
 }
 
 /// The whole `main` of an agent binary named `name` whose robots `start` makes brains for:
@@ -66,6 +73,29 @@ pub fn main_with<B: Brain>(
         eprintln!("{name}: --connect-timeout must be a positive number of seconds");
         return ExitCode::from(2);
     }
+    let remote = match &args.zenoh_connect {
+        None => None,
+        Some(connect) => {
+            if let Err(e) = swarmlab_services::remote::endpoint_host(connect) {
+                eprintln!("{name}: --zenoh-connect: {e}");
+                return ExitCode::from(2);
+            }
+            let security = match &args.zenoh_security {
+                None => None,
+                Some(path) => match swarmlab_services::remote::Security::from_file(path) {
+                    Ok(s) => Some(s),
+                    Err(e) => {
+                        eprintln!("{name}: --zenoh-security: {e}");
+                        return ExitCode::from(2);
+                    }
+                },
+            };
+            Some(RemoteJoin {
+                connect: connect.clone(),
+                security,
+            })
+        }
+    };
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
@@ -79,6 +109,7 @@ pub fn main_with<B: Brain>(
         connect_timeout: Duration::from_secs_f64(args.connect_timeout),
         world_timeout: Duration::from_millis(500),
         stop,
+        remote,
     };
     match drive_with(&opts, start) {
         Ok(AgentExit::Finished) => ExitCode::SUCCESS,
@@ -88,7 +119,9 @@ pub fn main_with<B: Brain>(
         Err(e) => {
             eprintln!("{name}: {e}");
             ExitCode::from(match e {
-                AgentError::AlreadyOwned { .. } | AgentError::NoSuchBlock { .. } => 2,
+                AgentError::AlreadyOwned { .. }
+                | AgentError::NoSuchBlock { .. }
+                | AgentError::WrongRun { .. } => 2,
                 AgentError::WorldGone { .. } => 3,
                 _ => 1,
             })

@@ -12,6 +12,7 @@ pub mod cli;
 pub mod controller;
 pub mod grasp;
 pub mod models;
+pub mod remote;
 pub mod wander;
 
 pub use agent::{Brain, RobotStart};

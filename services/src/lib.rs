@@ -8,7 +8,9 @@
 //! random streams ([`seed`]), the spin-then-block policy of waits ([`spin`]), what the world
 //! publishes for the recorder ([`trace`]), the iceoryx2 set-up both sides share ([`ipc`]),
 //! why a command is refused ([`rejection`]) and the run summary with the one fold that
-//! computes it, for the world and the analysis alike ([`summary`]).
+//! computes it, for the world and the analysis alike ([`summary`]); over the network, the
+//! same bytes behind a checked envelope ([`wire`]) and the Zenoh set-up of remote agents
+//! ([`remote`]).
 #![warn(missing_docs)]
 
 pub mod color;
@@ -23,6 +25,7 @@ pub mod models;
 pub mod names;
 pub mod readings;
 pub mod rejection;
+pub mod remote;
 pub mod scenario;
 pub mod seed;
 pub mod spin;
@@ -30,6 +33,7 @@ pub mod state;
 pub mod summary;
 pub mod trace;
 pub mod watch;
+pub mod wire;
 
 pub use color::Color;
 pub use command::{Behaviour, CommandHeader, ModelReport, RobotCommand};

@@ -113,6 +113,22 @@ impl RunPrefix {
         self.service("scenario")
     }
 
+    /// Zenoh liveliness token of the world of this run (remote agents watch it).
+    pub fn world_alive(&self) -> String {
+        self.service("world/alive")
+    }
+
+    /// Zenoh liveliness token of the agent process `peer` (its random id, in hex) driving
+    /// block `k` over the network.
+    pub fn agent_alive(&self, k: u32, peer: u64) -> String {
+        self.service(&format!("agent/{k}/alive/{peer:016x}"))
+    }
+
+    /// Every agent liveliness token of this run (key expression).
+    pub fn agent_alive_all(&self) -> String {
+        self.service("agent/*/alive/*")
+    }
+
     /// Node name of a process of this run, e.g. `world` or `agent-3`.
     pub fn node(&self, role: &str) -> String {
         format!("swarmlab/{}/{role}", self.0)

@@ -9,6 +9,9 @@ pub const RESUME_QUEUE_MAX: usize = 64;
 
 /// `ResumeHeader::flags` bit: the states are the world's copies (otherwise start fresh).
 pub const RESUME_VALID: u32 = 1;
+/// `ResumeHeader::flags` bit: the hello is refused, another live agent drives the block (an
+/// agent over the network and one over shared memory cannot exclude each other otherwise).
+pub const RESUME_REFUSED: u32 = 2;
 
 /// A queue of colours, oldest first: entry `i` is green when bit `i` is set.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]

@@ -22,7 +22,7 @@ fn json_line(out: &std::process::Output) -> serde_json::Value {
 #[test]
 fn floors_run_their_lockstep_and_reap_their_agents() {
     let mut t = setup("floors");
-    for transport in ["iceoryx2", "iceoryx2-batched", "uds"] {
+    for transport in ["iceoryx2", "iceoryx2-batched", "uds", "zenoh"] {
         let mut cmd = t.swarm();
         cmd.args(["bench-probe", "floor", "--transport", transport])
             .args(["--robots", "6", "--agents", "3", "--ticks", "300"]);

@@ -8,7 +8,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use swarmlab_services::names::RunPrefix;
+use swarmlab_services::remote;
 use swarmlab_world_server::flags::ScenarioFlags;
+use swarmlab_world_server::server::remote::RemoteOptions;
 use swarmlab_world_server::server::{serve, ServerError, ServerOptions};
 
 /// Serves a swarmlab arena: publishes sensor frames, collects robot commands, steps the
@@ -33,6 +35,40 @@ struct Args {
     /// Wait for a recorder (`swarm record`) to attach before tick 0.
     #[arg(long)]
     expect_recorder: bool,
+    #[command(flatten)]
+    zenoh: ZenohFlags,
+}
+
+/// Remote agents over Zenoh.
+#[derive(Debug, clap::Args)]
+struct ZenohFlags {
+    /// Also accept agents over the network (Zenoh) on this endpoint, e.g. tcp/127.0.0.1:7447;
+    /// local agents keep shared memory.
+    #[arg(long, value_name = "ENDPOINT")]
+    zenoh_listen: Option<String>,
+    /// Allow a --zenoh-listen address off the loopback (agents of other machines may connect).
+    #[arg(long, requires = "zenoh_listen")]
+    zenoh_allow_remote: bool,
+    /// Security file (TOML) of the network link: user/password authentication (README).
+    #[arg(long, value_name = "FILE", requires = "zenoh_listen")]
+    zenoh_security: Option<PathBuf>,
+}
+
+impl ZenohFlags {
+    fn resolve(&self) -> Result<Option<RemoteOptions>, String> {
+        let Some(listen) = &self.zenoh_listen else {
+            return Ok(None);
+        };
+        remote::check_listen(listen, self.zenoh_allow_remote).map_err(|e| e.to_string())?;
+        let security = match &self.zenoh_security {
+            Some(path) => Some(remote::Security::from_file(path).map_err(|e| e.to_string())?),
+            None => None,
+        };
+        Ok(Some(RemoteOptions {
+            listen: listen.clone(),
+            security,
+        }))
+    }
 }
 
 fn main() -> ExitCode {
@@ -55,6 +91,16 @@ fn main() -> ExitCode {
         eprintln!("world-server: --connect-timeout must be a positive number of seconds");
         return ExitCode::from(2);
     }
+    let remote = match args.zenoh.resolve() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("world-server: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if remote.is_some() {
+        swarmlab_world_server::server::remote::log_refused_connections();
+    }
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
@@ -67,6 +113,7 @@ fn main() -> ExitCode {
         connect_timeout: Duration::from_secs_f64(args.connect_timeout),
         stop: stop.clone(),
         expect_recorder: args.expect_recorder,
+        remote,
     };
     match run_server(&opts, &args) {
         Ok(aborted) if aborted || stop.load(Ordering::Relaxed) => ExitCode::from(130),

@@ -45,6 +45,8 @@ pub struct Launch {
     blocks: u32,
     /// Reads the world's standard output (its summary, as JSON) to its end.
     world_out: Option<JoinHandle<Vec<u8>>>,
+    /// Flags added to every agent's command line (its network transport).
+    agent_args: Vec<String>,
 }
 
 /// Starts a child that dies with its parent (SIGTERM on the launcher's death), so a killed
@@ -205,6 +207,10 @@ pub struct Start<'a> {
     pub agent_cmd: Option<AgentCmd>,
     /// Blocks left to agents the user starts (`--external-agent`).
     pub external: &'a [u32],
+    /// Flags added to the world-server's command line (its network transport).
+    pub world_args: &'a [String],
+    /// Flags added to every agent's command line (its network transport).
+    pub agent_args: &'a [String],
 }
 
 /// Waits until `world` publishes the run's information (it then holds every service of the
@@ -299,6 +305,7 @@ impl Launch {
             connect.clone(),
         ];
         world_args.extend(scenario_flags(config));
+        world_args.extend(start.world_args.iter().cloned());
         if trace.is_some() {
             world_args.push("--expect-recorder".into());
         }
@@ -341,6 +348,7 @@ impl Launch {
             connect,
             nonce,
             world_out,
+            agent_args: start.agent_args.to_vec(),
         };
         if let Some(path) = trace {
             launch.recorder = Some(launch.spawn_recorder(path, false)?);
@@ -401,6 +409,7 @@ impl Launch {
         let mut c = Command::new(&cmd.program);
         c.args(&cmd.args)
             .args(&contract.args)
+            .args(&self.agent_args)
             .envs(contract.env)
             .stdin(Stdio::null());
         if cmd.custom {

@@ -3,6 +3,7 @@
 //! states, the liveness checks that tell a late agent from a dead one, and the counts of
 //! agents coming and going ([`AgentFaults`]).
 
+use super::remote::RemoteLink;
 use super::run_ports::RunPorts;
 use super::trace_out::TracePorts;
 use super::{ServerError, ServerOptions, WAIT_SLICE};
@@ -16,15 +17,24 @@ use std::ops::Range;
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 use swarmlab_services::command::COMMAND_HELLO;
-use swarmlab_services::frame::FRAME_FINAL;
+use swarmlab_services::frame::{FRAME_FINAL, FRAME_SPIN};
 use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
 use swarmlab_services::names::RunPrefix;
-use swarmlab_services::state::RESUME_VALID;
+use swarmlab_services::state::{RESUME_REFUSED, RESUME_VALID};
 use swarmlab_services::watch::PeerWatch;
 use swarmlab_services::{
     CommandHeader, Config, ControllerState, FrameHeader, ResumeHeader, RobotCommand, RobotFrame,
     RobotId, TraceEvent, TraceEventKind,
 };
+
+/// The link a block's agent drives it over.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Via {
+    /// Shared memory (iceoryx2).
+    Local,
+    /// The network (Zenoh), by the agent process with this id.
+    Remote(u64),
+}
 
 /// One agent block's ports and where its agent stands.
 pub(super) struct AgentPorts {
@@ -44,6 +54,19 @@ pub(super) struct AgentPorts {
     /// The process of the agent that said the last hello, taken at the first liveness
     /// check after it: asking it costs a `poll`, not a listing of every node.
     owner: Option<PeerWatch>,
+    /// The block's Zenoh link, when the world listens for remote agents.
+    pub(super) remote: Option<RemoteLink>,
+    /// The link of the agent that said the last accepted hello.
+    pub(super) via: Via,
+}
+
+impl Via {
+    fn name(self) -> &'static str {
+        match self {
+            Via::Local => "shared memory",
+            Via::Remote(_) => "the network",
+        }
+    }
 }
 
 impl AgentPorts {
@@ -90,11 +113,66 @@ impl AgentPorts {
             fresh: false,
             gone: false,
             owner: None,
+            remote: None,
+            via: Via::Local,
         })
+    }
+
+    /// Whether some commands (or a hello) wait on either link.
+    pub(super) fn pending(&self) -> bool {
+        self.commands.has_samples().unwrap_or(false)
+            || self.remote.as_ref().is_some_and(|r| r.pending())
+    }
+
+    /// Hands every received command sample to `f` (header, commands, link): the local
+    /// samples in place, then the remote messages, checked and copied out.
+    pub(super) fn drain(&mut self, mut f: impl FnMut(&CommandHeader, &[RobotCommand], Via)) {
+        while let Ok(Some(sample)) = self.commands.receive() {
+            f(sample.user_header(), sample.payload(), Via::Local);
+        }
+        if let Some(r) = &mut self.remote {
+            r.drain(|h, c, peer| f(h, c, Via::Remote(peer)));
+        }
+    }
+
+    /// Whether a hello that came over `via` may take the block: not while another live
+    /// agent drives it (two local agents exclude each other through the single publisher
+    /// of the commands service; a remote one and any other are told apart here). A refused
+    /// agent is told so and the refusal logged.
+    pub(super) fn admit(&mut self, node: &Node<Ipc>, via: Via, k: usize) -> bool {
+        let taken = self.connected && self.via != via && {
+            let alive = self.owner_alive(node);
+            alive
+        };
+        if !taken {
+            return true;
+        }
+        eprintln!(
+            "world-server: refused a second agent for block {k} (robots {}-{}, over {}): {} drives it",
+            self.block.start,
+            self.block.end - 1,
+            via.name(),
+            match self.via {
+                Via::Local => "a live local agent".to_string(),
+                Via::Remote(p) => format!("the live remote agent {p:016x}"),
+            }
+        );
+        match via {
+            Via::Remote(peer) => {
+                if let Some(r) = &mut self.remote {
+                    r.answer(peer, 0, &[], false, true);
+                }
+            }
+            Via::Local => self.send_resume(&[], 0, RESUME_REFUSED),
+        }
+        false
     }
 
     /// Whether the process that drives this block still runs.
     fn owner_alive(&mut self, node: &Node<Ipc>) -> bool {
+        if let Via::Remote(peer) = self.via {
+            return self.remote.as_ref().is_some_and(|r| r.alive(peer));
+        }
         if self.owner.is_none() {
             self.owner = PeerWatch::of_publisher(node, &self.command_service);
         }
@@ -113,10 +191,24 @@ impl AgentPorts {
     /// them (`valid`), so a restarted agent resumes each robot where it left off.
     /// The states are those of the commands in the world's command array, which keeps the
     /// state of the last well-formed command of each robot.
-    fn answer_hello(&mut self, commands: &[RobotCommand], tick: u64, valid: bool) {
+    fn answer_hello(&mut self, commands: &[RobotCommand], tick: u64, valid: bool, via: Via) {
         // A new owner: its process is looked up at the next liveness check.
         self.owner = None;
+        self.via = via;
         let commands = &commands[self.block.start as usize..self.block.end as usize];
+        let flags = if valid { RESUME_VALID } else { 0 };
+        match via {
+            Via::Local => self.send_resume(commands, tick, flags),
+            Via::Remote(peer) => {
+                if let Some(r) = &mut self.remote {
+                    r.answer(peer, tick, commands, valid, false);
+                }
+            }
+        }
+    }
+
+    /// Sends the block's controller states (those of `commands`) over iceoryx2.
+    fn send_resume(&mut self, commands: &[RobotCommand], tick: u64, flags: u32) {
         if let Ok(mut sample) = self.resume.loan_slice_uninit(commands.len()) {
             for (slot, c) in sample.payload_mut().iter_mut().zip(commands) {
                 slot.write(c.state);
@@ -125,7 +217,7 @@ impl AgentPorts {
             let mut sample = unsafe { sample.assume_init() };
             *sample.user_header_mut() = ResumeHeader {
                 tick,
-                flags: if valid { RESUME_VALID } else { 0 },
+                flags,
                 robots: commands.len() as u32,
             };
             let _ = sample.send();
@@ -160,6 +252,7 @@ pub(super) fn open_ports(
 
 /// Waits until every block's agent has said hello.
 pub(super) fn await_hellos(
+    node: &Node<Ipc>,
     ports: &mut [AgentPorts],
     run_ports: &RunPorts,
     tracer: &mut TracePorts,
@@ -171,10 +264,12 @@ pub(super) fn await_hellos(
         // A subscriber that joined after the info was sent gets it from the history only
         // once the publisher updates its connections.
         run_ports.update_connections();
-        for p in ports.iter_mut().filter(|p| !p.connected) {
-            if take_hello(p) {
-                p.answer_hello(commands, 0, false);
-                p.connected = true;
+        for (k, p) in ports.iter_mut().enumerate() {
+            if let Some(via) = take_hello(node, p, k) {
+                if !p.connected {
+                    p.answer_hello(commands, 0, false, via);
+                    p.connected = true;
+                }
             }
         }
         tracer.drain_acks();
@@ -244,11 +339,14 @@ pub(super) fn publish_frames(
     flags: u32,
     run: &RunPrefix,
 ) -> Result<(), IpcError> {
-    let len = if flags & FRAME_FINAL != 0 {
-        0
-    } else {
-        p.block.len()
-    };
+    let final_ = flags & FRAME_FINAL != 0;
+    if let (Via::Remote(_), Some(r)) = (p.via, &mut p.remote) {
+        // A remote agent never spins: its wake-up comes over the network.
+        return r
+            .publish_frames(world, &p.block, tick, flags & !FRAME_SPIN, final_)
+            .map_err(|e| IpcError::new("cannot send frames of", run.as_str(), e));
+    }
+    let len = if final_ { 0 } else { p.block.len() };
     let mut sample = p
         .frames
         .loan_slice_uninit(len)
@@ -280,17 +378,28 @@ pub(super) fn send_final_frames(world: &mut World, ports: &mut [AgentPorts], run
     }
 }
 
-/// Drains a block's command subscriber; whether it held a hello.
-fn take_hello(p: &mut AgentPorts) -> bool {
-    let mut hello = false;
-    while let Ok(Some(sample)) = p.commands.receive() {
-        hello |= sample.user_header().flags & COMMAND_HELLO != 0;
+/// Drains a block's commands; the link of the last admitted hello among them, if any.
+fn take_hello(node: &Node<Ipc>, p: &mut AgentPorts, k: usize) -> Option<Via> {
+    let mut hellos: [Option<Via>; 4] = [None; 4];
+    let mut n = 0;
+    p.drain(|header, _, via| {
+        if header.flags & COMMAND_HELLO != 0 && n < hellos.len() {
+            hellos[n] = Some(via);
+            n += 1;
+        }
+    });
+    let mut admitted = None;
+    for via in hellos.into_iter().flatten() {
+        if p.admit(node, via, k) {
+            admitted = Some(via);
+        }
     }
-    hello
+    admitted
 }
 
 /// Takes back online every offline block whose agent (restarted) said hello.
 pub(super) fn rejoin_returning(
+    node: &Node<Ipc>,
     world: &mut World,
     ports: &mut [AgentPorts],
     commands: &[RobotCommand],
@@ -298,8 +407,8 @@ pub(super) fn rejoin_returning(
     faults: &mut AgentFaults,
 ) {
     for (k, p) in ports.iter_mut().enumerate().filter(|(_, p)| !p.online) {
-        if take_hello(p) {
-            rejoin(world, p, k, commands, tracer, faults);
+        if let Some(via) = take_hello(node, p, k) {
+            rejoin(world, p, k, commands, tracer, faults, via);
         }
     }
 }
@@ -312,8 +421,9 @@ pub(super) fn rejoin(
     commands: &[RobotCommand],
     tracer: &mut TracePorts,
     faults: &mut AgentFaults,
+    via: Via,
 ) {
-    p.answer_hello(commands, world.tick(), true);
+    p.answer_hello(commands, world.tick(), true, via);
     p.online = true;
     faults.rejoined += 1;
     for id in p.block.clone() {
@@ -321,10 +431,11 @@ pub(super) fn rejoin(
     }
     tracer.pending.push(p.event(TraceEventKind::AgentJoined, k));
     eprintln!(
-        "world-server: tick {}: agent {k} (robots {}-{}) is back; its robots resume",
+        "world-server: tick {}: agent {k} (robots {}-{}) is back over {}; its robots resume",
         world.tick(),
         p.block.start,
-        p.block.end - 1
+        p.block.end - 1,
+        via.name()
     );
 }
 
@@ -375,7 +486,9 @@ pub(super) fn settle_unanswered(
                 world.count_missed(RobotId(id));
             }
             tracer.pending.push(p.event(TraceEventKind::AgentLeft, k));
-            let _ = node.try_cleanup_dead_nodes();
+            if p.via == Via::Local {
+                let _ = node.try_cleanup_dead_nodes();
+            }
             eprintln!(
                 "world-server: tick {tick}: agent {k} (robots {}-{}) is gone; its robots are offline",
                 p.block.start,

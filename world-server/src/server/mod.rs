@@ -9,15 +9,17 @@
 
 mod agents;
 mod merge;
+pub mod remote;
 mod run_ports;
 mod trace_out;
 
 use crate::events::WorldEvent;
 use crate::summary::summarise;
 use crate::world::{World, WorldError};
-use agents::{AgentFaults, AgentPorts};
+use agents::{AgentFaults, AgentPorts, Via};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::Node;
+use remote::{RemoteHub, RemoteOptions};
 use run_ports::RunPorts;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -54,6 +56,8 @@ pub struct ServerOptions {
     pub stop: Arc<AtomicBool>,
     /// Wait for a recorder to attach before tick 0 (as `swarm run` does when recording).
     pub expect_recorder: bool,
+    /// Also accept agents over the network (Zenoh), listening here.
+    pub remote: Option<RemoteOptions>,
 }
 
 /// Why serving a run failed.
@@ -92,6 +96,9 @@ pub enum ServerError {
     /// Stopped by a signal before every agent connected.
     #[error("stopped before the run started")]
     StoppedBeforeStart,
+    /// The network transport of remote agents could not be set up.
+    #[error("remote agents: {0}")]
+    Remote(#[from] swarmlab_services::remote::RemoteError),
     /// The scenario does not fit the scenario service.
     #[error("the scenario's TOML form is longer than 4096 bytes")]
     ScenarioTooLong,
@@ -121,7 +128,18 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     let mut ports = agents::open_ports(&node, run, cfg, &opts.stop)?;
     // Drawn from the system's randomness, not the seed: two runs of one seed differ in it.
     let nonce = rand::random::<u64>();
-    run_ports.announce(run, cfg, nonce)?;
+    let info = run_ports.announce(run, cfg, nonce)?;
+    // Remote agents: a Zenoh session beside the local services, and a link for every block
+    // (a block is driven over whichever link its agent's hello comes on).
+    let hub = match &opts.remote {
+        Some(r) => Some(RemoteHub::open(r, run, info, opts.stop.clone())?),
+        None => None,
+    };
+    if let Some(hub) = &hub {
+        for (k, p) in ports.iter_mut().enumerate() {
+            p.remote = Some(hub.link(k as u32, p.block.clone())?);
+        }
+    }
     run_ports.publish_status(&world, RunState::Waiting, 0);
 
     // The commands the next step applies; each keeps the controller state of its robot's
@@ -150,7 +168,14 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
         let tick = world.tick();
         // Agents spin only when the world does: only the world knows the whole lockstep.
         let frame_flags = if spin.enabled() { FRAME_SPIN } else { 0 };
-        agents::rejoin_returning(&mut world, &mut ports, &commands, &mut tracer, &mut faults);
+        agents::rejoin_returning(
+            &node,
+            &mut world,
+            &mut ports,
+            &commands,
+            &mut tracer,
+            &mut faults,
+        );
         agents::send_frames(&mut world, &mut ports, tick, frame_flags, run)?;
         let mut round = Round {
             world: &mut world,
@@ -160,6 +185,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
             run,
             spin: &mut spin,
             frame_flags,
+            remote: hub.as_ref(),
         };
         if !round.collect(&node, &mut ports, listener, tick, deadline, &opts.stop)? {
             // Stopped while commands were due: the agents are being stopped too, so the
@@ -206,7 +232,7 @@ fn start(
     commands: &[RobotCommand],
     opts: &ServerOptions,
 ) -> Result<(), ServerError> {
-    agents::await_hellos(ports, run_ports, tracer, commands, opts)?;
+    agents::await_hellos(node, ports, run_ports, tracer, commands, opts)?;
     for (k, p) in ports.iter().enumerate() {
         tracer.pending.push(p.event(TraceEventKind::AgentJoined, k));
     }
@@ -252,6 +278,8 @@ struct Round<'a> {
     spin: &'a mut Spin,
     /// The flags of this tick's frames.
     frame_flags: u32,
+    /// The Zenoh side, when remote agents may join.
+    remote: Option<&'a RemoteHub>,
 }
 
 impl Round<'_> {
@@ -271,34 +299,50 @@ impl Round<'_> {
     ) -> Result<bool, IpcError> {
         let started = Instant::now();
         let until = started + deadline;
+        let remote = self.remote;
         let mut check_every = LIVENESS_CHECK;
         let mut next_check = started + check_every;
         loop {
             for (k, p) in ports.iter_mut().enumerate().filter(|(_, p)| !p.answered) {
-                let mut hello = false;
-                while let Ok(Some(sample)) = p.commands.receive() {
-                    let header = sample.user_header();
+                let mut hellos: [Option<Via>; 4] = [None; 4];
+                let mut n_hellos = 0;
+                let mut got = false;
+                let owner = p.via;
+                let block = p.block.clone();
+                let (world, commands) = (&*self.world, &mut *self.commands);
+                p.drain(|header, payload, via| {
                     if header.flags & COMMAND_HELLO != 0 {
-                        hello = true;
-                        continue;
+                        if n_hellos < hellos.len() {
+                            hellos[n_hellos] = Some(via);
+                            n_hellos += 1;
+                        }
+                        return;
                     }
-                    if header.tick != tick {
-                        continue;
+                    // Only the block's owner commands it; only this tick counts.
+                    if via != owner || header.tick != tick {
+                        return;
                     }
-                    merge::take_commands(
-                        self.world,
-                        &p.block,
-                        sample.payload(),
-                        self.commands,
-                        tick,
-                    );
+                    merge::take_commands(world, &block, payload, commands, tick);
+                    got = true;
+                });
+                if got {
                     p.answered = true;
                     p.fresh = true;
                 }
-                if hello && !p.answered {
-                    agents::rejoin(self.world, p, k, self.commands, self.tracer, self.faults);
-                    let flags = FRAME_SPIN & self.frame_flags;
-                    agents::publish_frames(self.world, p, tick, flags, self.run)?;
+                for via in hellos.into_iter().flatten() {
+                    if !p.answered && p.admit(node, via, k) {
+                        agents::rejoin(
+                            self.world,
+                            p,
+                            k,
+                            self.commands,
+                            self.tracer,
+                            self.faults,
+                            via,
+                        );
+                        let flags = FRAME_SPIN & self.frame_flags;
+                        agents::publish_frames(self.world, p, tick, flags, self.run)?;
+                    }
                 }
             }
             if ports.iter().all(|p| p.answered) {
@@ -311,7 +355,8 @@ impl Round<'_> {
             if now >= until {
                 return Ok(true);
             }
-            if now >= next_check {
+            let remote_changed = remote.is_some_and(|r| r.take_changed());
+            if now >= next_check || remote_changed {
                 // A killed agent never answers: find out now rather than at the deadline. The
                 // check lists the run's nodes; a long wait (a stalled agent, a long deadline)
                 // checks ever less often, so waiting costs next to no CPU.
@@ -320,7 +365,7 @@ impl Round<'_> {
                 agents::mark_dead(node, ports);
                 continue;
             }
-            let pending = |p: &AgentPorts| !p.answered && p.commands.has_samples().unwrap_or(false);
+            let pending = |p: &AgentPorts| !p.answered && p.pending();
             if self.spin.until(|| ports.iter().any(pending)) {
                 // Commands are here; take the wake-ups that came with them, without blocking.
                 let _ = listener.try_wait(|_| {});

@@ -75,29 +75,30 @@ impl RunPorts {
         })
     }
 
-    /// Publishes the run's info, which agents wait for.
+    /// Publishes the run's info, which agents wait for; returns it.
     pub(super) fn announce(
         &self,
         run: &RunPrefix,
         cfg: &Config,
         nonce: u64,
-    ) -> Result<(), IpcError> {
+    ) -> Result<RunInfo, IpcError> {
+        let info = RunInfo {
+            protocol: PROTOCOL_VERSION,
+            robots: cfg.robots,
+            agents: cfg.agents,
+            queue_len: cfg.queue_len,
+            seed: cfg.seed,
+            steps: cfg.steps,
+            model: cfg.model.to_wire(),
+            readings: cfg.readings.to_wire(),
+            pad: [0; 2],
+            adaptive: cfg.adaptive.to_wire(),
+            nonce,
+        };
         self.info
-            .send_copy(RunInfo {
-                protocol: PROTOCOL_VERSION,
-                robots: cfg.robots,
-                agents: cfg.agents,
-                queue_len: cfg.queue_len,
-                seed: cfg.seed,
-                steps: cfg.steps,
-                model: cfg.model.to_wire(),
-                readings: cfg.readings.to_wire(),
-                pad: [0; 2],
-                adaptive: cfg.adaptive.to_wire(),
-                nonce,
-            })
+            .send_copy(info)
             .map_err(|e| IpcError::new("cannot publish on", &run.info(), e))?;
-        Ok(())
+        Ok(info)
     }
 
     /// Lets subscribers that joined late get the info, the scenario and the last status

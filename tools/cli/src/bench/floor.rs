@@ -30,7 +30,7 @@ const WAIT_SLICE: Duration = Duration::from_millis(20);
 /// How long the leader waits for its agents to connect.
 const CONNECT_TIMEOUT: Duration = Duration::from_secs(20);
 /// Ticks before the clock starts.
-const WARMUP_TICKS: u64 = 200;
+pub(super) const WARMUP_TICKS: u64 = 200;
 /// Bytes of one robot's frame and command on the wire.
 const FRAME_BYTES: usize = std::mem::size_of::<RobotFrame>();
 const COMMAND_BYTES: usize = std::mem::size_of::<RobotCommand>();
@@ -45,6 +45,8 @@ pub enum Transport {
     Iceoryx2Batched,
     /// Unix domain stream sockets.
     Uds,
+    /// Zenoh over TCP on the loopback (the remote agents' transport).
+    Zenoh,
 }
 
 /// One floor measurement's shape.
@@ -84,6 +86,7 @@ fn agent_command(
         match transport {
             Transport::Iceoryx2 | Transport::Iceoryx2Batched => "iceoryx2",
             Transport::Uds => "uds",
+            Transport::Zenoh => "zenoh",
         },
         "--run",
         run,
@@ -114,6 +117,7 @@ pub fn lead(transport: Transport, shape: &Shape) -> anyhow::Result<FloorResult> 
     let tps = match transport {
         Transport::Iceoryx2 | Transport::Iceoryx2Batched => lead_iceoryx2(&mut agents)?,
         Transport::Uds => lead_uds(&mut agents)?,
+        Transport::Zenoh => super::floor_zenoh::lead(&mut agents)?,
     };
     for (role, status) in agents.kids.wait_all(Duration::from_secs(5)) {
         match status {
@@ -130,10 +134,10 @@ pub fn lead(transport: Transport, shape: &Shape) -> anyhow::Result<FloorResult> 
 }
 
 /// A floor's agent processes.
-struct Agents {
+pub(super) struct Agents {
     transport: Transport,
-    run: RunPrefix,
-    shape: Shape,
+    pub(super) run: RunPrefix,
+    pub(super) shape: Shape,
     kids: Children,
     pids: Vec<u32>,
     /// Peak memory of the leader and of the largest agent, read before they exit.
@@ -142,8 +146,14 @@ struct Agents {
 
 impl Agents {
     fn spawn(&mut self) -> anyhow::Result<()> {
+        self.spawn_with_env("SWARMLAB_FLOOR", "1")
+    }
+
+    /// Spawns the agents with `var=value` in their environment.
+    pub(super) fn spawn_with_env(&mut self, var: &str, value: &str) -> anyhow::Result<()> {
         for k in 0..self.shape.agents {
-            let cmd = agent_command(self.transport, self.run.as_str(), &self.shape, k)?;
+            let mut cmd = agent_command(self.transport, self.run.as_str(), &self.shape, k)?;
+            cmd.env(var, value);
             let i = self.kids.spawn(&format!("floor agent {k}"), cmd)?;
             let pid = self.kids.get(i).pid();
             self.pids.push(pid);
@@ -152,7 +162,7 @@ impl Agents {
     }
 
     /// Reads the peaks; call before telling the agents to exit.
-    fn read_peaks(&mut self) {
+    pub(super) fn read_peaks(&mut self) {
         let leader = swarmlab_proc::procfs::peak_rss(std::process::id()).unwrap_or(0);
         let agent = self
             .pids

@@ -6,6 +6,7 @@
 //! Each is repeated (at least 3 times) and reported as median, min and max.
 
 pub mod floor;
+mod floor_zenoh;
 mod pairs;
 pub mod procs;
 pub mod python;
@@ -141,6 +142,8 @@ pub struct Plan {
     /// Alternating unrecorded / recorded pairs of the recording-cost rows (paper scenario in
     /// 20 agent processes and in-process); 0: none.
     pub recording_pairs: usize,
+    /// Whether to measure the runtime over Zenoh (`runtime-zenoh`) and its floor.
+    pub zenoh: bool,
     /// The Python interpreter of the Python rows (`python::DEFAULT_PYTHON`), or `None`: no
     /// Python rows.
     pub python: Option<String>,
@@ -160,7 +163,22 @@ impl Plan {
             record: true,
             idle: true,
             recording_pairs: 5,
+            zenoh: true,
             python: Some(python::DEFAULT_PYTHON.into()),
+        }
+    }
+
+    /// The rows that compare the transports: the paper scenario through the runtime over
+    /// shared memory and over Zenoh, the floors, and 10,000 robots in 2 agents over both.
+    pub fn transports() -> Plan {
+        Plan {
+            record: false,
+            idle: false,
+            recording_pairs: 0,
+            python: None,
+            scale: vec![(10_000, 200)],
+            scale_agents: vec![2],
+            ..Plan::full()
         }
     }
 
@@ -177,6 +195,7 @@ impl Plan {
             record: true,
             idle: true,
             recording_pairs: 5,
+            zenoh: false,
             python: Some(python::DEFAULT_PYTHON.into()),
         }
     }
@@ -219,6 +238,24 @@ pub fn run(plan: &Plan, stop: &AtomicBool, mut row: impl FnMut(&Row)) -> anyhow:
             push(r, &mut rows);
         }
     }
+    // 1z: the paper scenario with every agent over Zenoh on the loopback (unrecorded).
+    if plan.zenoh {
+        for &k in &plan.paper_agents {
+            check_stop!();
+            let r = runtime_row_over(
+                &exe,
+                "runtime-zenoh",
+                &["--transport", "zenoh"],
+                PAPER,
+                k,
+                false,
+                plan.paper_steps,
+                plan.reps,
+                &record_flags,
+            );
+            push(r, &mut rows);
+        }
+    }
     // 1a: what recording costs, as alternating pairs: 20 agent processes, then in-process.
     if plan.record {
         for (k, steps) in [(20, plan.paper_steps), (0, plan.inprocess_steps)] {
@@ -252,9 +289,13 @@ pub fn run(plan: &Plan, stop: &AtomicBool, mut row: impl FnMut(&Row)) -> anyhow:
         floor::Transport::Iceoryx2,
         floor::Transport::Iceoryx2Batched,
         floor::Transport::Uds,
+        floor::Transport::Zenoh,
     ] {
         for &k in &plan.paper_agents {
             if transport == floor::Transport::Iceoryx2Batched && k < 2 {
+                continue;
+            }
+            if transport == floor::Transport::Zenoh && !plan.zenoh {
                 continue;
             }
             check_stop!();
@@ -275,6 +316,21 @@ pub fn run(plan: &Plan, stop: &AtomicBool, mut row: impl FnMut(&Row)) -> anyhow:
                 runtime_row(&exe, s, k, false, steps, plan.reps, &record_flags),
                 &mut rows,
             );
+            if plan.zenoh && k == 2 {
+                check_stop!();
+                let r = runtime_row_over(
+                    &exe,
+                    "runtime-zenoh",
+                    &["--transport", "zenoh"],
+                    s,
+                    k,
+                    false,
+                    steps,
+                    plan.reps,
+                    &record_flags,
+                );
+                push(r, &mut rows);
+            }
         }
     }
     // 6: idle CPU.
@@ -363,7 +419,23 @@ fn runtime_row(
     reps: usize,
     flags: &RecordFlags,
 ) -> Row {
-    let mut row = Row::new("runtime", s, agents, record, steps);
+    runtime_row_over(exe, "runtime", &[], s, agents, record, steps, reps, flags)
+}
+
+/// A runtime row whose `swarm run` gets `extra` flags (`--transport zenoh`), as `kind`.
+#[allow(clippy::too_many_arguments)] // runtime_row's, and the row's kind and flags
+fn runtime_row_over(
+    exe: &std::path::Path,
+    kind: &str,
+    extra: &[&str],
+    s: (u32, u32, f64),
+    agents: u32,
+    record: bool,
+    steps: u64,
+    reps: usize,
+    flags: &RecordFlags,
+) -> Row {
+    let mut row = Row::new(kind, s, agents, record, steps);
     if record && !flags.record {
         row.skipped = Some("this build's swarm run has no --record PATH".into());
         return row;
@@ -373,6 +445,7 @@ fn runtime_row(
         for rep in 0..reps {
             let mut cmd = Command::new(exe);
             cmd.args(["run", "--json", "--agents", &agents.to_string()]);
+            cmd.args(extra);
             scenario_args(&mut cmd, s, steps);
             let trace = TempFile(
                 std::env::temp_dir()
@@ -463,6 +536,7 @@ fn floor_row(
         floor::Transport::Iceoryx2 => "floor-iceoryx2",
         floor::Transport::Iceoryx2Batched => "floor-iceoryx2-batched",
         floor::Transport::Uds => "floor-uds",
+        floor::Transport::Zenoh => "floor-zenoh",
     };
     let mut row = Row::new(kind, (robots, 0, 0.0), agents, false, ticks);
     let result = (|| -> anyhow::Result<()> {
@@ -474,6 +548,7 @@ fn floor_row(
                     floor::Transport::Iceoryx2 => "iceoryx2",
                     floor::Transport::Iceoryx2Batched => "iceoryx2-batched",
                     floor::Transport::Uds => "uds",
+                    floor::Transport::Zenoh => "zenoh",
                 })
                 .args(["--robots", &robots.to_string()])
                 .args(["--agents", &agents.to_string()])
@@ -577,4 +652,14 @@ pub fn probe_inprocess(config: &swarmlab_services::Config) -> anyhow::Result<ser
         "state_digest": summary.state_digest,
         "peak_rss_bytes": swarmlab_proc::procfs::peak_rss(std::process::id()),
     }))
+}
+
+/// One agent of a Zenoh floor (`swarm bench-probe floor-agent --transport zenoh`).
+pub fn floor_zenoh_agent(
+    run: &swarmlab_services::names::RunPrefix,
+    robots: u32,
+    agents: u32,
+    k: u32,
+) -> anyhow::Result<()> {
+    floor_zenoh::agent(run, robots, agents, k)
 }

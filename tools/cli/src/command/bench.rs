@@ -29,6 +29,10 @@ pub struct BenchArgs {
     /// Leave out the Python agent rows.
     #[arg(long)]
     pub no_python: bool,
+    /// Only the rows that compare the transports: the runtime over shared memory and over
+    /// Zenoh, the floors, 10,000 robots in 2 agents over both.
+    #[arg(long, conflicts_with = "quick")]
+    pub transports: bool,
 }
 
 /// Flags of the hidden `swarm bench-probe`.
@@ -82,11 +86,15 @@ pub enum Probe {
 pub fn run(args: &BenchArgs, stop: &AtomicBool) -> anyhow::Result<Vec<Row>> {
     let mut plan = if args.quick {
         Plan::quick()
+    } else if args.transports {
+        Plan::transports()
     } else {
         Plan::full()
     };
     plan.reps = args.reps as usize;
-    plan.python = (!args.no_python).then(|| args.python.clone());
+    if !args.transports {
+        plan.python = (!args.no_python).then(|| args.python.clone());
+    }
     if !args.json {
         eprintln!("{}", machine_line());
         eprintln!("{}", payload_line());
@@ -160,6 +168,9 @@ pub fn probe(args: &ProbeArgs) -> anyhow::Result<()> {
                     floor::agent_iceoryx2(&run, *robots, *agents, *agent)?
                 }
                 floor::Transport::Uds => floor::agent_uds(&run, *robots, *agents, *agent)?,
+                floor::Transport::Zenoh => {
+                    crate::bench::floor_zenoh_agent(&run, *robots, *agents, *agent)?
+                }
             }
         }
     }

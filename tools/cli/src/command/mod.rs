@@ -10,6 +10,7 @@ pub mod kill;
 pub mod record;
 pub mod run;
 pub mod run_agents;
+pub mod run_remote;
 
 /// Exit code of `swarm run` for a run that completed with faults it did not recover from
 /// (agents lost and not restored, restarts exhausted, recording incomplete).

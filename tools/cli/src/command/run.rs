@@ -73,6 +73,8 @@ pub struct RunArgs {
     /// SWARMLAB_ROBOTS and SWARMLAB_CONNECT_TIMEOUT in its environment.
     #[arg(long, value_name = "CMD")]
     pub agent_cmd: Option<String>,
+    #[command(flatten)]
+    pub remote: crate::command::run_remote::RemoteArgs,
 }
 
 impl RunArgs {
@@ -190,6 +192,13 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
         Some(Ok(c)) => Some(c),
         None => None,
     };
+    let net = match args
+        .remote
+        .plan(&config, args.in_process, agent_cmd.is_some())
+    {
+        Ok(n) => n,
+        Err(e) => return Ok(Outcome::BadInput(e)),
+    };
     let mut supervisor = Supervisor::new(plan, policy, config.agents as usize);
     let run = match &args.run_prefix {
         Some(p) => match RunPrefix::new(p) {
@@ -244,9 +253,19 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
     } else {
         let path = trace.map(|(path, _)| path);
         let connect = Duration::from_secs_f64(args.connect_timeout);
+        // Blocks left to remote agents are started by nobody here, as external ones.
+        let mut external = args.external_agent.clone();
+        for &k in &args.remote.remote_agents {
+            if !external.contains(&k) {
+                external.push(k);
+            }
+        }
         let agents = AgentStart {
             cmd: agent_cmd,
-            external: &args.external_agent,
+            external: &external,
+            remote: &args.remote.remote_agents,
+            net: &net,
+            security: args.remote.zenoh_security.as_deref(),
         };
         let procs = run_processes(
             run,
@@ -452,12 +471,27 @@ fn run_processes(
         stop,
         agent_cmd: agents.cmd,
         external,
+        world_args: &agents.net.world_args,
+        agent_args: &agents.net.agent_args,
     };
-    if !external.is_empty() {
+    let local_external: Vec<u32> = external
+        .iter()
+        .copied()
+        .filter(|k| !agents.remote.contains(k))
+        .collect();
+    if !local_external.is_empty() {
         bar.suspend(|| {
             eprintln!(
                 "swarm run: waiting up to {connect_timeout:?} (--connect-timeout) for the external agents of {}",
-                external_hint(&run, config, external)
+                external_hint(&run, config, &local_external)
+            )
+        });
+    }
+    if let (false, Some(connect)) = (agents.remote.is_empty(), &agents.net.connect) {
+        bar.suspend(|| {
+            eprintln!(
+                "swarm run: waiting up to {connect_timeout:?} (--connect-timeout) for the remote agents; start each on its machine:\n  {}",
+                crate::command::run_remote::remote_hint(&run, config, agents.remote, connect, agents.security)
             )
         });
     }

@@ -9,8 +9,14 @@ use swarmlab_services::Config;
 pub struct AgentStart<'a> {
     /// The user's `--agent-cmd`, when given.
     pub cmd: Option<crate::launch::AgentCmd>,
-    /// Blocks left to external agents.
+    /// Blocks left to external agents (remote ones included).
     pub external: &'a [u32],
+    /// Of those, the blocks left to remote agents (over Zenoh).
+    pub remote: &'a [u32],
+    /// The network flags of the world and the agents.
+    pub net: &'a crate::command::run_remote::RemotePlan,
+    /// The security file of the network link, for the remote agents' command line.
+    pub security: Option<&'a std::path::Path>,
 }
 
 /// What to tell a user who left blocks to external agents: how to start each.

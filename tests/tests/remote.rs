@@ -1,0 +1,328 @@
+//! Remote agents over Zenoh on the loopback: the same digest as over shared memory, a mixed
+//! run, a killed remote agent seen gone through its liveliness token and resumed, a killed
+//! world ending remote agents with the local code, and the refusals (no or wrong
+//! credentials, another run, a second agent for a driven block).
+
+use std::time::Duration;
+use swarmlab_tests::{json, setup, stderr, Setup};
+
+/// A loopback TCP port free now.
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .expect("a free loopback port")
+}
+
+fn endpoint() -> String {
+    format!("tcp/127.0.0.1:{}", free_port())
+}
+
+fn remote_agent(t: &Setup, k: u32, endpoint: &str) -> std::process::Command {
+    let mut a = t.agent(k);
+    a.args(["--zenoh-connect", endpoint, "--connect-timeout", "30"]);
+    a
+}
+
+fn digest(v: &serde_json::Value) -> String {
+    v["state_digest"].as_str().expect("a digest").to_string()
+}
+
+#[test]
+fn zenoh_agents_give_the_digest_of_shared_memory() {
+    let mut t = setup("zdigest");
+    let scenario = [
+        "--agents", "4", "--robots", "20", "--steps", "300", "--seed", "7",
+    ];
+    let mut shm = t.swarm_run();
+    shm.args(scenario).args(["--json", "--no-record"]);
+    let shm = t.output(shm, Duration::from_secs(120));
+    assert!(shm.status.success(), "{}", stderr(&shm));
+
+    let mut z = t.swarm();
+    z.args(["run", "--run-prefix", &format!("{}z", t.prefix)])
+        .args(scenario)
+        .args(["--json", "--no-record", "--transport", "zenoh"]);
+    let z = t.output(z, Duration::from_secs(120));
+    assert!(z.status.success(), "{}", stderr(&z));
+    let (a, b) = (json(&shm), json(&z));
+    assert_eq!(b["commands_missed"], 0, "no deadline missed over Zenoh");
+    assert_eq!(
+        digest(&a),
+        digest(&b),
+        "the same state over both transports"
+    );
+}
+
+#[test]
+fn one_run_mixes_local_and_remote_agents_with_the_same_digest() {
+    let mut t = setup("zmix");
+    let scenario = [
+        "--agents", "2", "--robots", "20", "--steps", "200", "--seed", "3",
+    ];
+    let mut shm = t.swarm_run();
+    shm.args(scenario).args(["--json", "--no-record"]);
+    let shm = t.output(shm, Duration::from_secs(120));
+    assert!(shm.status.success(), "{}", stderr(&shm));
+
+    // `swarm run` leaves block 1 to a remote agent and says how to start it.
+    let e = endpoint();
+    let mut mixed = t.swarm();
+    mixed
+        .args(["run", "--run-prefix", &format!("{}m", t.prefix)])
+        .args(scenario)
+        .args([
+            "--json",
+            "--no-record",
+            "--remote-agents",
+            "1",
+            "--zenoh-listen",
+            &e,
+        ]);
+    let m = t.spawn(mixed);
+    let mut a = Setup::agent(&t, 1);
+    a.args([
+        "--run",
+        &format!("{}m", t.prefix),
+        "--zenoh-connect",
+        &e,
+        "--connect-timeout",
+        "60",
+    ]);
+    let a = t.spawn(a);
+    let out = t.wait(m, Duration::from_secs(120));
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("robot-agent --zenoh-connect"),
+        "the launcher prints the command of the remote agent: {}",
+        stderr(&out)
+    );
+    assert_eq!(digest(&json(&shm)), digest(&json(&out)));
+    let out = t.wait(a, Duration::from_secs(30));
+    assert!(out.status.success(), "{}", stderr(&out));
+}
+
+#[test]
+fn a_killed_remote_agent_goes_offline_through_liveliness_and_a_restarted_one_resumes() {
+    let mut t = setup("zrestart");
+    let e = endpoint();
+    let mut world = t.world();
+    // A deadline no test waits for: only the liveliness token tells the world the agent
+    // is gone, so ticks going on prove it was seen.
+    world.args([
+        "--agents",
+        "2",
+        "--steps",
+        "100000000",
+        "--deadline-ms",
+        "600000",
+        "--json",
+        "--zenoh-listen",
+        &e,
+    ]);
+    let w = t.spawn(world);
+    let a0 = remote_agent(&t, 0, &e);
+    let a0 = t.spawn(a0);
+    let a1 = remote_agent(&t, 1, &e);
+    t.spawn(a1);
+    assert!(
+        t.wait_for_tick(1, Duration::from_secs(60)),
+        "the run never started"
+    );
+    t.signal(a0, libc::SIGKILL);
+    let before = swarmlab_tests::world_tick(&t.prefix).expect("the world is up");
+    assert!(
+        t.wait_for_tick(before + 20, Duration::from_secs(60)),
+        "the world goes on without block 0"
+    );
+    let again = remote_agent(&t, 0, &e);
+    let again = t.spawn(again);
+    let back = swarmlab_tests::world_tick(&t.prefix).expect("the world is up");
+    assert!(
+        t.wait_for_tick(back + 50, Duration::from_secs(60)),
+        "the world goes on"
+    );
+    t.signal(w, libc::SIGINT);
+    let out = t.wait(w, Duration::from_secs(30));
+    assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
+    let s = json(&out);
+    assert_eq!(s["faults"]["agents_lost"], 1, "{}", stderr(&out));
+    assert_eq!(s["faults"]["restarts"], 1, "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("agent 0 (robots 0-9) is gone"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(
+        stderr(&out).contains("is back over the network"),
+        "{}",
+        stderr(&out)
+    );
+    let out = t.wait(again, Duration::from_secs(10));
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("resumed 10 controllers"),
+        "the new agent resumes every robot: {}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn a_killed_world_ends_remote_agents_with_the_local_code() {
+    let mut t = setup("zworldkill");
+    let e = endpoint();
+    let mut world = t.world();
+    world.args([
+        "--agents",
+        "2",
+        "--steps",
+        "100000000",
+        "--zenoh-listen",
+        &e,
+    ]);
+    let w = t.spawn(world);
+    let agents: Vec<usize> = (0..2)
+        .map(|k| {
+            let a = remote_agent(&t, k, &e);
+            t.spawn(a)
+        })
+        .collect();
+    assert!(
+        t.wait_for_tick(1, Duration::from_secs(60)),
+        "the run never started"
+    );
+    t.signal(w, libc::SIGKILL);
+    for a in agents {
+        let out = t.wait(a, Duration::from_secs(30));
+        assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+        assert!(
+            stderr(&out).contains("world-server of run"),
+            "{}",
+            stderr(&out)
+        );
+    }
+}
+
+fn security_file(t: &Setup, name: &str, user: &str, password: &str) -> String {
+    use std::os::unix::fs::PermissionsExt;
+    let p = t.path(name);
+    std::fs::write(
+        &p,
+        format!("[usrpwd]\nuser = \"{user}\"\npassword = \"{password}\"\n"),
+    )
+    .unwrap();
+    std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o600)).unwrap();
+    p.display().to_string()
+}
+
+#[test]
+fn unauthenticated_wrong_run_and_second_agents_are_refused() {
+    let mut t = setup("zrefuse");
+    let e = endpoint();
+    let good = security_file(&t, "good.toml", "swarm", "correct-horse-1");
+    let bad = security_file(&t, "bad.toml", "swarm", "wrong-password");
+    let mut world = t.world();
+    world.args([
+        "--agents",
+        "2",
+        "--steps",
+        "100000000",
+        "--zenoh-listen",
+        &e,
+        "--zenoh-security",
+        &good,
+    ]);
+    let w = t.spawn(world);
+    let mut first = remote_agent(&t, 0, &e);
+    first.args(["--zenoh-security", &good]);
+    let first = t.spawn(first);
+
+    // No credentials, or wrong ones: Zenoh refuses the link, the agent never learns the run.
+    for creds in [None, Some(&bad)] {
+        let mut a = t.agent(1);
+        a.args(["--zenoh-connect", &e, "--connect-timeout", "3"]);
+        if let Some(c) = creds {
+            a.args(["--zenoh-security", c]);
+        }
+        let out = t.output(a, Duration::from_secs(60));
+        assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+        assert!(
+            stderr(&out).contains("no world-server is serving run"),
+            "{}",
+            stderr(&out)
+        );
+    }
+    // Another run at this endpoint: refused by the world, which logs it.
+    let mut other = t.agent(1);
+    other.args([
+        "--run",
+        "another-run",
+        "--zenoh-connect",
+        &e,
+        "--zenoh-security",
+        &good,
+        "--connect-timeout",
+        "20",
+    ]);
+    let out = t.output(other, Duration::from_secs(60));
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("refused run 'another-run'"),
+        "{}",
+        stderr(&out)
+    );
+
+    // A second agent for block 0, driven by `first`: refused as locally.
+    let mut second = remote_agent(&t, 0, &e);
+    second.args(["--zenoh-security", &good]);
+    let out = t.output(second, Duration::from_secs(60));
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("robots 0-9 are already driven by another live agent"),
+        "{}",
+        stderr(&out)
+    );
+    // A local agent for the remotely driven block: the world refuses its hello.
+    let out = t.output(t.agent(0), Duration::from_secs(60));
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        swarmlab_tests::alive(t.pid(first)),
+        "the owner keeps running"
+    );
+
+    // With the right credentials block 1 joins and the run starts.
+    let mut ok = remote_agent(&t, 1, &e);
+    ok.args(["--zenoh-security", &good]);
+    t.spawn(ok);
+    assert!(
+        t.wait_for_tick(5, Duration::from_secs(60)),
+        "the run starts"
+    );
+    t.signal(w, libc::SIGINT);
+    let out = t.wait(w, Duration::from_secs(30));
+    let log = stderr(&out);
+    assert!(
+        log.contains("refused a remote agent of run 'another-run'"),
+        "{log}"
+    );
+    assert!(log.contains("refused a second agent for block 0"), "{log}");
+}
+
+#[test]
+fn a_listen_address_off_the_loopback_needs_an_explicit_flag() {
+    let mut t = setup("zlisten");
+    let mut world = t.world();
+    world.args(["--agents", "1", "--zenoh-listen", "tcp/0.0.0.0:7447"]);
+    let out = t.output(world, Duration::from_secs(30));
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("--zenoh-allow-remote"),
+        "{}",
+        stderr(&out)
+    );
+    let mut run = t.swarm_run();
+    run.args(["--remote-agents", "0", "--agents", "2", "--no-record"]);
+    let out = t.output(run, Duration::from_secs(30));
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("--zenoh-listen"), "{}", stderr(&out));
+}

@@ -1,0 +1,176 @@
+//! `swarm run`'s network transport: `--transport zenoh` (every agent it starts joins over
+//! Zenoh on the loopback), `--remote-agents K,...` (blocks left to agents on other machines,
+//! with the command that starts each) and the world's listening endpoint and security.
+
+use std::path::PathBuf;
+use swarmlab_services::names::RunPrefix;
+use swarmlab_services::remote;
+use swarmlab_services::Config;
+
+/// The network flags of `swarm run`.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct RemoteArgs {
+    /// Transport of the agents `swarm run` starts: shm (shared memory, zero-copy) or zenoh
+    /// (over the network, on the loopback: for tests and benchmarks).
+    #[arg(long, default_value = "shm", value_parser = ["shm", "zenoh"])]
+    pub transport: String,
+    /// Leave blocks K,... to remote agents (other machines, over Zenoh); the command that
+    /// starts each is printed. Needs --zenoh-listen.
+    #[arg(long, value_name = "K[,K...]", value_delimiter = ',')]
+    pub remote_agents: Vec<u32>,
+    /// Where the world listens for remote agents, e.g. tcp/127.0.0.1:7447 [with --transport
+    /// zenoh: a free loopback port].
+    #[arg(long, value_name = "ENDPOINT")]
+    pub zenoh_listen: Option<String>,
+    /// Allow a --zenoh-listen address off the loopback.
+    #[arg(long)]
+    pub zenoh_allow_remote: bool,
+    /// Security file (TOML) of the network link, for the world and the agents it starts.
+    #[arg(long, value_name = "FILE")]
+    pub zenoh_security: Option<PathBuf>,
+}
+
+/// What the flags make of the run's processes.
+#[derive(Debug, Clone, Default)]
+pub struct RemotePlan {
+    /// Flags for the world-server.
+    pub world_args: Vec<String>,
+    /// Flags for every agent `swarm run` starts.
+    pub agent_args: Vec<String>,
+    /// The endpoint remote agents connect to.
+    pub connect: Option<String>,
+}
+
+impl RemoteArgs {
+    /// Checks the flags against the run and turns them into the processes' flags.
+    pub fn plan(
+        &self,
+        config: &Config,
+        in_process: bool,
+        agent_cmd: bool,
+    ) -> Result<RemotePlan, String> {
+        let zenoh = self.transport == "zenoh";
+        let any = zenoh || !self.remote_agents.is_empty() || self.zenoh_listen.is_some();
+        if !any {
+            if self.zenoh_allow_remote || self.zenoh_security.is_some() {
+                return Err("--zenoh-allow-remote and --zenoh-security need --zenoh-listen or --transport zenoh".into());
+            }
+            return Ok(RemotePlan::default());
+        }
+        if in_process {
+            return Err("--transport zenoh, --remote-agents and --zenoh-listen name agent processes; they have no meaning with --in-process".into());
+        }
+        if zenoh && agent_cmd {
+            return Err("--transport zenoh starts robot-agent over the network; an --agent-cmd program speaks shared memory only".into());
+        }
+        for (i, &k) in self.remote_agents.iter().enumerate() {
+            if k >= config.agents {
+                return Err(format!(
+                    "--remote-agents {k}: the run has blocks 0..={} (--agents {})",
+                    config.agents - 1,
+                    config.agents
+                ));
+            }
+            if self.remote_agents[..i].contains(&k) {
+                return Err(format!("--remote-agents {k} is given twice"));
+            }
+        }
+        let listen = match &self.zenoh_listen {
+            Some(l) => l.clone(),
+            None if zenoh => format!("tcp/127.0.0.1:{}", free_port()?),
+            None => {
+                return Err(
+                    "--remote-agents needs --zenoh-listen ENDPOINT (e.g. tcp/127.0.0.1:7447)"
+                        .into(),
+                )
+            }
+        };
+        remote::check_listen(&listen, self.zenoh_allow_remote).map_err(|e| e.to_string())?;
+        if let Some(f) = &self.zenoh_security {
+            remote::Security::from_file(f).map_err(|e| e.to_string())?;
+        }
+        let mut world_args = vec!["--zenoh-listen".to_string(), listen.clone()];
+        if self.zenoh_allow_remote {
+            world_args.push("--zenoh-allow-remote".into());
+        }
+        let security = self
+            .zenoh_security
+            .as_ref()
+            .map(|f| f.display().to_string());
+        if let Some(f) = &security {
+            world_args.extend(["--zenoh-security".into(), f.clone()]);
+        }
+        let connect = connect_endpoint(&listen);
+        let mut agent_args = Vec::new();
+        if zenoh {
+            agent_args.extend(["--zenoh-connect".into(), connect.clone()]);
+            if let Some(f) = &security {
+                agent_args.extend(["--zenoh-security".into(), f.clone()]);
+            }
+        }
+        Ok(RemotePlan {
+            world_args,
+            agent_args,
+            connect: Some(connect),
+        })
+    }
+}
+
+/// The endpoint to connect to for a listen endpoint: the same, but a wildcard address
+/// (0.0.0.0, [::]) becomes this machine's loopback.
+fn connect_endpoint(listen: &str) -> String {
+    for (wild, lo) in [
+        ("tcp/0.0.0.0:", "tcp/127.0.0.1:"),
+        ("tcp/[::]:", "tcp/[::1]:"),
+    ] {
+        if let Some(port) = listen.strip_prefix(wild) {
+            return format!("{lo}{port}");
+        }
+    }
+    listen.to_string()
+}
+
+/// A loopback TCP port free now (the world binds it moments later).
+fn free_port() -> Result<u16, String> {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .map_err(|e| format!("finding a free loopback port for --transport zenoh: {e}"))
+}
+
+/// What to tell a user who left blocks to remote agents: the command that starts each.
+pub fn remote_hint(
+    run: &RunPrefix,
+    config: &Config,
+    blocks: &[u32],
+    connect: &str,
+    security: Option<&std::path::Path>,
+) -> String {
+    let sec = security
+        .map(|f| format!(" --zenoh-security {}", f.display()))
+        .unwrap_or_default();
+    blocks
+        .iter()
+        .map(|&k| {
+            let b = swarmlab_services::layout::block(config.robots, config.agents, k);
+            format!(
+                "block {k} (robots {}-{}): `robot-agent --zenoh-connect {connect}{sec} --run {run} --agent {k}`",
+                b.start,
+                b.end - 1
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("\n  ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wildcards_connect_on_the_loopback() {
+        assert_eq!(connect_endpoint("tcp/0.0.0.0:7447"), "tcp/127.0.0.1:7447");
+        assert_eq!(connect_endpoint("tcp/[::]:7"), "tcp/[::1]:7");
+        assert_eq!(connect_endpoint("tcp/127.0.0.1:7"), "tcp/127.0.0.1:7");
+    }
+}
