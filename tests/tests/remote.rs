@@ -60,35 +60,26 @@ fn one_run_mixes_local_and_remote_agents_with_the_same_digest() {
     let scenario = [
         "--agents", "2", "--robots", "20", "--steps", "200", "--seed", "3",
     ];
-    let mut shm = t.swarm_run();
-    shm.args(scenario).args(["--json", "--no-record"]);
+    let mut shm = t.swarm();
+    shm.args(["run", "--run-prefix", &format!("{}s", t.prefix)])
+        .args(scenario)
+        .args(["--json", "--no-record"]);
     let shm = t.output(shm, Duration::from_secs(120));
     assert!(shm.status.success(), "{}", stderr(&shm));
 
     // `swarm run` leaves block 1 to a remote agent and says how to start it.
     let e = endpoint();
-    let mut mixed = t.swarm();
-    mixed
-        .args(["run", "--run-prefix", &format!("{}m", t.prefix)])
-        .args(scenario)
-        .args([
-            "--json",
-            "--no-record",
-            "--remote-agents",
-            "1",
-            "--zenoh-listen",
-            &e,
-        ]);
-    let m = t.spawn(mixed);
-    let mut a = Setup::agent(&t, 1);
-    a.args([
-        "--run",
-        &format!("{}m", t.prefix),
-        "--zenoh-connect",
+    let mut mixed = t.swarm_run();
+    mixed.args(scenario).args([
+        "--json",
+        "--no-record",
+        "--remote-agents",
+        "1",
+        "--zenoh-listen",
         &e,
-        "--connect-timeout",
-        "60",
     ]);
+    let m = t.spawn(mixed);
+    let a = remote_agent(&t, 1, &e);
     let a = t.spawn(a);
     let out = t.wait(m, Duration::from_secs(120));
     assert!(out.status.success(), "{}", stderr(&out));
@@ -253,8 +244,10 @@ fn unauthenticated_wrong_run_and_second_agents_are_refused() {
         );
     }
     // Another run at this endpoint: refused by the world, which logs it.
-    let mut other = t.agent(1);
-    other.args([
+    let mut other = std::process::Command::new(&swarmlab_tests::bins().agent);
+    other.current_dir(&t.dir).args([
+        "--agent",
+        "1",
         "--run",
         "another-run",
         "--zenoh-connect",
