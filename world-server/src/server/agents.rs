@@ -140,10 +140,7 @@ impl AgentPorts {
     /// of the commands service; a remote one and any other are told apart here). A refused
     /// agent is told so and the refusal logged.
     pub(super) fn admit(&mut self, node: &Node<Ipc>, via: Via, k: usize) -> bool {
-        let taken = self.connected && self.via != via && {
-            let alive = self.owner_alive(node);
-            alive
-        };
+        let taken = self.connected && self.via != via && self.owner_alive(node);
         if !taken {
             return true;
         }
