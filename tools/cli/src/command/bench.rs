@@ -299,6 +299,26 @@ pub fn render(rows: &[Row]) -> String {
                 r.pair_ratios.len(),
                 pairs.join(", ")
             );
+        } else if r.kind == "runtime-zenoh" {
+            let of = |kind: &str| {
+                rows.iter()
+                    .find(|x| {
+                        x.kind == kind && !x.record && x.robots == r.robots && x.agents == r.agents
+                    })
+                    .and_then(|x| x.ticks_per_second)
+            };
+            let mut parts = Vec::new();
+            if let (Some(t), Some(f)) = (r.ticks_per_second, of("floor-zenoh")) {
+                parts.push(format!("{:.2} × floor-zenoh", t / f));
+            }
+            if let (Some(t), Some(l)) = (r.ticks_per_second, of("runtime")) {
+                parts.push(format!(
+                    "{:.2} × runtime over shared memory, +{:.0} µs per tick",
+                    t / l,
+                    (1.0 / t - 1.0 / l) * 1e6
+                ));
+            }
+            note = parts.join("; ");
         } else if r.kind == "runtime" {
             if let (Some(t), Some(f)) = (r.ticks_per_second, floor_of(r.robots, r.agents)) {
                 note = format!("{:.2} × floor-iceoryx2", t / f);
