@@ -132,7 +132,7 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     // Remote agents: a Zenoh session beside the local services, and a link for every block
     // (a block is driven over whichever link its agent's hello comes on).
     let hub = match &opts.remote {
-        Some(r) => Some(RemoteHub::open(r, run, info, opts.stop.clone())?),
+        Some(r) => Some(RemoteHub::open(r, run, info)?),
         None => None,
     };
     if let Some(hub) = &hub {

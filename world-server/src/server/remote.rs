@@ -64,7 +64,6 @@ impl RemoteHub {
         opts: &RemoteOptions,
         run: &RunPrefix,
         info: RunInfo,
-        stop: Arc<AtomicBool>,
     ) -> Result<RemoteHub, RemoteError> {
         let dictionary = ipc::private_root().join(format!("zenoh-users-{}", std::process::id()));
         let cfg = remote::session_config(
@@ -76,7 +75,7 @@ impl RemoteHub {
         // Zenoh has read the dictionary: it need not stay on disk.
         let _ = std::fs::remove_file(&dictionary);
         let session = session?;
-        let (wake, bridge) = bridge(run, info.agents as usize, stop)?;
+        let (wake, bridge) = bridge(run, info.agents as usize)?;
 
         // Run information for every agent that asks; an agent asking for another run under
         // this endpoint is refused, and the refusal logged.
@@ -238,7 +237,6 @@ fn parse_token(key: &str, prefix: &str) -> Option<(u32, u64)> {
 fn bridge(
     run: &RunPrefix,
     agents: usize,
-    stop: Arc<AtomicBool>,
 ) -> Result<(mpsc::SyncSender<()>, std::thread::JoinHandle<()>), RemoteError> {
     let (tx, rx) = mpsc::sync_channel::<()>(1);
     let (ready_tx, ready_rx) = mpsc::channel::<Result<(), IpcError>>();
@@ -269,9 +267,6 @@ fn bridge(
             // Ends when every sender (the hub and the links' callbacks) is gone.
             while rx.recv().is_ok() {
                 let _ = notifier.notify();
-                if stop.load(Ordering::Relaxed) {
-                    // Still drain: the world shuts down and drops the senders.
-                }
             }
         })
         .map_err(|e| RemoteError::zenoh("wake-up thread", e))?;
