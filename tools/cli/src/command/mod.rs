@@ -13,6 +13,7 @@ pub mod replay;
 pub mod run;
 pub mod run_agents;
 pub mod run_live;
+pub mod run_remote;
 
 /// Exit code of `swarm run` for a run that completed with faults it did not recover from
 /// (agents lost and not restored, restarts exhausted, recording incomplete).
