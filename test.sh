@@ -11,8 +11,9 @@ echo "== cargo test --workspace"
 cargo test --workspace
 
 echo "== Python tests (python/tests, pytest)"
-# The binaries the Python tests start: the workspace's debug build (a no-op after cargo test).
-cargo build --bins
+# The binaries the Python tests start: the debug build the Rust tests made for themselves
+# (the same packages as tests/src/lib.rs builds, so the same features: a no-op).
+cargo build --bins -p swarmlab-world-server -p swarmlab-robot-agent -p swarmlab-cli --example my_agent
 target="${CARGO_TARGET_DIR:-target}"
 venv="${SWARMLAB_VENV:-.venv}"
 if [ ! -x "$venv/bin/python" ]; then
