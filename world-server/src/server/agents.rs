@@ -291,10 +291,23 @@ pub(super) fn await_hellos(
                 .map(|(k, p)| format!("block {k} (robots {}-{})", p.block.start, p.block.end - 1))
                 .collect::<Vec<_>>()
                 .join(", ");
+            let network = opts
+                .remote
+                .as_ref()
+                .map(|r| {
+                    format!(
+                        "; or, from another machine, `robot-agent --zenoh-connect {}{} --run {} --agent K`",
+                        r.listen,
+                        if r.security.is_some() { " --zenoh-security FILE" } else { "" },
+                        opts.run
+                    )
+                })
+                .unwrap_or_default();
             return Err(ServerError::AgentsMissing {
                 missing,
                 timeout: opts.connect_timeout,
                 run: opts.run.to_string(),
+                network,
             });
         }
         let _ = run_ports

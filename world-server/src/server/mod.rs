@@ -75,7 +75,7 @@ pub enum ServerError {
     #[error(transparent)]
     World(#[from] WorldError),
     /// Some agent blocks never connected.
-    #[error("no agent connected for {missing} within {timeout:?}; start one for each, e.g. `robot-agent --run {run} --agent K` (or an agent of your own, such as `python3 examples/python/wander.py --run {run} --agent K`)")]
+    #[error("no agent connected for {missing} within {timeout:?}; start one for each, e.g. `robot-agent --run {run} --agent K` (or an agent of your own, such as `python3 examples/python/wander.py --run {run} --agent K`){network}")]
     AgentsMissing {
         /// The blocks, each as `block K (robots A-B)`.
         missing: String,
@@ -83,6 +83,8 @@ pub enum ServerError {
         timeout: Duration,
         /// The run prefix.
         run: String,
+        /// When the world also listens on the network: how a remote agent takes a block.
+        network: String,
     },
     /// The recorder it was told to expect never attached.
     #[error("no recorder attached within {timeout:?}")]

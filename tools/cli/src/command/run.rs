@@ -659,11 +659,24 @@ fn run_processes(
     if !world_status.success() && !interrupted {
         launch.stop_all(libc::SIGTERM, Duration::from_secs(3));
         if !started && !external.is_empty() {
+            let mut hints = Vec::new();
+            if !local_external.is_empty() {
+                hints.push(external_hint(&run, config, &local_external));
+            }
+            if let (false, Some(connect)) = (agents.remote.is_empty(), &agents.net.connect) {
+                hints.push(crate::command::run_remote::remote_hint(
+                    &run,
+                    config,
+                    agents.remote,
+                    connect,
+                    agents.security,
+                ));
+            }
             bail!(
                 "the world-server exited with {world_status} before the run started; blocks left \
-                 to external agents (--external-agent) must each be taken within \
-                 --connect-timeout ({connect_timeout:?}), by starting: {}",
-                external_hint(&run, config, external)
+                 to external or remote agents (--external-agent, --remote-agents) must each be \
+                 taken within --connect-timeout ({connect_timeout:?}), by starting: {}",
+                hints.join("; ")
             );
         }
         bail!("the world-server exited with {world_status}; see its message above");

@@ -1,0 +1,137 @@
+//! Where a trace's bytes and the recorder's CPU time go: runs the paper scenario (seed 1) in
+//! process, keeps every tick's records, and writes them with the recorder's writer into
+//! memory, 20 times; prints bytes per robot-tick of the file and the writer's CPU time per
+//! tick (the best of the 20, thread CPU time, so a busy machine inflates it less than wall
+//! time). `--blank KIND` zeroes one kind of field in every record first (`positions`: x, y
+//! and heading; `odometry`; `model`: the model's reported values; `behaviour`; `events`),
+//! so the difference to a plain run is what that kind costs on disk.
+//!
+//! `cargo run --release -p swarmlab-engine --example trace_size -- [--no-scene] [--blank KIND]`
+
+use std::io::Cursor;
+use swarmlab_engine::Engine;
+use swarmlab_services::{PuckRecord, RobotRecord, Scenario, TraceEvent};
+use swarmlab_trace::{RecorderOptions, RunEnd, TickSample, TraceMeta, TraceWriter};
+use swarmlab_world_server::trace::{event_record, write_puck, write_robot};
+
+/// One tick's records.
+struct Tick {
+    tick: u64,
+    robots: Vec<RobotRecord>,
+    pucks: Vec<PuckRecord>,
+    events: Vec<TraceEvent>,
+}
+
+/// This thread's CPU time, seconds.
+fn cpu_seconds() -> f64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `t` is a valid timespec for the call to fill.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let scene = !args.iter().any(|a| a == "--no-scene");
+    let blank = args
+        .iter()
+        .position(|a| a == "--blank")
+        .map(|i| args.get(i + 1).cloned().unwrap_or_default());
+    let kinds = ["positions", "odometry", "model", "behaviour", "events"];
+    if let Some(b) = &blank {
+        if !kinds.contains(&b.as_str()) {
+            eprintln!("trace_size: --blank takes one of {}", kinds.join(", "));
+            std::process::exit(2);
+        }
+    }
+
+    let config = Scenario::default()
+        .validate()
+        .expect("the default scenario");
+    let mut engine = Engine::new(&config).expect("placement");
+    let mut ticks: Vec<Tick> = Vec::new();
+    let _ = engine.run_observed(
+        None,
+        |_| {},
+        |w, events| {
+            let mut robots = vec![RobotRecord::default(); w.robots().len()];
+            for (i, (slot, r)) in robots.iter_mut().zip(w.robots()).enumerate() {
+                write_robot(i as u32, r, slot);
+            }
+            let pucks = w
+                .pucks()
+                .iter()
+                .map(|p| {
+                    let mut rec = PuckRecord::default();
+                    write_puck(p, &mut rec);
+                    rec
+                })
+                .collect();
+            ticks.push(Tick {
+                tick: w.tick(),
+                robots,
+                pucks,
+                events: events.iter().map(event_record).collect(),
+            });
+            Ok::<(), ()>(())
+        },
+    );
+    for t in &mut ticks {
+        for r in &mut t.robots {
+            match blank.as_deref() {
+                Some("positions") => (r.x, r.y, r.heading) = (0.0, 0.0, 0.0),
+                Some("odometry") => r.odometry = 0.0,
+                Some("model") => r.report = Default::default(),
+                Some("behaviour") => r.behaviour = 0,
+                _ => {}
+            }
+        }
+        if blank.as_deref() == Some("events") {
+            t.events.clear();
+        }
+    }
+
+    let meta = TraceMeta {
+        config: config.clone(),
+        scenario_source: "trace_size".into(),
+        engine: "in-process".into(),
+        resumed: false,
+        started_utc: String::new(),
+    };
+    let options = RecorderOptions {
+        scene,
+        ..RecorderOptions::default()
+    };
+    let (mut best, mut bytes) = (f64::MAX, 0);
+    for _ in 0..20 {
+        let start = cpu_seconds();
+        let mut w = TraceWriter::new(Cursor::new(Vec::new()), &meta, options.clone())
+            .expect("a writer in memory");
+        for t in &ticks {
+            w.write_tick(&TickSample {
+                seq: t.tick,
+                tick: t.tick,
+                robots: &t.robots,
+                pucks: Some(&t.pucks),
+                events: Some(&t.events),
+            })
+            .expect("writing to memory");
+        }
+        let (_, file) = w.finish(&RunEnd::default()).expect("finishing in memory");
+        best = best.min(cpu_seconds() - start);
+        bytes = file.into_inner().len();
+    }
+    let robot_ticks = (ticks.len() * config.robots as usize) as f64;
+    println!(
+        "scene {}, blank {}: {:.2} bytes per robot-tick, {:.2} µs CPU per tick ({} ticks, {} robots)",
+        if scene { "on" } else { "off" },
+        blank.as_deref().unwrap_or("nothing"),
+        bytes as f64 / robot_ticks,
+        best * 1e6 / ticks.len() as f64,
+        ticks.len(),
+        config.robots
+    );
+}
