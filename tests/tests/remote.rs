@@ -319,3 +319,29 @@ fn a_listen_address_off_the_loopback_needs_an_explicit_flag() {
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(stderr(&out).contains("--zenoh-listen"), "{}", stderr(&out));
 }
+
+#[test]
+fn a_remote_block_nobody_takes_is_named_with_the_network_command() {
+    let mut t = setup("znone");
+    let e = endpoint();
+    let mut run = t.swarm_run();
+    run.args(["--no-record", "--steps", "50", "--agents", "2"])
+        .args(["--remote-agents", "1", "--zenoh-listen", &e])
+        .args(["--connect-timeout", "8"]);
+    let out = t.output(run, Duration::from_secs(60));
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let err = stderr(&out);
+    let how = format!(
+        "robot-agent --zenoh-connect {e} --run {} --agent 1",
+        t.prefix
+    );
+    assert!(err.contains("block 1 (robots 10-19)"), "{err}");
+    assert!(
+        err.contains(&how),
+        "both the world and swarm run name it: {err}"
+    );
+    assert!(
+        err.matches(&format!("--zenoh-connect {e}")).count() >= 2,
+        "the world's own message names the network command too: {err}"
+    );
+}
