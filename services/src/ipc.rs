@@ -255,6 +255,26 @@ fn management_segments() -> Vec<std::path::PathBuf> {
     out
 }
 
+/// How long an empty management segment is given to grow before it counts as truncated:
+/// a process that creates one makes it empty and sizes it a moment later, so an agent
+/// starting beside it can see it empty.
+const SEGMENT_GROWTH_GRACE: std::time::Duration = std::time::Duration::from_millis(500);
+
+/// Whether the empty segment `path` is still there and still empty after
+/// [`SEGMENT_GROWTH_GRACE`] (checked every few milliseconds; a segment being created grows
+/// within microseconds).
+fn stays_empty(path: &std::path::Path) -> bool {
+    let until = std::time::Instant::now() + SEGMENT_GROWTH_GRACE;
+    while std::time::Instant::now() < until {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+        match std::fs::symlink_metadata(path) {
+            Ok(m) if m.len() == 0 => {}
+            _ => return false,
+        }
+    }
+    true
+}
+
 /// Refuses a management segment that iceoryx2 would spin on or that another user controls:
 /// not a regular file, not owned by this user, or empty (iceoryx2 waits for an empty
 /// segment to grow, for ever).
@@ -273,7 +293,7 @@ fn check_management_segments() -> Result<(), IpcError> {
                 meta.uid(),
                 uid()
             ))
-        } else if meta.len() == 0 {
+        } else if meta.len() == 0 && stays_empty(&path) {
             Some("it is empty (truncated)".to_string())
         } else {
             None
