@@ -458,7 +458,7 @@ pub fn open_waiting<T>(
     }
 }
 
-fn service_name(name: &str) -> Result<ServiceName, IpcError> {
+pub(crate) fn service_name(name: &str) -> Result<ServiceName, IpcError> {
     name.try_into()
         .map_err(|e| IpcError::new("invalid service name", name, e))
 }
@@ -475,6 +475,7 @@ macro_rules! finish {
         }
     };
 }
+pub(crate) use finish;
 
 /// Run information: one publisher (the world), history of one for late joiners.
 pub fn info_service(

@@ -5,7 +5,7 @@
 //! slow or absent viewer never slows the lockstep; a subscriber counts what it lost from the
 //! gaps in the samples' sequence numbers.
 
-use crate::ipc::{Ipc, IpcError, Side, EVENT_NOTIFIER_DEAD};
+use crate::ipc::{finish, service_name, Ipc, IpcError, Side, EVENT_NOTIFIER_DEAD};
 use crate::names::RunPrefix;
 use crate::trace::{PuckRecord, RobotRecord, TraceEvent, TraceHeader};
 use iceoryx2::prelude::*;
@@ -22,11 +22,6 @@ pub const LIVE_SUBSCRIBERS: usize = 2;
 pub fn live_buffer(robots: u32) -> usize {
     let per_sample = robots.max(1) as usize * std::mem::size_of::<RobotRecord>();
     (4 * 1024 * 1024 / per_sample).clamp(2, 16)
-}
-
-fn service_name(name: &str) -> Result<ServiceName, IpcError> {
-    name.try_into()
-        .map_err(|e| IpcError::new("invalid service name", name, e))
 }
 
 macro_rules! live_service {
@@ -50,14 +45,7 @@ macro_rules! live_service {
                 .history_size(0)
                 // A full ring loses its oldest sample: the world never waits on a viewer.
                 .enable_safe_overflow(true);
-            match side {
-                Side::Create => b
-                    .create()
-                    .map_err(|e| IpcError::new("cannot create service", &name, e)),
-                Side::Open => b
-                    .open()
-                    .map_err(|e| IpcError::new("cannot open service", &name, e)),
-            }
+            finish!(b, side, name)
         }
     };
 }
@@ -100,14 +88,7 @@ pub fn live_wake_service(
         .notifier_dead_event(EVENT_NOTIFIER_DEAD)
         .disable_notifier_created_event()
         .disable_notifier_dropped_event();
-    match side {
-        Side::Create => b
-            .create()
-            .map_err(|e| IpcError::new("cannot create service", &name, e)),
-        Side::Open => b
-            .open()
-            .map_err(|e| IpcError::new("cannot open service", &name, e)),
-    }
+    finish!(b, side, name)
 }
 
 #[cfg(test)]

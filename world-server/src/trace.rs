@@ -3,8 +3,10 @@
 //! in-process engine (into its own buffers), so both record the same thing.
 
 use crate::events::WorldEvent;
-use crate::world::{Puck, Robot};
-use swarmlab_services::{PuckRecord, RobotRecord, TraceEvent, TraceEventKind};
+use crate::world::{Puck, Robot, World};
+use std::mem::MaybeUninit;
+use swarmlab_services::trace::TRACE_FINAL;
+use swarmlab_services::{PuckRecord, RobotRecord, TraceEvent, TraceEventKind, TraceHeader};
 
 /// Writes robot `id`'s record.
 pub fn write_robot(id: u32, r: &Robot, out: &mut RobotRecord) {
@@ -98,5 +100,47 @@ pub fn event_record(e: &WorldEvent) -> TraceEvent {
             a: reason.code(),
             ..blank
         },
+    }
+}
+
+/// Writes every robot's record into a loaned slice of as many slots (robot `i` is id `i`).
+pub fn write_robots(slots: &mut [MaybeUninit<RobotRecord>], robots: &[Robot]) {
+    for (i, (slot, r)) in slots.iter_mut().zip(robots).enumerate() {
+        write_robot(i as u32, r, slot.write(RobotRecord::default()));
+    }
+}
+
+/// Writes every puck's record into a loaned slice of as many slots.
+pub fn write_pucks(slots: &mut [MaybeUninit<PuckRecord>], pucks: &[Puck]) {
+    for (slot, p) in slots.iter_mut().zip(pucks) {
+        write_puck(p, slot.write(PuckRecord::default()));
+    }
+}
+
+/// Writes a step's events, then the server's own (`pending`), into a loaned slice of as
+/// many slots.
+pub fn write_events(
+    slots: &mut [MaybeUninit<TraceEvent>],
+    events: &[WorldEvent],
+    pending: impl Iterator<Item = TraceEvent>,
+) {
+    let records = events.iter().map(event_record).chain(pending);
+    for (slot, e) in slots.iter_mut().zip(records) {
+        slot.write(e);
+    }
+}
+
+/// The header of the empty sample that ends a run: the final flag and the state digest.
+pub fn final_header(seq: u64, world: &World) -> TraceHeader {
+    let mut digest = [0u8; 64];
+    let hex = world.digest_hex();
+    let n = hex.len().min(64);
+    digest[..n].copy_from_slice(&hex.as_bytes()[..n]);
+    TraceHeader {
+        seq,
+        tick: world.tick(),
+        flags: TRACE_FINAL,
+        count: 0,
+        digest,
     }
 }

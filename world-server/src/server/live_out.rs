@@ -15,7 +15,6 @@ use std::time::{Duration, Instant};
 use swarmlab_services::ipc::{Ipc, IpcError, Side};
 use swarmlab_services::live;
 use swarmlab_services::names::RunPrefix;
-use swarmlab_services::trace::TRACE_FINAL;
 use swarmlab_services::{Config, PuckRecord, RobotRecord, TraceEvent, TraceHeader};
 
 /// Simulated ticks per simulated second: a tick is 10 ms of simulated time (the trace's
@@ -113,31 +112,21 @@ impl LivePorts {
         let robots = world.robots();
         if let Ok(mut sample) = self.robots.loan_slice_uninit(robots.len()) {
             *sample.user_header_mut() = header(robots.len(), self.seq);
-            for (i, (slot, r)) in sample.payload_mut().iter_mut().zip(robots).enumerate() {
-                trace::write_robot(i as u32, r, slot.write(RobotRecord::default()));
-            }
+            trace::write_robots(sample.payload_mut(), robots);
             // SAFETY: every element was written above.
             let _ = unsafe { sample.assume_init() }.send();
         }
         let pucks = world.pucks();
         if let Ok(mut sample) = self.pucks.loan_slice_uninit(pucks.len()) {
             *sample.user_header_mut() = header(pucks.len(), self.seq);
-            for (slot, p) in sample.payload_mut().iter_mut().zip(pucks) {
-                trace::write_puck(p, slot.write(PuckRecord::default()));
-            }
+            trace::write_pucks(sample.payload_mut(), pucks);
             // SAFETY: every element was written above.
             let _ = unsafe { sample.assume_init() }.send();
         }
         let n = events.len() + pending.len();
         if let Ok(mut sample) = self.events.loan_slice_uninit(n) {
             *sample.user_header_mut() = header(n, self.seq);
-            let records = events
-                .iter()
-                .map(trace::event_record)
-                .chain(pending.iter().copied());
-            for (slot, e) in sample.payload_mut().iter_mut().zip(records) {
-                slot.write(e);
-            }
+            trace::write_events(sample.payload_mut(), events, pending.iter().copied());
             // SAFETY: `n` records for `n` slots, all written above.
             let _ = unsafe { sample.assume_init() }.send();
         }
@@ -152,17 +141,7 @@ impl LivePorts {
     pub(super) fn finish(&mut self, world: &World) {
         if let Ok(sample) = self.robots.loan_slice_uninit(0) {
             let mut sample = sample;
-            let mut digest = [0u8; 64];
-            let hex = world.digest_hex();
-            let n = hex.len().min(64);
-            digest[..n].copy_from_slice(&hex.as_bytes()[..n]);
-            *sample.user_header_mut() = TraceHeader {
-                seq: self.seq,
-                tick: world.tick(),
-                flags: TRACE_FINAL,
-                count: 0,
-                digest,
-            };
+            *sample.user_header_mut() = trace::final_header(self.seq, world);
             // SAFETY: an empty slice.
             let _ = unsafe { sample.assume_init() }.send();
         }

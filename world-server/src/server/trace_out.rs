@@ -16,7 +16,7 @@ use iceoryx2::service::port_factory::publish_subscribe;
 use std::time::{Duration, Instant};
 use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
 use swarmlab_services::names::RunPrefix;
-use swarmlab_services::trace::{ACK_HELLO, TRACE_FINAL};
+use swarmlab_services::trace::ACK_HELLO;
 use swarmlab_services::{Config, PuckRecord, RecorderAck, RobotRecord, TraceEvent, TraceHeader};
 
 /// How long the world waits at the end for the recorder to finish its file.
@@ -153,9 +153,7 @@ impl TracePorts {
             .loan_slice_uninit(robots.len())
             .map_err(|e| IpcError::new("cannot loan on", "trace/robots", e))?;
         *sample.user_header_mut() = header(robots.len(), self.seq);
-        for (i, (slot, r)) in sample.payload_mut().iter_mut().zip(robots).enumerate() {
-            trace::write_robot(i as u32, r, slot.write(RobotRecord::default()));
-        }
+        trace::write_robots(sample.payload_mut(), robots);
         // SAFETY: every element was written above.
         let _ = unsafe { sample.assume_init() }.send();
 
@@ -165,9 +163,7 @@ impl TracePorts {
             .loan_slice_uninit(pucks.len())
             .map_err(|e| IpcError::new("cannot loan on", "trace/pucks", e))?;
         *sample.user_header_mut() = header(pucks.len(), self.seq);
-        for (slot, p) in sample.payload_mut().iter_mut().zip(pucks) {
-            trace::write_puck(p, slot.write(PuckRecord::default()));
-        }
+        trace::write_pucks(sample.payload_mut(), pucks);
         // SAFETY: every element was written above.
         let _ = unsafe { sample.assume_init() }.send();
 
@@ -177,13 +173,7 @@ impl TracePorts {
             .loan_slice_uninit(n)
             .map_err(|e| IpcError::new("cannot loan on", "trace/events", e))?;
         *sample.user_header_mut() = header(n, self.seq);
-        let records = events
-            .iter()
-            .map(trace::event_record)
-            .chain(self.pending.drain(..));
-        for (slot, e) in sample.payload_mut().iter_mut().zip(records) {
-            slot.write(e);
-        }
+        trace::write_events(sample.payload_mut(), events, self.pending.drain(..));
         // SAFETY: `n` records for `n` slots, all written above.
         let _ = unsafe { sample.assume_init() }.send();
         self.seq += 1;
@@ -209,17 +199,7 @@ impl TracePorts {
         }
         if let Ok(sample) = self.robots.loan_slice_uninit(0) {
             let mut sample = sample;
-            let mut digest = [0u8; 64];
-            let hex = world.digest_hex();
-            let n = hex.len().min(64);
-            digest[..n].copy_from_slice(&hex.as_bytes()[..n]);
-            *sample.user_header_mut() = TraceHeader {
-                seq: self.seq,
-                tick: world.tick(),
-                flags: TRACE_FINAL,
-                count: 0,
-                digest,
-            };
+            *sample.user_header_mut() = trace::final_header(self.seq, world);
             // SAFETY: an empty slice.
             let _ = unsafe { sample.assume_init() }.send();
         }
