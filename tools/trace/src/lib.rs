@@ -5,13 +5,15 @@
 //! [`schema`] the descriptors embedded in every file, [`scene`] the Foxglove scene and
 //! transforms, [`writer`] encodes ticks into MCAP records
 //! with no I/O of its own, [`file`] picks and creates trace files, [`read`] reads a file back
-//! as far as it is intact, [`assemble`] lines the three per-tick streams up into ticks, and
+//! as far as it is intact, [`assemble`] lines the three per-tick streams up into ticks and [`lineup`] does it
+//! for their subscribers, and
 //! [`recorder`] attaches to a running world over iceoryx2 and writes its trace; [`live`]
 //! encodes the same messages for a live viewer.
 //! `docs/trace-format.md` documents the format.
 
 pub mod assemble;
 pub mod file;
+pub mod lineup;
 pub mod live;
 pub mod messages;
 pub mod numbers;

@@ -8,14 +8,13 @@
 //! ([`crate::assemble`]), writes them and acknowledges how far it has written. The world
 //! wakes the recorder every half window and whenever it waits on it.
 
-use crate::assemble::{Action, Assembler, Head};
-use crate::{file, RecordError, RecorderOptions, RunEnd, TickSample, TraceMeta, TraceWriter};
+use crate::lineup::{Round, TickLineUp};
+use crate::{file, RecordError, RecorderOptions, RunEnd, TraceMeta, TraceWriter};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::Node;
-use iceoryx2::sample::Sample;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
@@ -24,10 +23,9 @@ use std::time::{Duration, Instant};
 use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
 use swarmlab_services::names::RunPrefix;
 use swarmlab_services::readings::Readings;
-use swarmlab_services::trace::{ACK_HELLO, TRACE_FINAL};
+use swarmlab_services::trace::ACK_HELLO;
 use swarmlab_services::{
-    Config, Model, PuckRecord, RecorderAck, RobotRecord, RunInfo, Scenario, TraceEvent,
-    TraceHeader, WorldStatus,
+    Config, Model, RecorderAck, RobotRecord, RunInfo, Scenario, TraceHeader, WorldStatus,
 };
 
 /// Longest wait for the world's wake-up after a round that found nothing (the world wakes
@@ -155,13 +153,8 @@ pub struct Recorded {
     pub gaps: u64,
 }
 
-type TraceSub<T> = Subscriber<Ipc, [T], TraceHeader>;
-type TraceSample<T> = Sample<Ipc, [T], TraceHeader>;
-
 struct Ports {
-    robots: TraceSub<RobotRecord>,
-    pucks: TraceSub<PuckRecord>,
-    events: TraceSub<TraceEvent>,
+    lineup: TickLineUp,
     robots_service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<
         Ipc,
         [RobotRecord],
@@ -215,7 +208,7 @@ pub fn record(opts: &Recording, stop: &AtomicBool) -> Result<Recorded, RecorderE
         ),
         None => scenario_from_world(&node, run, &mut info, until, stop)?,
     };
-    let ports = open_ports(&node, run, &config, until, stop)?;
+    let mut ports = open_ports(&node, run, &config, until, stop)?;
     // The services just opened are the world's whose run information is checked here: one
     // world per prefix holds them, and it publishes that information before them.
     check_run(&node, run, &config, opts.nonce, &mut info, until, stop)?;
@@ -262,11 +255,18 @@ pub fn record(opts: &Recording, stop: &AtomicBool) -> Result<Recorded, RecorderE
     (opts.started)(&path);
     ports.ack(first_tick, ACK_HELLO, true);
     let mut digest = None;
-    let (ending, gaps, tps) = pump(&node, &ports, &mut writer, first_tick, stop, &mut digest)
-        .map_err(|source| RecorderError::Write {
-            path: path.clone(),
-            source,
-        })?;
+    let (ending, gaps, tps) = pump(
+        &node,
+        &mut ports,
+        &mut writer,
+        first_tick,
+        stop,
+        &mut digest,
+    )
+    .map_err(|source| RecorderError::Write {
+        path: path.clone(),
+        source,
+    })?;
     let stats = writer.stats();
     let end = RunEnd {
         reason: ending.reason().into(),
@@ -567,9 +567,7 @@ fn open_ports(
     .create()
     .map_err(|e| ipc::IpcError::new("cannot listen on", &run.trace_wake(), e))?;
     Ok(Ports {
-        robots,
-        pucks,
-        events,
+        lineup: TickLineUp::new(robots, pucks, events),
         robots_service,
         acks,
         wake,
@@ -604,16 +602,12 @@ fn current_tick(node: &Node<Ipc>, run: &RunPrefix, stop: &AtomicBool) -> Option<
 /// seen.
 fn pump(
     node: &Node<Ipc>,
-    ports: &Ports,
+    ports: &mut Ports,
     writer: &mut TraceWriter<BufWriter<File>>,
     first_tick: u64,
     stop: &AtomicBool,
     digest: &mut Option<String>,
 ) -> Result<(Ending, u64, Option<f64>), RecordError> {
-    let mut robots: Option<TraceSample<RobotRecord>> = None;
-    let mut pucks: Option<TraceSample<PuckRecord>> = None;
-    let mut events: Option<TraceSample<TraceEvent>> = None;
-    let mut assembly = Assembler::new();
     let mut acked = first_tick;
     // The world notified `trace/wake` since the last acknowledgement that woke it: it does
     // so every half window and whenever it waits on the recorder.
@@ -626,74 +620,23 @@ fn pump(
     let mut last_at: Option<(Instant, u64)> = None;
     let mut world_gone = false;
     let ending = loop {
-        let mut progressed = false;
-        if robots.is_none() {
-            robots = ports.robots.receive().ok().flatten();
-        }
-        if pucks.is_none() {
-            pucks = ports.pucks.receive().ok().flatten();
-        }
-        if events.is_none() {
-            events = ports.events.receive().ok().flatten();
-        }
-        if let Some(r) = &robots {
-            got_any = true;
-            let h = *r.user_header();
-            let head = |h: &TraceHeader| Head {
-                seq: h.seq,
-                tick: h.tick,
-            };
-            let plan = assembly.plan(
-                head(&h),
-                h.flags & TRACE_FINAL != 0,
-                pucks.as_ref().map(|p| head(p.user_header())),
-                events.as_ref().map(|e| head(e.user_header())),
-                world_gone,
-            );
-            if plan.drop_pucks {
-                pucks = None;
-                progressed = true;
+        let round = ports.lineup.round(world_gone, |s| writer.write_tick(s))?;
+        got_any |= !matches!(round, Round::Empty);
+        let progressed = match round {
+            Round::Final(h) => {
+                *digest = h.digest().map(str::to_string);
+                break Ending::Final;
             }
-            if plan.drop_events {
-                events = None;
-                progressed = true;
+            Round::Tick(head) => {
+                let now = Instant::now();
+                first_at.get_or_insert((now, head.tick));
+                last_at = Some((now, head.tick));
+                true
             }
-            match plan.action {
-                Action::Final => {
-                    *digest = h.digest().map(str::to_string);
-                    break Ending::Final;
-                }
-                Action::Wait => {}
-                Action::SkipRobots => {
-                    robots = None;
-                    continue;
-                }
-                Action::Write {
-                    pucks: with_pucks,
-                    events: with_events,
-                } => {
-                    writer.write_tick(&TickSample {
-                        seq: h.seq,
-                        tick: h.tick,
-                        robots: r.payload(),
-                        pucks: pucks.as_ref().filter(|_| with_pucks).map(|p| p.payload()),
-                        events: events.as_ref().filter(|_| with_events).map(|e| e.payload()),
-                    })?;
-                    let now = Instant::now();
-                    first_at.get_or_insert((now, h.tick));
-                    last_at = Some((now, h.tick));
-                    if with_pucks {
-                        pucks = None;
-                    }
-                    if with_events {
-                        events = None;
-                    }
-                    robots = None;
-                    progressed = true;
-                }
-            }
-        }
-        if let Some(t) = assembly.written_to() {
+            Round::Moved => true,
+            Round::Waiting | Round::Empty => false,
+        };
+        if let Some(t) = ports.lineup.written_to() {
             if t + 1 >= acked + ACK_EVERY || (!progressed && t + 1 > acked) {
                 // Wake the world only when it may be waiting: it called (it calls when it
                 // blocks on the recorder, and every half window), or this acknowledgement
@@ -736,7 +679,7 @@ fn pump(
         }
         let _ = ports.samples.timed_wait(|_| world_called = true, IDLE_WAIT);
     };
-    let gaps = assembly.gaps();
+    let gaps = ports.lineup.gaps();
     let tps = match (first_at, last_at) {
         (Some((t0, k0)), Some((t1, k1))) if k1 > k0 => {
             let dt = (t1 - t0).as_secs_f64();

@@ -1,13 +1,11 @@
 //! The feed of `swarm run --live`: a thread that subscribes to the world's lossy `live/*`
-//! services, lines the three streams up into ticks ([`swarmlab_trace::assemble`]), encodes
+//! services, lines the three streams up into ticks ([`swarmlab_trace::lineup`], as the recorder does), encodes
 //! them as a trace file would ([`LiveEncoder`]) and logs them on the live server's
 //! channels. It never acknowledges anything, so the world never waits on it; a tick the
 //! world overwrote before the feed read it is counted as dropped.
 
 use super::{log, LiveServer, LiveStats};
 use foxglove::{RawChannel, Schema};
-use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::sample::Sample;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
@@ -15,19 +13,15 @@ use std::time::{Duration, Instant};
 use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
 use swarmlab_services::live;
 use swarmlab_services::names::RunPrefix;
-use swarmlab_services::trace::TRACE_FINAL;
-use swarmlab_services::{Config, PuckRecord, RobotRecord, TraceEvent, TraceHeader};
-use swarmlab_trace::assemble::{Action, Assembler, Head};
+use swarmlab_services::{Config, RobotRecord, TraceHeader};
+use swarmlab_trace::lineup::{Round, TickLineUp};
 use swarmlab_trace::live::{schemas, LiveEncoder};
-use swarmlab_trace::{schema, TickSample, TOPICS};
+use swarmlab_trace::{schema, TOPICS};
 
 /// Longest wait for the world's wake-up: bounds a lost one, and paces the liveness checks.
 const IDLE_WAIT: Duration = Duration::from_millis(100);
 /// How often the world's liveness is checked while no sample comes.
 const LIVENESS_EVERY: Duration = Duration::from_millis(500);
-
-type LiveSub<T> = Subscriber<Ipc, [T], TraceHeader>;
-type LiveSample<T> = Sample<Ipc, [T], TraceHeader>;
 
 /// The feed thread and the flag that ends it.
 pub struct Feed {
@@ -81,9 +75,7 @@ impl Feed {
 }
 
 struct Ports {
-    robots: LiveSub<RobotRecord>,
-    pucks: LiveSub<PuckRecord>,
-    events: LiveSub<TraceEvent>,
+    lineup: TickLineUp,
     robots_service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<
         Ipc,
         [RobotRecord],
@@ -130,9 +122,7 @@ fn open(
     .create()
     .map_err(|e| IpcError::new("cannot listen on", &run.live_wake(), e))?;
     Ok(Ports {
-        robots,
-        pucks,
-        events,
+        lineup: TickLineUp::new(robots, pucks, events),
         robots_service,
         wake,
     })
@@ -150,19 +140,15 @@ fn pump(
     let ports = open(&node, run, config, Instant::now() + connect, end)?;
     let mut encoder = LiveEncoder::new(config);
     let mut stats = LiveStats::default();
-    let mut robots: Option<LiveSample<RobotRecord>> = None;
-    let mut pucks: Option<LiveSample<PuckRecord>> = None;
-    let mut events: Option<LiveSample<TraceEvent>> = None;
-    let mut assembly = Assembler::new();
     let mut next_seq: Option<u64> = None;
     let mut world_gone = false;
     let mut last_liveness = Instant::now();
+    let mut lineup = ports.lineup;
     loop {
-        let mut progressed = false;
         if !channels.iter().any(|c| c.has_sinks()) {
             // Nobody watches: the rings are emptied and nothing is encoded or counted; a
             // viewer that subscribes gets a whole scene (`restart`) from the next tick.
-            let (final_seen, any) = idle_drain(&ports, &mut robots, &mut pucks, &mut events);
+            let (final_seen, any) = lineup.discard();
             next_seq = None;
             if final_seen {
                 break;
@@ -171,85 +157,34 @@ fn pump(
             if any {
                 continue;
             }
-        } else {
-            if robots.is_none() {
-                robots = ports.robots.receive().ok().flatten();
-            }
-            if pucks.is_none() {
-                pucks = ports.pucks.receive().ok().flatten();
-            }
-            if events.is_none() {
-                events = ports.events.receive().ok().flatten();
-            }
         }
-        if let Some(r) = &robots {
-            let h = *r.user_header();
-            let head = |h: &TraceHeader| Head {
-                seq: h.seq,
-                tick: h.tick,
-            };
-            let plan = assembly.plan(
-                head(&h),
-                h.flags & TRACE_FINAL != 0,
-                pucks.as_ref().map(|p| head(p.user_header())),
-                events.as_ref().map(|e| head(e.user_header())),
-                world_gone,
-            );
-            if plan.drop_pucks {
-                pucks = None;
-                progressed = true;
+        let round = lineup.round(world_gone, |sample| {
+            if let Some(n) = next_seq {
+                stats.ticks_dropped += sample.seq.saturating_sub(n);
             }
-            if plan.drop_events {
-                events = None;
-                progressed = true;
+            next_seq = Some(sample.seq + 1);
+            if server.take_subscribed() {
+                encoder.restart();
             }
-            match plan.action {
-                Action::Final => {
-                    if let Some(n) = next_seq {
-                        stats.ticks_dropped += h.seq.saturating_sub(n);
-                    }
-                    break;
+            let wanted = std::array::from_fn(|k| channels[k].has_sinks());
+            encoder.encode_tick(sample, wanted, |slot, t, bytes| {
+                log(&channels[slot], t, bytes);
+                stats.messages_sent += 1;
+            });
+            stats.ticks_served += 1;
+            Ok::<(), std::convert::Infallible>(())
+        });
+        let progressed = match round {
+            Ok(Round::Final(h)) => {
+                if let Some(n) = next_seq {
+                    stats.ticks_dropped += h.seq.saturating_sub(n);
                 }
-                Action::Wait => {}
-                Action::SkipRobots => {
-                    robots = None;
-                    continue;
-                }
-                Action::Write {
-                    pucks: with_pucks,
-                    events: with_events,
-                } => {
-                    if let Some(n) = next_seq {
-                        stats.ticks_dropped += h.seq.saturating_sub(n);
-                    }
-                    next_seq = Some(h.seq + 1);
-                    if server.take_subscribed() {
-                        encoder.restart();
-                    }
-                    let wanted = std::array::from_fn(|k| channels[k].has_sinks());
-                    let sample = TickSample {
-                        seq: h.seq,
-                        tick: h.tick,
-                        robots: r.payload(),
-                        pucks: pucks.as_ref().filter(|_| with_pucks).map(|p| p.payload()),
-                        events: events.as_ref().filter(|_| with_events).map(|e| e.payload()),
-                    };
-                    encoder.encode_tick(&sample, wanted, |slot, t, bytes| {
-                        log(&channels[slot], t, bytes);
-                        stats.messages_sent += 1;
-                    });
-                    stats.ticks_served += 1;
-                    if with_pucks {
-                        pucks = None;
-                    }
-                    if with_events {
-                        events = None;
-                    }
-                    robots = None;
-                    progressed = true;
-                }
+                break;
             }
-        }
+            Ok(Round::Tick(_) | Round::Moved) => true,
+            Ok(Round::Waiting | Round::Empty) => false,
+            Err(never) => match never {},
+        };
         if progressed {
             continue;
         }
@@ -268,27 +203,4 @@ fn pump(
     }
     stats.viewers = server.viewers();
     Ok(stats)
-}
-
-/// Empties the rings while nobody watches (the held samples too); whether the world's final
-/// sample was among them, and whether there was any sample.
-fn idle_drain(
-    ports: &Ports,
-    robots: &mut Option<LiveSample<RobotRecord>>,
-    pucks: &mut Option<LiveSample<PuckRecord>>,
-    events: &mut Option<LiveSample<TraceEvent>>,
-) -> (bool, bool) {
-    let mut any = robots.take().is_some() | pucks.take().is_some() | events.take().is_some();
-    let mut final_seen = false;
-    while let Ok(Some(s)) = ports.robots.receive() {
-        any = true;
-        final_seen |= s.user_header().flags & TRACE_FINAL != 0;
-    }
-    while let Ok(Some(_)) = ports.pucks.receive() {
-        any = true;
-    }
-    while let Ok(Some(_)) = ports.events.receive() {
-        any = true;
-    }
-    (final_seen, any)
 }
