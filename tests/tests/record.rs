@@ -282,7 +282,9 @@ fn every_topic_decodes_from_its_descriptors(trace: &Path, run: &Value) {
             "{id} in {ids:?}"
         );
     }
-    assert!(ids.contains(&"arena".to_string()) && ids.contains(&"pucks".to_string()));
+    assert!(ids.contains(&"arena".to_string()));
+    let puck_slots = ids.iter().filter(|i| i.starts_with("puck_")).count();
+    assert_eq!(puck_slots as u64, run["config"]["pucks"].as_u64().unwrap());
     let tf = topics["/transforms"].last().unwrap();
     assert_eq!(list(tf, "transforms").len(), robots.len());
     // The final tick is drawn.
@@ -579,7 +581,7 @@ fn a_killed_recorder_leaves_a_trace_that_still_analyses() {
     rec.args(["record", "--run", &t.prefix, "--quiet", "--out"])
         .arg(&trace);
     let rec = t.spawn(rec);
-    // Let it record a few simulated seconds (chunks close every 100 ticks and every second).
+    // Let it record a few simulated seconds (chunks close every 300 ticks and every second).
     wait_for_size(&trace, 200_000);
     let now = swarmlab_tests::world_tick(&t.prefix).expect("the world is up");
     assert!(t.wait_for_tick(now + 50, LIMIT), "the world goes on");

@@ -6,7 +6,11 @@
 //! and heading; `odometry`; `model`: the model's reported values; `behaviour`; `events`),
 //! so the difference to a plain run is what that kind costs on disk.
 //!
-//! `cargo run --release -p swarmlab-engine --example trace_size -- [--no-scene] [--blank KIND]`
+//! `--flush-ticks N`, `--scene-every N` and `--level L` set the recorder options of those
+//! names (chunk length in ticks, ticks between scenes, zstd level).
+//!
+//! `cargo run --release -p swarmlab-engine --example trace_size -- [--no-scene] [--blank KIND]
+//! [--flush-ticks N] [--scene-every N] [--level L]`
 
 use std::io::Cursor;
 use swarmlab_engine::Engine;
@@ -101,9 +105,25 @@ fn main() {
         resumed: false,
         started_utc: String::new(),
     };
+    let number = |name: &str, default: u64| -> u64 {
+        match args.iter().position(|a| a == name) {
+            None => default,
+            Some(i) => args
+                .get(i + 1)
+                .and_then(|v| v.parse().ok())
+                .unwrap_or_else(|| {
+                    eprintln!("trace_size: {name} takes a whole number");
+                    std::process::exit(2);
+                }),
+        }
+    };
+    let defaults = RecorderOptions::default();
     let options = RecorderOptions {
         scene,
-        ..RecorderOptions::default()
+        flush_ticks: number("--flush-ticks", defaults.flush_ticks),
+        scene_every: number("--scene-every", defaults.scene_every),
+        compression_level: number("--level", defaults.compression_level.into()) as u32,
+        ..defaults
     };
     let (mut best, mut bytes) = (f64::MAX, 0);
     for _ in 0..20 {

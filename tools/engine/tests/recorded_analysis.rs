@@ -211,7 +211,10 @@ fn recorded_run() -> (Vec<u8>, swarmlab_services::RunSummary) {
     let mut w = TraceWriter::new(
         Cursor::new(Vec::new()),
         &meta(config.clone()),
-        RecorderOptions::default(),
+        RecorderOptions {
+            flush_ticks: 100,
+            ..RecorderOptions::default()
+        },
     )
     .unwrap();
     let mut cap = Capture::new(engine.world());

@@ -10,7 +10,7 @@
 
 use crate::proto;
 use crate::scene::SceneEncoder;
-use crate::writer::{PuckCache, RecorderOptions, TickSample, SCENE_PUCKS_EVERY, TICK_NS};
+use crate::writer::{PuckCache, RecorderOptions, TickSample, TICK_NS};
 use prost::Message;
 use swarmlab_services::Config;
 
@@ -58,7 +58,6 @@ pub struct LiveEncoder {
     events: proto::Events,
     pucks: PuckCache,
     last_tick: Option<u64>,
-    last_scene_pucks: u64,
     scene_pucks_stale: bool,
     /// The next tick encodes as a first tick.
     restart: bool,
@@ -76,7 +75,6 @@ impl LiveEncoder {
             events: proto::Events::default(),
             pucks: PuckCache::with_capacity(config.pucks as usize),
             last_tick: None,
-            last_scene_pucks: 0,
             scene_pucks_stale: false,
             restart: true,
         }
@@ -141,9 +139,7 @@ impl LiveEncoder {
             // What the scene last drew is now unknown: the next subscriber restarts it.
             return;
         }
-        let pucks_due = keyframe
-            || (self.scene_pucks_stale
-                && s.tick.saturating_sub(self.last_scene_pucks) >= SCENE_PUCKS_EVERY);
+        let pucks_due = keyframe || self.scene_pucks_stale;
         let entities = self.scene.scene_into(
             t,
             s.robots,
@@ -155,10 +151,7 @@ impl LiveEncoder {
         if entities > 0 {
             emit(slot::SCENE, t, &self.buf);
         }
-        if pucks_due {
-            self.last_scene_pucks = s.tick;
-            self.scene_pucks_stale = false;
-        }
+        self.scene_pucks_stale = false;
     }
 }
 

@@ -12,8 +12,9 @@
 //! a tick allocates nothing once the swarm's entities exist.
 
 use foxglove::messages::{
-    ArrowPrimitive, Color as Rgba, CylinderPrimitive, FrameTransform, LinePrimitive, Point3, Pose,
-    Quaternion, SceneEntity, SpherePrimitive, TextPrimitive, Timestamp, Vector3,
+    scene_entity_deletion, ArrowPrimitive, Color as Rgba, CylinderPrimitive, FrameTransform,
+    LinePrimitive, Point3, Pose, Quaternion, SceneEntity, SceneEntityDeletion, SpherePrimitive,
+    TextPrimitive, Timestamp, Vector3,
 };
 use prost::Message;
 use swarmlab_services::{Color, PuckRecord, RobotRecord};
@@ -26,6 +27,8 @@ const ROBOT_HEIGHT: f64 = 0.2;
 const PUCK_SIZE: f64 = 0.12;
 /// Points of the wall ring.
 const WALL_POINTS: usize = 96;
+/// `SceneUpdate.deletions`' field number.
+const DELETIONS: u32 = 1;
 /// `SceneUpdate.entities`' field number.
 const ENTITIES: u32 = 2;
 /// `FrameTransforms.transforms`' field number.
@@ -88,6 +91,25 @@ fn vector(x: f64, y: f64, z: f64) -> Option<Vector3> {
     Some(Vector3 { x, y, z })
 }
 
+/// The name of puck slot `slot`'s entity.
+pub fn puck_entity_id(slot: usize) -> String {
+    format!("puck_{slot}")
+}
+
+/// A puck slot's entity: one sphere, placed and coloured by [`SceneEncoder::scene_into`].
+fn puck_entity(slot: usize) -> SceneEntity {
+    SceneEntity {
+        frame_id: FRAME_ID.into(),
+        id: puck_entity_id(slot),
+        spheres: vec![SpherePrimitive {
+            pose: at(0.0, 0.0, PUCK_SIZE / 2.0),
+            size: vector(PUCK_SIZE, PUCK_SIZE, PUCK_SIZE),
+            color: None,
+        }],
+        ..SceneEntity::default()
+    }
+}
+
 /// A robot's entity in its own frame, coloured for `color` and `online`.
 fn robot_entity(id: u32) -> SceneEntity {
     let frame = robot_frame(id);
@@ -129,7 +151,11 @@ type Drawn = Option<(u8, bool)>;
 /// Encodes `/scene` and `/transforms` messages from the world's records.
 pub struct SceneEncoder {
     arena: SceneEntity,
-    pucks: SceneEntity,
+    /// One entity per puck slot, and what it last drew.
+    pucks: Vec<SceneEntity>,
+    pucks_drawn: Vec<Option<PuckRecord>>,
+    /// Puck slots that existed and no longer do, to delete in the next scene.
+    gone: Vec<SceneEntityDeletion>,
     ids: Vec<u32>,
     robots: Vec<SceneEntity>,
     drawn: Vec<Drawn>,
@@ -171,14 +197,11 @@ impl SceneEncoder {
             }],
             ..SceneEntity::default()
         };
-        let pucks = SceneEntity {
-            frame_id: FRAME_ID.into(),
-            id: "pucks".into(),
-            ..SceneEntity::default()
-        };
         SceneEncoder {
             arena,
-            pucks,
+            pucks: Vec::new(),
+            pucks_drawn: Vec::new(),
+            gone: Vec::new(),
             ids: Vec::new(),
             robots: Vec::new(),
             drawn: Vec::new(),
@@ -207,47 +230,83 @@ impl SceneEncoder {
             .collect();
     }
 
+    /// Makes sure there is an entity for every puck slot of `pucks`; slots beyond them are
+    /// to be deleted.
+    fn cover_pucks(&mut self, pucks: &[PuckRecord], time_ns: u64) {
+        let had = self.pucks.len();
+        if had == pucks.len() {
+            return;
+        }
+        for slot in pucks.len()..had {
+            self.gone.push(SceneEntityDeletion {
+                timestamp: timestamp(time_ns),
+                r#type: scene_entity_deletion::Type::MatchingId as i32,
+                id: puck_entity_id(slot),
+            });
+        }
+        self.pucks.truncate(pucks.len());
+        self.pucks_drawn.truncate(pucks.len());
+        for slot in had..pucks.len() {
+            self.pucks.push(puck_entity(slot));
+            self.pucks_drawn.push(None);
+        }
+    }
+
     /// One `/scene` message at `time_ns` into `buf` (cleared first): the arena when
-    /// `arena`, the pucks when given, every robot when `all_robots`, else the robots whose
-    /// colour or liveness changed since they were last drawn. Returns the number of
-    /// entities written (0: nothing was due, `buf` is empty).
+    /// `arena`; when `pucks` are given, the slots whose puck changed since they were last
+    /// drawn (every slot when `all`); every robot when `all`, else the robots whose colour
+    /// or liveness changed since they were last drawn. Returns the number of entities and
+    /// deletions written (0: nothing was due, `buf` is empty).
     pub fn scene_into(
         &mut self,
         time_ns: u64,
         robots: &[RobotRecord],
         pucks: Option<&[PuckRecord]>,
         arena: bool,
-        all_robots: bool,
+        all: bool,
         buf: &mut Vec<u8>,
     ) -> usize {
         buf.clear();
         self.cover(robots);
+        if let Some(pucks) = pucks {
+            self.cover_pucks(pucks, time_ns);
+        }
         let ts = timestamp(time_ns);
         let mut n = 0;
+        for d in self.gone.drain(..) {
+            prost::encoding::message::encode(DELETIONS, &d, buf);
+            n += 1;
+        }
         if arena {
             self.arena.timestamp = ts;
             prost::encoding::message::encode(ENTITIES, &self.arena, buf);
             n += 1;
         }
-        if let Some(pucks) = pucks {
-            let e = &mut self.pucks;
+        for ((p, e), drawn) in pucks
+            .unwrap_or_default()
+            .iter()
+            .zip(&mut self.pucks)
+            .zip(&mut self.pucks_drawn)
+        {
+            if !all && *drawn == Some(*p) {
+                continue;
+            }
+            *drawn = Some(*p);
             e.timestamp = ts;
-            e.spheres.clear();
-            e.spheres.extend(pucks.iter().map(|p| SpherePrimitive {
-                pose: at(
+            if let Some(sphere) = e.spheres.first_mut() {
+                sphere.pose = at(
                     rounded(p.x as f64, POSITION_SCALE),
                     rounded(p.y as f64, POSITION_SCALE),
                     PUCK_SIZE / 2.0,
-                ),
-                size: vector(PUCK_SIZE, PUCK_SIZE, PUCK_SIZE),
-                color: color_of(p.color, true, true),
-            }));
+                );
+                sphere.color = color_of(p.color, true, true);
+            }
             prost::encoding::message::encode(ENTITIES, &*e, buf);
             n += 1;
         }
         for ((r, e), drawn) in robots.iter().zip(&mut self.robots).zip(&mut self.drawn) {
             let now = Some((r.color, r.online != 0));
-            if !all_robots && *drawn == now {
+            if !all && *drawn == now {
                 continue;
             }
             *drawn = now;
@@ -290,4 +349,57 @@ impl SceneEncoder {
 /// Decodes a `/scene` message with the SDK's type (for tests and tools).
 pub fn decode_scene(data: &[u8]) -> Result<foxglove::messages::SceneUpdate, prost::DecodeError> {
     foxglove::messages::SceneUpdate::decode(data)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn puck(id: u32, x: f32) -> PuckRecord {
+        PuckRecord {
+            id,
+            color: Color::Red.to_wire(),
+            pad: [0; 3],
+            x,
+            y: 0.5,
+        }
+    }
+
+    fn ids(update: &foxglove::messages::SceneUpdate) -> Vec<&str> {
+        update.entities.iter().map(|e| e.id.as_str()).collect()
+    }
+
+    #[test]
+    fn only_changed_puck_slots_are_drawn_and_slots_that_went_are_deleted() {
+        let mut enc = SceneEncoder::new(5.0);
+        let mut buf = Vec::new();
+        let three = [puck(1, 0.0), puck(2, 1.0), puck(3, 2.0)];
+        enc.scene_into(0, &[], Some(&three), false, true, &mut buf);
+        let all = decode_scene(&buf).unwrap();
+        assert_eq!(ids(&all), ["puck_0", "puck_1", "puck_2"]);
+
+        // A grasp put a new puck in slot 1.
+        let grasped = [puck(1, 0.0), puck(7, -1.0), puck(3, 2.0)];
+        assert_eq!(
+            enc.scene_into(10, &[], Some(&grasped), false, false, &mut buf),
+            1
+        );
+        let one = decode_scene(&buf).unwrap();
+        assert_eq!(ids(&one), ["puck_1"]);
+        let at = one.entities[0].spheres[0].pose.unwrap().position.unwrap();
+        assert_eq!(at.x, -1.0);
+        assert_eq!(
+            enc.scene_into(20, &[], Some(&grasped), false, false, &mut buf),
+            0,
+            "nothing changed, nothing written"
+        );
+        assert!(buf.is_empty());
+
+        // One slot fewer: it is deleted, nothing else is drawn.
+        enc.scene_into(30, &[], Some(&grasped[..2]), false, false, &mut buf);
+        let fewer = decode_scene(&buf).unwrap();
+        assert!(fewer.entities.is_empty());
+        assert_eq!(fewer.deletions.len(), 1);
+        assert_eq!(fewer.deletions[0].id, "puck_2");
+    }
 }

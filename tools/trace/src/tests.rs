@@ -342,9 +342,9 @@ fn every_message_type_round_trips() {
     let first = list(pk, "pucks")[0].as_message().unwrap().clone();
     assert_eq!(get(&first, "x_mm"), Value::I32(500));
 
-    // The scene: arena, pucks and every robot at tick 0 (a keyframe), then nothing new
-    // (same colours, the pucks redrawn at most every SCENE_PUCKS_EVERY ticks) but the
-    // final tick's pucks; transforms at every tick.
+    // The scene: arena, every puck slot and every robot at tick 0 (a keyframe), then
+    // nothing new (same colours) but, at the final tick, the puck slot that changed;
+    // transforms at every tick.
     let ids = |k: usize| -> Vec<String> {
         list(&dynamic["/scene"][k], "entities")
             .iter()
@@ -357,22 +357,28 @@ fn every_message_type_round_trips() {
             .collect()
     };
     assert_eq!(dynamic["/scene"].len(), 2);
-    assert_eq!(ids(0), ["arena", "pucks", "robot_0", "robot_1"]);
+    assert_eq!(ids(0), ["arena", "puck_0", "puck_1", "robot_0", "robot_1"]);
     assert_eq!(
         ids(1),
-        ["pucks"],
-        "the final tick draws the pucks that changed"
+        ["puck_0"],
+        "the final tick draws the puck slot that changed"
     );
     assert_eq!(topics["/scene"][1].1, 2 * TICK_NS);
     let scene = crate::scene::decode_scene(&topics["/scene"][0].2).unwrap();
-    let robot1 = &scene.entities[3];
+    let robot1 = &scene.entities[4];
     assert_eq!(robot1.frame_id, "robot_1");
     assert!(robot1.frame_locked);
     assert_eq!(robot1.texts[0].text, "1");
     assert_eq!(robot1.arrows.len(), 1);
     let c = robot1.cylinders[0].color.unwrap();
     assert_eq!((c.g > c.r, c.a), (true, 1.0), "green, opaque");
-    assert_eq!(scene.entities[1].spheres.len(), 2);
+    // One sphere per puck slot, where its puck is, in its colour.
+    let slot1 = &scene.entities[2].spheres;
+    assert_eq!((scene.entities[1].spheres.len(), slot1.len()), (1, 1));
+    let at = slot1[0].pose.unwrap().position.unwrap();
+    assert_eq!((at.x, at.y), (-2.0, 0.25));
+    let c = slot1[0].color.unwrap();
+    assert!(c.g > c.r, "the green puck");
     assert_eq!(scene.entities[0].lines[0].points.len(), 97, "a closed wall");
     let tf = &dynamic["/transforms"];
     assert_eq!(tf.len(), 3);
@@ -596,6 +602,38 @@ proptest::proptest! {
         let (mut column, mut got) = (Vec::new(), vec![1, 2, 3]);
         crate::proto::encode_robots(tick, &robots, &mut column, &mut got);
         proptest::prop_assert_eq!(got, want);
+    }
+
+    #[test]
+    fn the_puck_cache_writes_the_bytes_prost_writes_after_every_change(
+        sets in proptest::collection::vec(
+            (
+                proptest::prelude::any::<u64>(),
+                proptest::collection::vec(
+                    (0u32..5, 0u8..3, -40.0f32..40.0, -40.0f32..40.0),
+                    0..8,
+                ),
+            ),
+            1..12,
+        ),
+    ) {
+        use prost::Message;
+        // Consecutive sets share most pucks (ids from a small range), as grasps leave them.
+        let mut cache = crate::writer::PuckCache::default();
+        for (tick, rows) in &sets {
+            let pucks: Vec<PuckRecord> = rows
+                .iter()
+                .map(|&(id, color, x, y)| PuckRecord { id, color, pad: [0; 3], x, y })
+                .collect();
+            cache.update(&pucks);
+            let message = crate::proto::Pucks {
+                tick: *tick,
+                pucks: pucks.iter().map(crate::proto::Puck::from_record).collect(),
+            };
+            let mut got = vec![9];
+            cache.message_into(*tick, &mut got);
+            proptest::prop_assert_eq!(got, message.encode_to_vec());
+        }
     }
 
     #[test]

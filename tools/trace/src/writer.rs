@@ -19,8 +19,6 @@ use swarmlab_services::{Config, PuckRecord, RobotRecord, TraceEvent};
 pub const TICK_NS: u64 = 10_000_000;
 /// Ticks per simulated second.
 pub const TICKS_PER_SECOND: u64 = 1_000_000_000 / TICK_NS;
-/// `/scene` redraws the pucks at most this often (ticks), when they changed.
-pub const SCENE_PUCKS_EVERY: u64 = 10;
 /// The MCAP profile written in the header.
 pub const PROFILE: &str = "swarmlab";
 
@@ -46,7 +44,10 @@ pub enum RecordError {
 /// How the recorder encodes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecorderOptions {
-    /// A chunk is closed (and so safe on disk) at least every this many ticks.
+    /// A chunk is closed (and so safe on disk) at least every this many ticks (default 300,
+    /// three simulated seconds; the recorder also closes one every wall-clock second, so at
+    /// a few thousand ticks per second a crash loses a tenth of a second of the run. A
+    /// chunk starts zstd afresh: 300 ticks take 0.8 bytes per robot-tick less than 100).
     pub flush_ticks: u64,
     /// Write the `/scene` topic.
     pub scene: bool,
@@ -67,7 +68,7 @@ pub struct RecorderOptions {
 impl Default for RecorderOptions {
     fn default() -> Self {
         RecorderOptions {
-            flush_ticks: TICKS_PER_SECOND,
+            flush_ticks: 3 * TICKS_PER_SECOND,
             scene: true,
             scene_every: 10,
             keyframe_every: TICKS_PER_SECOND,
@@ -159,7 +160,6 @@ pub struct TraceWriter<W: Write + Seek> {
     last_seq: u64,
     last_flush: u64,
     last_scene: Option<u64>,
-    last_scene_pucks: u64,
     scene_pucks_stale: bool,
     stats: TraceStats,
 }
@@ -169,7 +169,9 @@ pub struct TraceWriter<W: Write + Seek> {
 #[derive(Debug, Default)]
 pub struct PuckCache {
     records: Vec<PuckRecord>,
-    message: proto::Pucks,
+    /// Each slot's puck as encoded in `Pucks.pucks` (key, length and message): a change
+    /// encodes only the slots whose puck changed (a grasp changes one of them).
+    encoded: Vec<Vec<u8>>,
 }
 
 impl PuckCache {
@@ -177,10 +179,7 @@ impl PuckCache {
     pub fn with_capacity(pucks: usize) -> PuckCache {
         PuckCache {
             records: Vec::with_capacity(pucks),
-            message: proto::Pucks {
-                tick: 0,
-                pucks: Vec::with_capacity(pucks),
-            },
+            encoded: Vec::with_capacity(pucks),
         }
     }
 
@@ -189,12 +188,20 @@ impl PuckCache {
         if self.records == pucks {
             return false;
         }
+        if self.records.len() != pucks.len() {
+            self.records.clear();
+            self.encoded.resize_with(pucks.len(), Vec::new);
+        }
+        for (slot, p) in pucks.iter().enumerate() {
+            if self.records.get(slot) == Some(p) {
+                continue;
+            }
+            let bytes = &mut self.encoded[slot];
+            bytes.clear();
+            prost::encoding::message::encode(2, &proto::Puck::from_record(p), bytes);
+        }
         self.records.clear();
         self.records.extend_from_slice(pucks);
-        self.message.pucks.clear();
-        self.message
-            .pucks
-            .extend(pucks.iter().map(proto::Puck::from_record));
         true
     }
 
@@ -203,11 +210,16 @@ impl PuckCache {
         &self.records
     }
 
-    /// The `/pucks` message of the last update at `tick`, into `buf`.
+    /// The `/pucks` message of the last update at `tick`, into `buf` (the bytes prost
+    /// writes for the whole [`proto::Pucks`]).
     pub fn message_into(&mut self, tick: u64, buf: &mut Vec<u8>) {
-        self.message.tick = tick;
         buf.clear();
-        self.message.encode_raw(buf);
+        if tick != 0 {
+            prost::encoding::uint64::encode(1, &tick, buf);
+        }
+        for bytes in &self.encoded {
+            buf.extend_from_slice(bytes);
+        }
     }
 }
 
@@ -323,7 +335,6 @@ impl<W: Write + Seek> TraceWriter<W> {
             last_seq: 0,
             last_flush: 0,
             last_scene: None,
-            last_scene_pucks: 0,
             scene_pucks_stale: false,
             options,
             stats: TraceStats::default(),
@@ -408,8 +419,8 @@ impl<W: Write + Seek> TraceWriter<W> {
     }
 
     /// `/transforms` and `/scene` at `tick`, from the last robots and pucks written. At the
-    /// last tick of the trace (`last: Some(transforms)`) the pucks that changed since they
-    /// were last drawn are drawn too, and the transforms only when `transforms`.
+    /// last tick of the trace (`last: Some(transforms)`) the transforms are written only when
+    /// `transforms` (they were not yet at that tick).
     fn draw(
         &mut self,
         seq: u64,
@@ -423,12 +434,8 @@ impl<W: Write + Seek> TraceWriter<W> {
                 .transforms_into(time_ns, &self.last_robots, &mut self.buf);
             self.put(self.channels.transforms, 4, seq, tick)?;
         }
-        let last = last.is_some();
-        // Redrawing all pucks is most of a scene's bytes: at most every
-        // `SCENE_PUCKS_EVERY` ticks, so a grasped puck lingers on screen that long.
-        let pucks_due = keyframe
-            || (self.scene_pucks_stale
-                && (last || tick.saturating_sub(self.last_scene_pucks) >= SCENE_PUCKS_EVERY));
+        // Only the puck slots that changed are drawn (every one at a keyframe).
+        let pucks_due = keyframe || self.scene_pucks_stale;
         let entities = self.scene.scene_into(
             time_ns,
             &self.last_robots,
@@ -441,10 +448,7 @@ impl<W: Write + Seek> TraceWriter<W> {
             self.put(self.channels.scene, 3, seq, tick)?;
         }
         self.last_scene = Some(tick);
-        if pucks_due {
-            self.last_scene_pucks = tick;
-            self.scene_pucks_stale = false;
-        }
+        self.scene_pucks_stale = false;
         Ok(())
     }
 
