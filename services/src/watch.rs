@@ -51,6 +51,19 @@ impl PeerWatch {
         Some(Self { pidfd })
     }
 
+    /// Watches the publisher of `service` as [`PeerWatch::of_publisher`] does; when there is
+    /// no live publisher now, each [`PeerWatch::alive`] asks iceoryx2 (and so says no).
+    pub fn of_publisher_or_ask<P, H>(
+        node: &Node<Ipc>,
+        service: &publish_subscribe::PortFactory<Ipc, P, H>,
+    ) -> Self
+    where
+        P: IceoryxSend + Debug + ?Sized,
+        H: Debug + ZeroCopySend,
+    {
+        Self::of_publisher(node, service).unwrap_or(Self { pidfd: None })
+    }
+
     /// Whether the watched process still runs. Without a process descriptor (a kernel
     /// before 5.3) this asks iceoryx2, whose answer costs a listing of all nodes.
     pub fn alive<P, H>(

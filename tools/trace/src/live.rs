@@ -53,8 +53,6 @@ pub struct LiveEncoder {
     options: RecorderOptions,
     scene: SceneEncoder,
     buf: Vec<u8>,
-    /// Scratch for one `/robots` column.
-    column: Vec<u8>,
     events: proto::Events,
     pucks: PuckCache,
     last_tick: Option<u64>,
@@ -71,7 +69,6 @@ impl LiveEncoder {
             options: RecorderOptions::default(),
             scene: SceneEncoder::new(config.arena_radius),
             buf: Vec::with_capacity(64 * 1024),
-            column: Vec::with_capacity(16 * config.robots.max(1) as usize),
             events: proto::Events::default(),
             pucks: PuckCache::with_capacity(config.pucks as usize),
             last_tick: None,
@@ -102,7 +99,7 @@ impl LiveEncoder {
         let first = std::mem::take(&mut self.restart);
         let t = s.tick.saturating_mul(TICK_NS);
         if wanted[slot::ROBOTS] {
-            proto::encode_robots(s.tick, s.robots, &mut self.column, &mut self.buf);
+            proto::encode_robots(s.tick, s.robots, &mut self.buf);
             emit(slot::ROBOTS, t, &self.buf);
         }
         if let Some(events) = s.events.filter(|e| first || !e.is_empty()) {

@@ -231,45 +231,73 @@ impl Robots {
     }
 }
 
+/// Appends `v` as a protobuf varint (what `prost::encoding::encode_varint` writes).
+#[inline(always)]
+fn put_varint(mut v: u64, buf: &mut Vec<u8>) {
+    while v >= 0x80 {
+        buf.push(v as u8 | 0x80);
+        v >>= 7;
+    }
+    buf.push(v as u8);
+}
+
 /// Encodes the `/robots` message of `tick` straight from the world's records into `buf`
 /// (cleared first): the same bytes as [`Robots::fill`] then `encode_raw` give (a unit test
-/// holds them equal), in one pass over the records per column and without the message's
-/// 22 columns in between. `column` is scratch space for one column (reused; no allocation
-/// once it has grown to a column's size).
-pub fn encode_robots(tick: u64, robots: &[RobotRecord], column: &mut Vec<u8>, buf: &mut Vec<u8>) {
-    use prost::encoding::{encode_key, encode_varint, WireType};
+/// holds them equal), in one pass over the records per column, written in place, without
+/// the message's 22 columns in between, and without allocating once `buf` has grown to a
+/// message's size.
+pub fn encode_robots(tick: u64, robots: &[RobotRecord], buf: &mut Vec<u8>) {
+    use prost::encoding::{encode_key, WireType};
     buf.clear();
     if tick != 0 {
         encode_key(1, WireType::Varint, buf);
-        encode_varint(tick, buf);
+        put_varint(tick, buf);
     }
     if robots.is_empty() {
         return;
     }
-    // A packed column: key, byte length, values; `column` holds the values first.
-    let packed = |tag: u32, column: &mut Vec<u8>, buf: &mut Vec<u8>| {
+    // A packed column: key, byte length, values. The values are written after a one-byte
+    // length, which a column of 128 bytes or more widens in place.
+    let open = |tag: u32, buf: &mut Vec<u8>| -> usize {
         encode_key(tag, WireType::LengthDelimited, buf);
-        encode_varint(column.len() as u64, buf);
-        buf.extend_from_slice(column);
-        column.clear();
+        // Room for the widest column (10 bytes a value) and the next column's key.
+        buf.reserve(robots.len() * 10 + 4);
+        buf.push(0);
+        buf.len()
+    };
+    let close = |from: usize, buf: &mut Vec<u8>| {
+        let len = buf.len() - from;
+        if len < 0x80 {
+            buf[from - 1] = len as u8;
+        } else {
+            // The wider length moves the column up (in the room `open` reserved).
+            let (mut prefix, mut n, mut v) = ([0u8; 10], 0, len as u64);
+            while v >= 0x80 {
+                prefix[n] = v as u8 | 0x80;
+                v >>= 7;
+                n += 1;
+            }
+            prefix[n] = v as u8;
+            buf.splice(from - 1..from, prefix[..=n].iter().copied());
+        }
     };
     let zigzag = |v: i32| ((v << 1) ^ (v >> 31)) as u32 as u64;
     macro_rules! varints {
         ($tag:expr, |$r:ident| $v:expr) => {{
-            column.clear();
+            let from = open($tag, buf);
             for $r in robots {
-                encode_varint($v, column);
+                put_varint($v, buf);
             }
-            packed($tag, column, buf);
+            close(from, buf);
         }};
     }
     macro_rules! fixed {
         ($tag:expr, |$r:ident| $v:expr) => {{
-            column.clear();
+            let from = open($tag, buf);
             for $r in robots {
-                column.extend_from_slice(&f32::to_le_bytes($v));
+                buf.extend_from_slice(&f32::to_le_bytes($v));
             }
-            packed($tag, column, buf);
+            close(from, buf);
         }};
     }
     varints!(2, |r| r.robot as u64);

@@ -24,6 +24,7 @@ use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
 use swarmlab_services::names::RunPrefix;
 use swarmlab_services::readings::Readings;
 use swarmlab_services::trace::ACK_HELLO;
+use swarmlab_services::watch::PeerWatch;
 use swarmlab_services::{
     Config, Model, RecorderAck, RobotRecord, RunInfo, Scenario, TraceHeader, WorldStatus,
 };
@@ -619,6 +620,9 @@ fn pump(
     let mut first_at: Option<(Instant, u64)> = None;
     let mut last_at: Option<(Instant, u64)> = None;
     let mut world_gone = false;
+    // The world's process, watched without listing every node of the system (a listing
+    // every 100 ms was most of the recorder's CPU time beside 20 agent processes).
+    let world = PeerWatch::of_publisher_or_ask(node, &ports.robots_service);
     let ending = loop {
         let round = ports.lineup.round(world_gone, |s| writer.write_tick(s))?;
         got_any |= !matches!(round, Round::Empty);
@@ -671,7 +675,7 @@ fn pump(
         }
         if last_liveness.elapsed() >= LIVENESS_EVERY {
             last_liveness = Instant::now();
-            if !ipc::publisher_alive(node, &ports.robots_service) {
+            if !world.alive(node, &ports.robots_service) {
                 // Drain what it sent before it died, then stop.
                 world_gone = true;
                 continue;

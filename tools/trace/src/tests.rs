@@ -599,8 +599,8 @@ proptest::proptest! {
         message.fill(tick, &robots);
         let mut want = Vec::new();
         message.encode_raw(&mut want);
-        let (mut column, mut got) = (Vec::new(), vec![1, 2, 3]);
-        crate::proto::encode_robots(tick, &robots, &mut column, &mut got);
+        let mut got = vec![1, 2, 3];
+        crate::proto::encode_robots(tick, &robots, &mut got);
         proptest::prop_assert_eq!(got, want);
     }
 

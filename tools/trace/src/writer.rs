@@ -151,8 +151,6 @@ pub struct TraceWriter<W: Write + Seek> {
     options: RecorderOptions,
     scene: SceneEncoder,
     buf: Vec<u8>,
-    /// Scratch for one `/robots` column ([`proto::encode_robots`]).
-    column: Vec<u8>,
     events: proto::Events,
     pucks: PuckCache,
     /// The robots of the last tick written, to draw the final tick at the end.
@@ -328,7 +326,6 @@ impl<W: Write + Seek> TraceWriter<W> {
             channels,
             scene: SceneEncoder::new(meta.config.arena_radius),
             buf: Vec::with_capacity(64 * 1024),
-            column: Vec::with_capacity(16 * robots.max(1)),
             events: proto::Events::default(),
             pucks: PuckCache::with_capacity(meta.config.pucks as usize),
             last_robots: Vec::with_capacity(robots),
@@ -378,7 +375,7 @@ impl<W: Write + Seek> TraceWriter<W> {
             self.stats.first_tick = Some(s.tick);
             self.last_flush = s.tick;
         }
-        proto::encode_robots(s.tick, s.robots, &mut self.column, &mut self.buf);
+        proto::encode_robots(s.tick, s.robots, &mut self.buf);
         self.put(self.channels.robots, 0, s.seq, s.tick)?;
         // Most steps have no events: a message only when there are some (and at the first
         // tick, so every file has the topic), which saves a message and its index entry per

@@ -143,6 +143,9 @@ fn pump(
     let mut next_seq: Option<u64> = None;
     let mut world_gone = false;
     let mut last_liveness = Instant::now();
+    // The world's process, watched without listing every node of the system.
+    let world =
+        swarmlab_services::watch::PeerWatch::of_publisher_or_ask(&node, &ports.robots_service);
     let mut lineup = ports.lineup;
     loop {
         if !channels.iter().any(|c| c.has_sinks()) {
@@ -193,7 +196,7 @@ fn pump(
         }
         if last_liveness.elapsed() >= LIVENESS_EVERY {
             last_liveness = Instant::now();
-            if !ipc::publisher_alive(&node, &ports.robots_service) {
+            if !world.alive(&node, &ports.robots_service) {
                 // Serve what it sent before it ended, then stop.
                 world_gone = true;
                 continue;
