@@ -3,8 +3,8 @@
 //! and back, and is the one place where the runtime serialises anything. [`proto`] holds the
 //! protobuf messages of swarmlab's topics, [`messages`] the rows the analysis works with,
 //! [`schema`] the descriptors embedded in every file, [`scene`] the Foxglove scene and
-//! transforms, [`writer`] encodes ticks into MCAP records
-//! with no I/O of its own, [`file`] picks and creates trace files, [`read`] reads a file back
+//! transforms, [`encode`] turns ticks into those messages on the trace's schedule, [`writer`]
+//! puts them into MCAP records with no I/O of its own, [`file`] picks and creates trace files, [`read`] reads a file back
 //! as far as it is intact, [`assemble`] lines the three per-tick streams up into ticks and [`lineup`] does it
 //! for their subscribers, and
 //! [`recorder`] attaches to a running world over iceoryx2 and writes its trace; [`live`]
@@ -12,6 +12,7 @@
 //! `docs/trace-format.md` documents the format.
 
 pub mod assemble;
+pub mod encode;
 pub mod file;
 pub mod lineup;
 pub mod live;

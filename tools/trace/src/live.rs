@@ -1,33 +1,14 @@
 //! [`LiveEncoder`]: a run's messages for a live viewer, tick by tick, with no I/O: the same
-//! topics, schemas and bytes as a trace file's ([`crate::writer`]), from the same encoders
-//! ([`proto::encode_robots`], [`PuckCache`], [`SceneEncoder`]) on the same schedule (`/robots`
-//! every tick, `/events` when a step had some, `/pucks` when they changed, `/scene` and
-//! `/transforms` every `scene_every` ticks, a keyframe every `keyframe_every`). Two things
-//! differ, both because a viewer comes and goes: a topic nobody watches is not encoded, and
-//! [`LiveEncoder::restart`] (a viewer subscribed) makes the next tick encode as a file's
-//! first tick does (every event message, the pucks, a keyframe), so a viewer that joins has
-//! the whole scene at once.
+//! topics, schemas and bytes as a trace file's, from the file's own [`TickEncoder`] on the
+//! same schedule. Two things differ, both because a viewer comes and goes: a topic nobody
+//! watches is not encoded, and [`LiveEncoder::restart`] (a viewer subscribed) makes the next
+//! tick encode as a file's first tick does (every event message, the pucks, a keyframe), so
+//! a viewer that joins has the whole scene at once.
 
-use crate::proto;
-use crate::scene::SceneEncoder;
-use crate::writer::{PuckCache, RecorderOptions, TickSample, TICK_NS};
-use prost::Message;
+pub use crate::encode::slot;
+use crate::encode::TickEncoder;
+use crate::writer::{RecorderOptions, TickSample};
 use swarmlab_services::Config;
-
-/// Index of a topic in [`crate::TOPICS`] (`/robots`, `/pucks`, `/events`, `/scene`,
-/// `/transforms`), as [`LiveEncoder::encode_tick`] names them.
-pub mod slot {
-    /// `/robots`.
-    pub const ROBOTS: usize = 0;
-    /// `/pucks`.
-    pub const PUCKS: usize = 1;
-    /// `/events`.
-    pub const EVENTS: usize = 2;
-    /// `/scene`.
-    pub const SCENE: usize = 3;
-    /// `/transforms`.
-    pub const TRANSFORMS: usize = 4;
-}
 
 /// The schema name, schema encoding and schema data of each topic, in
 /// [`crate::TOPICS`] order: the same as a trace file's channels.
@@ -50,15 +31,7 @@ pub fn schemas() -> [(&'static str, &'static str, Vec<u8>); 5] {
 /// Encodes ticks into live messages; allocates nothing per tick once the swarm's messages
 /// have their size.
 pub struct LiveEncoder {
-    options: RecorderOptions,
-    scene: SceneEncoder,
-    buf: Vec<u8>,
-    events: proto::Events,
-    pucks: PuckCache,
-    last_tick: Option<u64>,
-    scene_pucks_stale: bool,
-    /// The next tick encodes as a first tick.
-    restart: bool,
+    ticks: TickEncoder,
 }
 
 impl LiveEncoder {
@@ -66,21 +39,19 @@ impl LiveEncoder {
     /// [`RecorderOptions`].
     pub fn new(config: &Config) -> LiveEncoder {
         LiveEncoder {
-            options: RecorderOptions::default(),
-            scene: SceneEncoder::new(config.arena_radius),
-            buf: Vec::with_capacity(64 * 1024),
-            events: proto::Events::default(),
-            pucks: PuckCache::with_capacity(config.pucks as usize),
-            last_tick: None,
-            scene_pucks_stale: false,
-            restart: true,
+            ticks: TickEncoder::new(
+                config.arena_radius,
+                config.robots as usize,
+                config.pucks as usize,
+                RecorderOptions::default(),
+            ),
         }
     }
 
     /// The next tick is encoded as a file's first tick: the events message even when empty,
     /// the pucks, and a keyframe of the scene (every entity).
     pub fn restart(&mut self) {
-        self.restart = true;
+        self.ticks.restart();
     }
 
     /// Encodes tick `s`, calling `emit(slot, log_time_ns, bytes)` for each message, in the
@@ -92,70 +63,20 @@ impl LiveEncoder {
         wanted: [bool; 5],
         mut emit: impl FnMut(usize, u64, &[u8]),
     ) {
-        if self.last_tick.is_some_and(|last| s.tick <= last) {
-            return;
+        let never = self.ticks.encode_tick(s, wanted, |slot, t, bytes| {
+            emit(slot, t, bytes);
+            Ok::<(), std::convert::Infallible>(())
+        });
+        if let Err(e) = never {
+            match e {}
         }
-        self.last_tick = Some(s.tick);
-        let first = std::mem::take(&mut self.restart);
-        let t = s.tick.saturating_mul(TICK_NS);
-        if wanted[slot::ROBOTS] {
-            proto::encode_robots(s.tick, s.robots, &mut self.buf);
-            emit(slot::ROBOTS, t, &self.buf);
-        }
-        if let Some(events) = s.events.filter(|e| first || !e.is_empty()) {
-            if wanted[slot::EVENTS] {
-                self.events.tick = s.tick;
-                self.events.events.clear();
-                self.events
-                    .events
-                    .extend(events.iter().map(proto::Event::from_record));
-                self.buf.clear();
-                self.events.encode_raw(&mut self.buf);
-                emit(slot::EVENTS, t, &self.buf);
-            }
-        }
-        let changed = match s.pucks {
-            Some(p) => self.pucks.update(p) || first,
-            None => false,
-        };
-        if changed && wanted[slot::PUCKS] {
-            self.pucks.message_into(s.tick, &mut self.buf);
-            emit(slot::PUCKS, t, &self.buf);
-        }
-        self.scene_pucks_stale |= changed;
-        let every = |n: u64| n > 0 && s.tick.is_multiple_of(n);
-        let keyframe = first || every(self.options.keyframe_every);
-        if !(keyframe || every(self.options.scene_every)) {
-            return;
-        }
-        if wanted[slot::TRANSFORMS] {
-            self.scene.transforms_into(t, s.robots, &mut self.buf);
-            emit(slot::TRANSFORMS, t, &self.buf);
-        }
-        if !wanted[slot::SCENE] {
-            // What the scene last drew is now unknown: the next subscriber restarts it.
-            return;
-        }
-        let pucks_due = keyframe || self.scene_pucks_stale;
-        let entities = self.scene.scene_into(
-            t,
-            s.robots,
-            pucks_due.then_some(self.pucks.records()),
-            keyframe,
-            keyframe,
-            &mut self.buf,
-        );
-        if entities > 0 {
-            emit(slot::SCENE, t, &self.buf);
-        }
-        self.scene_pucks_stale = false;
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::writer::{RunEnd, TraceMeta, TraceWriter};
+    use crate::writer::{RunEnd, TraceMeta, TraceWriter, TICK_NS};
     use crate::TOPICS;
     use std::io::Cursor;
     use swarmlab_services::{Color, PuckRecord, RobotRecord, Scenario, TraceEvent, TraceEventKind};

@@ -4,12 +4,11 @@
 //! `scenario` metadata record goes first (a truncated file still has it); a `run_end`
 //! record goes last, before the summary.
 
-use super::scene::SceneEncoder;
 use super::schema;
+use crate::encode::TickEncoder;
 use crate::proto;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
-use prost::Message;
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 use swarmlab_services::{Config, PuckRecord, RobotRecord, TraceEvent};
@@ -136,30 +135,36 @@ pub struct TickSample<'a> {
     pub events: Option<&'a [TraceEvent]>,
 }
 
-struct Channels {
-    robots: u16,
-    pucks: u16,
-    events: u16,
-    scene: u16,
-    transforms: u16,
-}
-
 /// Encodes a run into MCAP records.
 pub struct TraceWriter<W: Write + Seek> {
     mcap: Writer<W>,
-    channels: Channels,
-    options: RecorderOptions,
-    scene: SceneEncoder,
-    buf: Vec<u8>,
-    events: proto::Events,
-    pucks: PuckCache,
-    /// The robots of the last tick written, to draw the final tick at the end.
-    last_robots: Vec<RobotRecord>,
+    /// The channel of each topic, in [`TOPICS`] order.
+    channels: [u16; 5],
+    ticks: TickEncoder,
     last_seq: u64,
     last_flush: u64,
-    last_scene: Option<u64>,
-    scene_pucks_stale: bool,
     stats: TraceStats,
+}
+
+/// Writes one message of topic `slot` at `time_ns` with sequence `seq`.
+fn put<W: Write + Seek>(
+    mcap: &mut Writer<W>,
+    channels: &[u16; 5],
+    stats: &mut TraceStats,
+    (slot, seq, time_ns): (usize, u64, u64),
+    bytes: &[u8],
+) -> Result<(), RecordError> {
+    mcap.write_to_known_channel(
+        &MessageHeader {
+            channel_id: channels[slot],
+            sequence: seq as u32,
+            log_time: time_ns,
+            publish_time: time_ns,
+        },
+        bytes,
+    )?;
+    stats.messages[slot] += 1;
+    Ok(())
 }
 
 /// The pucks last written and their `/pucks` message: a message is written only when the
@@ -305,13 +310,13 @@ impl<W: Write + Seek> TraceWriter<W> {
             let id = mcap.add_schema(name, schema::SCHEMA_ENCODING, data)?;
             mcap.add_channel(id, topic, schema::MESSAGE_ENCODING, &none)
         };
-        let channels = Channels {
-            robots: channel(schema::ROBOTS, &ours, TOPICS[0])?,
-            pucks: channel(schema::PUCKS, &ours, TOPICS[1])?,
-            events: channel(schema::EVENTS, &ours, TOPICS[2])?,
-            scene: channel(schema::SCENE, &schema::scene(), TOPICS[3])?,
-            transforms: channel(schema::TRANSFORMS, &schema::transforms(), TOPICS[4])?,
-        };
+        let channels = [
+            channel(schema::ROBOTS, &ours, TOPICS[0])?,
+            channel(schema::PUCKS, &ours, TOPICS[1])?,
+            channel(schema::EVENTS, &ours, TOPICS[2])?,
+            channel(schema::SCENE, &schema::scene(), TOPICS[3])?,
+            channel(schema::TRANSFORMS, &schema::transforms(), TOPICS[4])?,
+        ];
         mcap.write_metadata(&Metadata {
             name: "scenario".into(),
             metadata: scenario_metadata(meta),
@@ -320,20 +325,13 @@ impl<W: Write + Seek> TraceWriter<W> {
             name: "recording".into(),
             metadata: recording_metadata(meta),
         })?;
-        let robots = meta.config.robots as usize;
+        let c = &meta.config;
         Ok(TraceWriter {
             mcap,
             channels,
-            scene: SceneEncoder::new(meta.config.arena_radius),
-            buf: Vec::with_capacity(64 * 1024),
-            events: proto::Events::default(),
-            pucks: PuckCache::with_capacity(meta.config.pucks as usize),
-            last_robots: Vec::with_capacity(robots),
+            ticks: TickEncoder::new(c.arena_radius, c.robots as usize, c.pucks as usize, options),
             last_seq: 0,
             last_flush: 0,
-            last_scene: None,
-            scene_pucks_stale: false,
-            options,
             stats: TraceStats::default(),
         })
     }
@@ -341,21 +339,6 @@ impl<W: Write + Seek> TraceWriter<W> {
     /// What has been written so far.
     pub fn stats(&self) -> TraceStats {
         self.stats
-    }
-
-    fn put(&mut self, channel: u16, slot: usize, seq: u64, tick: u64) -> Result<(), RecordError> {
-        let t = tick.saturating_mul(TICK_NS);
-        self.mcap.write_to_known_channel(
-            &MessageHeader {
-                channel_id: channel,
-                sequence: seq as u32,
-                log_time: t,
-                publish_time: t,
-            },
-            &self.buf,
-        )?;
-        self.stats.messages[slot] += 1;
-        Ok(())
     }
 
     /// Writes one tick: `/robots` always, `/events` when the step had events (and at the
@@ -375,77 +358,18 @@ impl<W: Write + Seek> TraceWriter<W> {
             self.stats.first_tick = Some(s.tick);
             self.last_flush = s.tick;
         }
-        proto::encode_robots(s.tick, s.robots, &mut self.buf);
-        self.put(self.channels.robots, 0, s.seq, s.tick)?;
-        // Most steps have no events: a message only when there are some (and at the first
-        // tick, so every file has the topic), which saves a message and its index entry per
-        // tick.
-        if let Some(events) = s.events.filter(|e| first || !e.is_empty()) {
-            self.events.tick = s.tick;
-            self.events.events.clear();
-            self.events
-                .events
-                .extend(events.iter().map(proto::Event::from_record));
-            self.buf.clear();
-            self.events.encode_raw(&mut self.buf);
-            self.put(self.channels.events, 2, s.seq, s.tick)?;
-        }
-        let changed = match s.pucks {
-            Some(p) => self.pucks.update(p) || first,
-            None => false,
-        };
-        if changed {
-            self.pucks.message_into(s.tick, &mut self.buf);
-            self.put(self.channels.pucks, 1, s.seq, s.tick)?;
-        }
-        self.scene_pucks_stale |= changed;
-        self.last_robots.clear();
-        self.last_robots.extend_from_slice(s.robots);
+        let scene = self.ticks.options().scene;
+        let wanted = [true, true, true, scene, scene];
+        let (mcap, channels, stats) = (&mut self.mcap, &self.channels, &mut self.stats);
+        self.ticks.encode_tick(s, wanted, |slot, t, bytes| {
+            put(mcap, channels, stats, (slot, s.seq, t), bytes)
+        })?;
         self.last_seq = s.seq;
-        let every = |n: u64| n > 0 && s.tick.is_multiple_of(n);
-        let keyframe = first || every(self.options.keyframe_every);
-        if self.options.scene && (keyframe || every(self.options.scene_every)) {
-            self.draw(s.seq, s.tick, keyframe, None)?;
-        }
         self.stats.last_tick = Some(s.tick);
         self.stats.ticks += 1;
-        if !first && s.tick.saturating_sub(self.last_flush) >= self.options.flush_ticks {
+        if !first && s.tick.saturating_sub(self.last_flush) >= self.ticks.options().flush_ticks {
             self.flush()?;
         }
-        Ok(())
-    }
-
-    /// `/transforms` and `/scene` at `tick`, from the last robots and pucks written. At the
-    /// last tick of the trace (`last: Some(transforms)`) the transforms are written only when
-    /// `transforms` (they were not yet at that tick).
-    fn draw(
-        &mut self,
-        seq: u64,
-        tick: u64,
-        keyframe: bool,
-        last: Option<bool>,
-    ) -> Result<(), RecordError> {
-        let time_ns = tick.saturating_mul(TICK_NS);
-        if last != Some(false) {
-            self.scene
-                .transforms_into(time_ns, &self.last_robots, &mut self.buf);
-            self.put(self.channels.transforms, 4, seq, tick)?;
-        }
-        // Only the puck slots that changed are drawn (every one at a keyframe).
-        let pucks_due = keyframe || self.scene_pucks_stale;
-        let entities = self.scene.scene_into(
-            time_ns,
-            &self.last_robots,
-            pucks_due.then_some(self.pucks.records()),
-            keyframe,
-            keyframe,
-            &mut self.buf,
-        );
-        if entities > 0 {
-            self.put(self.channels.scene, 3, seq, tick)?;
-        }
-        self.last_scene = Some(tick);
-        self.scene_pucks_stale = false;
         Ok(())
     }
 
@@ -462,13 +386,16 @@ impl<W: Write + Seek> TraceWriter<W> {
     /// screen), writes the `run_end` record and the summary; returns what was written and
     /// the sink.
     pub fn finish(mut self, end: &RunEnd) -> Result<(TraceStats, W), RecordError> {
-        if let Some(last) = self.stats.last_tick {
-            // Drawn already: only pucks that changed since the last scene are left.
-            let drawn = self.last_scene == Some(last);
-            if self.options.scene && (!drawn || self.scene_pucks_stale) {
-                // The sequence of the last tick: the same on every topic of a tick.
-                self.draw(self.last_seq, last, false, Some(!drawn))?;
-            }
+        if self.ticks.options().scene {
+            // The sequence of the last tick: the same on every topic of a tick.
+            let (mcap, channels, stats, seq) = (
+                &mut self.mcap,
+                &self.channels,
+                &mut self.stats,
+                self.last_seq,
+            );
+            self.ticks
+                .encode_last(|slot, t, bytes| put(mcap, channels, stats, (slot, seq, t), bytes))?;
         }
         let mut m = BTreeMap::new();
         m.insert("reason".to_string(), end.reason.clone());
