@@ -1,6 +1,7 @@
 //! The agent's side of the network transport (Zenoh): a [`WorldLink`] that joins a world
-//! listening with `--zenoh-listen`, with the same hello, resume, frames and commands as
-//! over shared memory, as the same bytes behind a checked envelope
+//! listening with `--zenoh-listen`, or one connected to the same Zenoh router (the agent is
+//! a Zenoh client of whichever it connects to), with the same hello, resume, frames and
+//! commands as over shared memory, as the same bytes behind a checked envelope
 //! ([`swarmlab_services::wire`]). The agent asks the world for the run information,
 //! refuses to claim a block whose liveliness token another agent holds, declares its own
 //! token (the world sees it go when this process dies or its link is cut), and watches the
@@ -57,8 +58,8 @@ pub(crate) struct RemoteLink {
 }
 
 impl RemoteLink {
-    /// Connects to the world at `r.connect`, learns the run and claims the block; `None`
-    /// when stopped by a signal meanwhile.
+    /// Connects to `r.connect` (the world, or the router the world connects to), learns the
+    /// run and claims the block; `None` when stopped by a signal meanwhile.
     pub(crate) fn join(
         opts: &AgentOptions,
         r: &RemoteJoin,
@@ -71,7 +72,19 @@ impl RemoteLink {
             r.security.as_ref(),
             &ipc::private_root(),
         )?;
-        let session = remote::open(cfg)?;
+        // Tried again while nothing takes the connection (the world or router not up yet,
+        // or credentials refused), as a local agent waits for its world.
+        let session = match remote::open_connected(&cfg, until, &opts.stop) {
+            Ok(Some(s)) => s,
+            Ok(None) => return Ok(None),
+            Err(e) => {
+                return Err(AgentError::NoWorld {
+                    run: run.to_string(),
+                    waited: opts.connect_timeout,
+                    last: format!("no Zenoh session at {}: {e}", r.connect),
+                })
+            }
+        };
         let Some(info) = ask_info(&session, opts, r, until)? else {
             return Ok(None);
         };

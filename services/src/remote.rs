@@ -1,9 +1,12 @@
-//! `remote`: the Zenoh set-up of agents on other machines. The world listens on one
-//! endpoint, each remote agent connects to it (peer to peer, no scouting, no gossip: only
-//! the endpoints given are ever reached). Every key expression is a service name of
-//! [`crate::names`], so it carries the run prefix. What a link may do is decided here: a
-//! listen address off the loopback needs an explicit permission, and a security file turns
-//! on Zenoh's user/password authentication on both sides.
+//! `remote`: the Zenoh set-up of agents on other machines, in one of two topologies. Peer
+//! to peer: the world listens on one endpoint and each remote agent connects to it. Through
+//! a router: a Zenoh router (`swarm zenoh-router`, or a stock `zenohd`) listens, and the
+//! world and the agents connect to it as its clients. Either way there is no scouting and
+//! no gossip: only the endpoints given are ever reached. Every key expression is a service
+//! name of [`crate::names`], so it carries the run prefix. What a link may do is decided
+//! here: a listen address off the loopback needs an explicit permission, and a security
+//! file turns on Zenoh's user/password authentication on both sides (the listening side
+//! checks, the connecting side presents).
 //!
 //! The security file (TOML, readable by its owner only):
 //!
@@ -18,7 +21,8 @@
 
 use std::net::IpAddr;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 /// How long a silent link stays up: Zenoh's lease. A remote agent that dies closes its TCP
 /// connection at once (the world sees its liveliness token go within milliseconds); one
@@ -36,8 +40,13 @@ pub enum RemoteError {
     )]
     BadEndpoint(String),
     /// A listen address off the loopback without permission.
-    #[error("--zenoh-listen {0} is not a loopback address: agents of other machines could reach the world; add --zenoh-allow-remote to mean it (and use --zenoh-security)")]
-    NotLoopback(String),
+    #[error("{flag} {endpoint} is not a loopback address: other machines could connect to it; add --zenoh-allow-remote to mean it (and use --zenoh-security)")]
+    NotLoopback {
+        /// The flag that named it (`--zenoh-listen`, `--listen`).
+        flag: &'static str,
+        /// The endpoint.
+        endpoint: String,
+    },
     /// The security file could not be read or is malformed.
     #[error("security file {path}: {detail}")]
     Security {
@@ -82,12 +91,20 @@ pub fn endpoint_host(endpoint: &str) -> Result<&str, RemoteError> {
     Ok(host)
 }
 
-/// Checks a listen endpoint: TCP, and on the loopback unless `allow_remote`.
-pub fn check_listen(endpoint: &str, allow_remote: bool) -> Result<(), RemoteError> {
+/// Checks a listen endpoint given with `flag`: TCP, and on the loopback unless
+/// `allow_remote`.
+pub fn check_listen(
+    endpoint: &str,
+    allow_remote: bool,
+    flag: &'static str,
+) -> Result<(), RemoteError> {
     let host = endpoint_host(endpoint)?;
     let loopback = host == "localhost" || host.parse::<IpAddr>().is_ok_and(|a| a.is_loopback());
     if !loopback && !allow_remote {
-        return Err(RemoteError::NotLoopback(endpoint.to_string()));
+        return Err(RemoteError::NotLoopback {
+            flag,
+            endpoint: endpoint.to_string(),
+        });
     }
     Ok(())
 }
@@ -154,10 +171,30 @@ impl Security {
 /// Which side of the link a session is.
 #[derive(Debug, Clone)]
 pub enum Role<'a> {
-    /// The world: listens on the endpoint.
+    /// The world, peer to peer: listens on the endpoint (Zenoh's peer mode).
     Listen(&'a str),
-    /// An agent: connects to the endpoint.
+    /// An agent: connects to the endpoint, a world that listens or a router (Zenoh's client
+    /// mode: everything it sends and receives goes through the one session it connects to).
     Connect(&'a str),
+    /// The world through a router: connects to the router's endpoint (client mode).
+    ViaRouter(&'a str),
+    /// A router (`swarm zenoh-router`): listens on the endpoint (Zenoh's router mode) and
+    /// routes between its clients.
+    Router(&'a str),
+}
+
+impl Role<'_> {
+    /// The endpoint of the role.
+    pub fn endpoint(&self) -> &str {
+        match self {
+            Role::Listen(e) | Role::Connect(e) | Role::ViaRouter(e) | Role::Router(e) => e,
+        }
+    }
+
+    /// Whether the session listens (and so checks credentials, with a dictionary).
+    pub fn listens(&self) -> bool {
+        matches!(self, Role::Listen(_) | Role::Router(_))
+    }
 }
 
 fn set(cfg: &mut zenoh::Config, key: &str, json: &str) -> Result<(), RemoteError> {
@@ -179,16 +216,23 @@ fn json_str(s: &str) -> String {
     out
 }
 
-/// The Zenoh configuration of a session: peer mode, no multicast scouting and no gossip
-/// (only `role`'s endpoint), the lease of [`LEASE`], and with `security`, user/password
-/// authentication (the listening side's dictionary is written to `dictionary`, 0600).
+/// The Zenoh configuration of a session: the mode of `role` (a listening world is a peer,
+/// a session that connects is a client, a router a router), no multicast scouting and no
+/// gossip (only `role`'s endpoint), the lease of [`LEASE`], and with `security`,
+/// user/password authentication (a listening side's dictionary is written to `dictionary`,
+/// 0600; Zenoh reads it while the session opens).
 pub fn session_config(
     role: &Role<'_>,
     security: Option<&Security>,
     dictionary: &Path,
 ) -> Result<zenoh::Config, RemoteError> {
     let mut cfg = zenoh::Config::default();
-    set(&mut cfg, "mode", "\"peer\"")?;
+    let mode = match role {
+        Role::Listen(_) => "peer",
+        Role::Connect(_) | Role::ViaRouter(_) => "client",
+        Role::Router(_) => "router",
+    };
+    set(&mut cfg, "mode", &json_str(mode))?;
     set(&mut cfg, "scouting/multicast/enabled", "false")?;
     set(&mut cfg, "scouting/gossip/enabled", "false")?;
     set(&mut cfg, "timestamping/enabled", "false")?;
@@ -202,20 +246,19 @@ pub fn session_config(
         "transport/link/tx/keep_alive",
         &KEEP_ALIVES_PER_LEASE.to_string(),
     )?;
-    match role {
-        Role::Listen(e) => {
-            endpoint_host(e)?;
-            set(&mut cfg, "listen/endpoints", &format!("[{}]", json_str(e)))?;
-            set(&mut cfg, "connect/endpoints", "[]")?;
-        }
-        Role::Connect(e) => {
-            endpoint_host(e)?;
-            set(&mut cfg, "listen/endpoints", "[]")?;
-            set(&mut cfg, "connect/endpoints", &format!("[{}]", json_str(e)))?;
-            // Keep trying while the world is not up yet; the agent's own connect timeout
-            // bounds the wait.
-            set(&mut cfg, "connect/exit_on_failure", "false")?;
-        }
+    let e = role.endpoint();
+    endpoint_host(e)?;
+    let one = format!("[{}]", json_str(e));
+    if role.listens() {
+        set(&mut cfg, "listen/endpoints", &one)?;
+        set(&mut cfg, "connect/endpoints", "[]")?;
+    } else {
+        set(&mut cfg, "listen/endpoints", "[]")?;
+        set(&mut cfg, "connect/endpoints", &one)?;
+        // One attempt per open: [`open_connected`] tries again while the other side is not
+        // up yet, bounded by the caller's connect timeout and its stop flag.
+        set(&mut cfg, "connect/timeout_ms", "0")?;
+        set(&mut cfg, "connect/exit_on_failure", "true")?;
     }
     if let Some(s) = security {
         let u = &s.usrpwd;
@@ -225,7 +268,7 @@ pub fn session_config(
             "transport/auth/usrpwd/password",
             &json_str(&u.password),
         )?;
-        if let Role::Listen(_) = role {
+        if role.listens() {
             write_private(dictionary, &format!("{}:{}\n", u.user, u.password))?;
             let shown = dictionary.display().to_string();
             set(
@@ -263,6 +306,32 @@ pub fn open(cfg: zenoh::Config) -> Result<zenoh::Session, RemoteError> {
         .map_err(|e| RemoteError::zenoh("session", e))
 }
 
+/// How long [`open_connected`] waits between two attempts.
+pub const CONNECT_RETRY: Duration = Duration::from_millis(250);
+
+/// Opens a session that connects (a [`Role::Connect`] or [`Role::ViaRouter`] config), trying
+/// again every [`CONNECT_RETRY`] while the endpoint does not take it (nothing listens yet,
+/// or it refused the credentials), until `until` passes (the last error) or `stop` is set
+/// (`Ok(None)`).
+pub fn open_connected(
+    cfg: &zenoh::Config,
+    until: Instant,
+    stop: &AtomicBool,
+) -> Result<Option<zenoh::Session>, RemoteError> {
+    loop {
+        if stop.load(Ordering::Relaxed) {
+            return Ok(None);
+        }
+        match open(cfg.clone()) {
+            Ok(s) => return Ok(Some(s)),
+            Err(e) if Instant::now() >= until => return Err(e),
+            Err(_) => std::thread::sleep(
+                CONNECT_RETRY.min(until.saturating_duration_since(Instant::now())),
+            ),
+        }
+    }
+}
+
 /// A random id for this process as a remote agent (never 0).
 pub fn random_peer() -> u64 {
     rand::random::<u64>() | 1
@@ -274,14 +343,17 @@ mod tests {
 
     #[test]
     fn listen_endpoints_are_checked() {
-        assert!(check_listen("tcp/127.0.0.1:7447", false).is_ok());
-        assert!(check_listen("tcp/[::1]:7447", false).is_ok());
-        assert!(check_listen("tcp/localhost:7447", false).is_ok());
-        assert!(matches!(
-            check_listen("tcp/10.1.2.3:7447", false),
-            Err(RemoteError::NotLoopback(_))
-        ));
-        assert!(check_listen("tcp/10.1.2.3:7447", true).is_ok());
+        let f = "--zenoh-listen";
+        assert!(check_listen("tcp/127.0.0.1:7447", false, f).is_ok());
+        assert!(check_listen("tcp/[::1]:7447", false, f).is_ok());
+        assert!(check_listen("tcp/localhost:7447", false, f).is_ok());
+        let e = check_listen("tcp/10.1.2.3:7447", false, "--listen").unwrap_err();
+        assert!(matches!(e, RemoteError::NotLoopback { .. }));
+        assert!(
+            e.to_string().starts_with("--listen tcp/10.1.2.3:7447 "),
+            "{e}"
+        );
+        assert!(check_listen("tcp/10.1.2.3:7447", true, f).is_ok());
         for bad in [
             "udp/127.0.0.1:1",
             "tcp/127.0.0.1",
@@ -290,7 +362,7 @@ mod tests {
             "tcp/h:x",
         ] {
             assert!(
-                matches!(check_listen(bad, true), Err(RemoteError::BadEndpoint(_))),
+                matches!(check_listen(bad, true, f), Err(RemoteError::BadEndpoint(_))),
                 "{bad}"
             );
         }
@@ -316,8 +388,15 @@ mod tests {
         assert!(Security::from_file(&f).is_err());
         std::fs::write(&f, "[usrpwd]\nuser = \"a\"\npassword = \"short\"\n").unwrap();
         assert!(Security::from_file(&f).is_err());
-        let cfg = session_config(&Role::Listen("tcp/127.0.0.1:7447"), None, &dir.join("d"));
-        assert!(cfg.is_ok());
+        for role in [
+            Role::Listen("tcp/127.0.0.1:7447"),
+            Role::Connect("tcp/127.0.0.1:7447"),
+            Role::ViaRouter("tcp/127.0.0.1:7447"),
+            Role::Router("tcp/127.0.0.1:7447"),
+        ] {
+            let cfg = session_config(&role, Some(&s), &dir.join("d"));
+            assert!(cfg.is_ok(), "{role:?}");
+        }
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -1,7 +1,8 @@
-//! Remote agents over Zenoh on the loopback: the same digest as over shared memory, a mixed
-//! run, a killed remote agent seen gone through its liveliness token and resumed, a killed
-//! world ending remote agents with the local code, and the refusals (no or wrong
-//! credentials, another run, a second agent for a driven block).
+//! Remote agents over Zenoh on the loopback, peer to peer and through a Zenoh router (`swarm
+//! zenoh-router` started as a process): the same digest as over shared memory, a mixed run,
+//! a killed remote agent seen gone through its liveliness token and resumed, a killed world
+//! ending remote agents with the local code, and the refusals (no or wrong credentials,
+//! another run, a second agent for a driven block, the router's bad endpoints).
 
 use std::time::Duration;
 use swarmlab_tests::{json, setup, stderr, Setup};
@@ -93,28 +94,28 @@ fn one_run_mixes_local_and_remote_agents_with_the_same_digest() {
     assert!(out.status.success(), "{}", stderr(&out));
 }
 
-#[test]
-fn a_killed_remote_agent_goes_offline_through_liveliness_and_a_restarted_one_resumes() {
-    let mut t = setup("zrestart");
-    let e = endpoint();
+/// Kills block 0's remote agent of a world started with `world_flags` (listening, or
+/// connected to a router) and restarts it: the world sees the token go, goes on, and the
+/// new agent resumes every robot.
+fn kill_and_resume(t: &mut Setup, world_flags: &[&str], agent_endpoint: &str) {
     let mut world = t.world();
     // A deadline no test waits for: only the liveliness token tells the world the agent
     // is gone, so ticks going on prove it was seen.
-    world.args([
-        "--agents",
-        "2",
-        "--steps",
-        "100000000",
-        "--deadline-ms",
-        "600000",
-        "--json",
-        "--zenoh-listen",
-        &e,
-    ]);
+    world
+        .args([
+            "--agents",
+            "2",
+            "--steps",
+            "100000000",
+            "--deadline-ms",
+            "600000",
+            "--json",
+        ])
+        .args(world_flags);
     let w = t.spawn(world);
-    let a0 = remote_agent(&t, 0, &e);
+    let a0 = remote_agent(t, 0, agent_endpoint);
     let a0 = t.spawn(a0);
-    let a1 = remote_agent(&t, 1, &e);
+    let a1 = remote_agent(t, 1, agent_endpoint);
     t.spawn(a1);
     assert!(
         t.wait_for_tick(1, Duration::from_secs(60)),
@@ -126,7 +127,7 @@ fn a_killed_remote_agent_goes_offline_through_liveliness_and_a_restarted_one_res
         t.wait_for_tick(before + 20, Duration::from_secs(60)),
         "the world goes on without block 0"
     );
-    let again = remote_agent(&t, 0, &e);
+    let again = remote_agent(t, 0, agent_endpoint);
     let again = t.spawn(again);
     let back = swarmlab_tests::world_tick(&t.prefix).expect("the world is up");
     assert!(
@@ -156,6 +157,75 @@ fn a_killed_remote_agent_goes_offline_through_liveliness_and_a_restarted_one_res
         "the new agent resumes every robot: {}",
         stderr(&out)
     );
+}
+
+#[test]
+fn a_killed_remote_agent_goes_offline_through_liveliness_and_a_restarted_one_resumes() {
+    let mut t = setup("zrestart");
+    let e = endpoint();
+    kill_and_resume(&mut t, &["--zenoh-listen", &e], &e);
+}
+
+/// `swarm zenoh-router --listen ENDPOINT [flags]`, started as one of the test's processes,
+/// and its endpoint.
+fn router(t: &mut Setup, flags: &[&str]) -> (usize, String) {
+    let e = endpoint();
+    let mut r = t.swarm();
+    r.args(["zenoh-router", "--listen", &e]).args(flags);
+    (t.spawn(r), e)
+}
+
+#[test]
+fn through_a_router_the_digest_is_the_shared_memory_runs_and_the_router_stops_cleanly() {
+    let mut t = setup("zrouter");
+    let scenario = [
+        "--agents", "4", "--robots", "20", "--steps", "300", "--seed", "7",
+    ];
+    let mut shm = t.swarm();
+    shm.args(["run", "--run-prefix", &format!("{}s", t.prefix)])
+        .args(scenario)
+        .args(["--json", "--no-record"]);
+    let shm = t.output(shm, Duration::from_secs(120));
+    assert!(shm.status.success(), "{}", stderr(&shm));
+
+    let (r, e) = router(&mut t, &[]);
+    // The world connects to the router, and so does every agent `swarm run` starts.
+    let mut z = t.swarm_run();
+    z.args(scenario).args([
+        "--json",
+        "--no-record",
+        "--transport",
+        "zenoh",
+        "--zenoh-router",
+        &e,
+    ]);
+    let z = t.output(z, Duration::from_secs(120));
+    assert!(z.status.success(), "{}", stderr(&z));
+    let b = json(&z);
+    assert_eq!(
+        b["commands_missed"], 0,
+        "no deadline missed through the router"
+    );
+    assert_eq!(
+        digest(&json(&shm)),
+        digest(&b),
+        "the same state through a router as over shared memory"
+    );
+    t.signal(r, libc::SIGTERM);
+    let out = t.wait(r, Duration::from_secs(30));
+    assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("swarm zenoh-router: stopped"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn through_a_router_a_killed_remote_agent_goes_offline_and_a_restarted_one_resumes() {
+    let mut t = setup("zrrestart");
+    let (_, e) = router(&mut t, &[]);
+    kill_and_resume(&mut t, &["--zenoh-connect", &e], &e);
 }
 
 #[test]
@@ -344,4 +414,87 @@ fn a_remote_block_nobody_takes_is_named_with_the_network_command() {
         err.matches(&format!("--zenoh-connect {e}")).count() >= 2,
         "the world's own message names the network command too: {err}"
     );
+}
+
+#[test]
+fn through_a_router_an_unauthenticated_agent_is_refused_by_the_router() {
+    let mut t = setup("zrauth");
+    let good = security_file(&t, "good.toml", "swarm", "correct-horse-2");
+    let (r, e) = router(&mut t, &["--zenoh-security", &good]);
+    // A world without the credentials is refused by the router too, and says where.
+    let mut stranger = t.world();
+    stranger.args([
+        "--agents",
+        "1",
+        "--zenoh-connect",
+        &e,
+        "--connect-timeout",
+        "2",
+    ]);
+    let out = t.output(stranger, Duration::from_secs(60));
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains(&format!("no Zenoh router took the connection at {e}")),
+        "{}",
+        stderr(&out)
+    );
+    let mut world = t.world();
+    world
+        .args(["--agents", "1", "--steps", "50", "--json"])
+        .args(["--zenoh-connect", &e, "--zenoh-security", &good]);
+    let w = t.spawn(world);
+    let mut a = t.agent(0);
+    a.args(["--zenoh-connect", &e, "--connect-timeout", "3"]);
+    let out = t.output(a, Duration::from_secs(60));
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("no world-server is serving run"),
+        "{}",
+        stderr(&out)
+    );
+    let mut ok = remote_agent(&t, 0, &e);
+    ok.args(["--zenoh-security", &good]);
+    let ok = t.spawn(ok);
+    let out = t.wait(w, Duration::from_secs(60));
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(t.wait(ok, Duration::from_secs(30)).status.success());
+    t.signal(r, libc::SIGINT);
+    let out = t.wait(r, Duration::from_secs(30));
+    assert!(
+        stderr(&out).contains("swarm zenoh-router: refused a network connection"),
+        "the router logs the refusal: {}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn the_router_refuses_bad_endpoints_and_a_port_in_use() {
+    let mut t = setup("zrbad");
+    for (listen, want) in [
+        ("tcp/0.0.0.0:7447", "--zenoh-allow-remote"),
+        ("udp/127.0.0.1:7447", "is not tcp/HOST:PORT"),
+    ] {
+        let mut r = t.swarm();
+        r.args(["zenoh-router", "--listen", listen]);
+        let out = t.output(r, Duration::from_secs(30));
+        assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+        assert!(stderr(&out).contains(want), "{}", stderr(&out));
+    }
+    let held = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let e = format!("tcp/{}", held.local_addr().unwrap());
+    let mut r = t.swarm();
+    r.args(["zenoh-router", "--listen", &e]);
+    let out = t.output(r, Duration::from_secs(30));
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains(&format!("cannot listen on {e}: the port is in use")),
+        "{}",
+        stderr(&out)
+    );
+    // The world listens or connects, not both.
+    let mut w = t.world();
+    w.args(["--agents", "1", "--zenoh-listen", &endpoint()])
+        .args(["--zenoh-connect", &endpoint()]);
+    let out = t.output(w, Duration::from_secs(30));
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
 }

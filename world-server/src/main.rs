@@ -10,7 +10,7 @@ use std::time::Duration;
 use swarmlab_services::names::RunPrefix;
 use swarmlab_services::remote;
 use swarmlab_world_server::flags::ScenarioFlags;
-use swarmlab_world_server::server::remote::RemoteOptions;
+use swarmlab_world_server::server::remote::{RemoteOptions, Topology};
 use swarmlab_world_server::server::{serve, ServerError, ServerOptions, Watch};
 
 /// Serves a swarmlab arena: publishes sensor frames, collects robot commands, steps the
@@ -47,35 +47,50 @@ struct Args {
     zenoh: ZenohFlags,
 }
 
-/// Remote agents over Zenoh.
+/// Remote agents over Zenoh: peer to peer (the world listens) or through a router (the
+/// world connects to it, as its agents do).
 #[derive(Debug, clap::Args)]
 struct ZenohFlags {
     /// Also accept agents over the network (Zenoh) on this endpoint, e.g. tcp/127.0.0.1:7447;
     /// local agents keep shared memory.
     #[arg(long, value_name = "ENDPOINT")]
     zenoh_listen: Option<String>,
+    /// Also accept agents over the network through the Zenoh router at this endpoint (`swarm
+    /// zenoh-router`, or zenohd), e.g. tcp/192.0.2.1:7447; the agents connect to it too.
+    #[arg(long, value_name = "ENDPOINT", conflicts_with = "zenoh_listen")]
+    zenoh_connect: Option<String>,
     /// Allow a --zenoh-listen address off the loopback (agents of other machines may connect).
     #[arg(long, requires = "zenoh_listen")]
     zenoh_allow_remote: bool,
-    /// Security file (TOML) of the network link: user/password authentication (README).
-    #[arg(long, value_name = "FILE", requires = "zenoh_listen")]
+    /// Security file (TOML) of the network link: user/password authentication (README);
+    /// required of every agent with --zenoh-listen, presented to the router with
+    /// --zenoh-connect.
+    #[arg(long, value_name = "FILE")]
     zenoh_security: Option<PathBuf>,
 }
 
 impl ZenohFlags {
     fn resolve(&self) -> Result<Option<RemoteOptions>, String> {
-        let Some(listen) = &self.zenoh_listen else {
-            return Ok(None);
+        let topology = match (&self.zenoh_listen, &self.zenoh_connect) {
+            (Some(listen), _) => {
+                remote::check_listen(listen, self.zenoh_allow_remote, "--zenoh-listen")
+                    .map_err(|e| e.to_string())?;
+                Topology::Listen(listen.clone())
+            }
+            (None, Some(router)) => {
+                remote::endpoint_host(router).map_err(|e| format!("--zenoh-connect: {e}"))?;
+                Topology::Router(router.clone())
+            }
+            (None, None) if self.zenoh_security.is_some() => {
+                return Err("--zenoh-security needs --zenoh-listen or --zenoh-connect".into())
+            }
+            (None, None) => return Ok(None),
         };
-        remote::check_listen(listen, self.zenoh_allow_remote).map_err(|e| e.to_string())?;
         let security = match &self.zenoh_security {
             Some(path) => Some(remote::Security::from_file(path).map_err(|e| e.to_string())?),
             None => None,
         };
-        Ok(Some(RemoteOptions {
-            listen: listen.clone(),
-            security,
-        }))
+        Ok(Some(RemoteOptions { topology, security }))
     }
 }
 
@@ -107,7 +122,7 @@ fn main() -> ExitCode {
         }
     };
     if remote.is_some() {
-        swarmlab_world_server::server::remote::log_refused_connections();
+        swarmlab_world_server::server::remote::log_refused_connections("world-server");
     }
     let stop = Arc::new(AtomicBool::new(false));
     {

@@ -33,6 +33,8 @@ enum Verb {
     Experiment(command::experiment::ExperimentArgs),
     /// Kill one process of a running run (fault injection by hand).
     Kill(command::kill::KillArgs),
+    /// A Zenoh router that worlds and remote agents connect to (instead of peer to peer).
+    ZenohRouter(command::zenoh_router::RouterArgs),
     /// Measure ticks per second and memory: runtime, in-process engine, IPC floors, scale.
     Bench(command::bench::BenchArgs),
     /// One measurement process of `swarm bench` (started by it).
@@ -137,6 +139,13 @@ fn main() -> ExitCode {
             Err(e) => {
                 eprintln!("swarm bench-probe: {e:#}");
                 ExitCode::FAILURE
+            }
+        },
+        Verb::ZenohRouter(args) => match command::zenoh_router::run(&args, &stop) {
+            Ok(()) => ExitCode::from(command::EXIT_INTERRUPTED),
+            Err(e) => {
+                eprintln!("swarm zenoh-router: {e:#}");
+                ExitCode::from(command::exit_code_of(&e))
             }
         },
         Verb::Kill(args) => match command::kill::kill(&args) {

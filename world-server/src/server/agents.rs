@@ -54,7 +54,7 @@ pub(super) struct AgentPorts {
     /// The process of the agent that said the last hello, taken at the first liveness
     /// check after it: asking it costs a `poll`, not a listing of every node.
     owner: Option<PeerWatch>,
-    /// The block's Zenoh link, when the world listens for remote agents.
+    /// The block's Zenoh link, when the world accepts remote agents.
     pub(super) remote: Option<RemoteLink>,
     /// The link of the agent that said the last accepted hello.
     pub(super) via: Via,
@@ -297,7 +297,7 @@ pub(super) fn await_hellos(
                 .map(|r| {
                     format!(
                         "; or, from another machine, `robot-agent --zenoh-connect {}{} --run {} --agent K`",
-                        r.listen,
+                        r.topology.agent_endpoint(),
                         if r.security.is_some() { " --zenoh-security FILE" } else { "" },
                         opts.run
                     )

@@ -61,7 +61,7 @@ pub struct ServerOptions {
     pub expect_recorder: bool,
     /// A live viewer's samples and real-time pacing (`swarm run --live`, `--realtime`).
     pub watch: Watch,
-    /// Also accept agents over the network (Zenoh), listening here.
+    /// Also accept agents over the network (Zenoh): listening, or through a router.
     pub remote: Option<RemoteOptions>,
 }
 
@@ -144,7 +144,13 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     // Remote agents: a Zenoh session beside the local services, and a link for every block
     // (a block is driven over whichever link its agent's hello comes on).
     let hub = match &opts.remote {
-        Some(r) => Some(RemoteHub::open(r, run, info)?),
+        Some(r) => Some(RemoteHub::open(
+            r,
+            run,
+            info,
+            std::time::Instant::now() + opts.connect_timeout,
+            &opts.stop,
+        )?),
         None => None,
     };
     if let Some(hub) = &hub {

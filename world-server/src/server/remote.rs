@@ -1,5 +1,6 @@
-//! The world's side of remote agents, over Zenoh: one session listening on the run's
-//! endpoint ([`RemoteHub`]), the run information answered to every agent that asks, the
+//! The world's side of remote agents, over Zenoh: one session ([`RemoteHub`]) that listens
+//! on the run's endpoint (peer to peer) or connects to a Zenoh router (the agents connect to
+//! the same router), the run information answered to every agent that asks, the
 //! world's liveliness token (a remote agent watches it) and the agents' tokens (the world
 //! watches them), and one [`RemoteLink`] per block: its frames and resume publishers and
 //! its commands subscriber. Received commands are queued by Zenoh's threads and the world
@@ -31,12 +32,32 @@ const INBOX: usize = 64;
 /// How often a kind of refusal is logged at most in full: the first, then every this many.
 const LOG_EVERY: u64 = 1000;
 
-/// Where the world listens for remote agents.
+/// How the world meets its remote agents.
+#[derive(Debug, Clone)]
+pub enum Topology {
+    /// Peer to peer: the world listens on this endpoint, each agent connects to it.
+    Listen(String),
+    /// Through a Zenoh router: the world connects to the router at this endpoint, and so do
+    /// the agents.
+    Router(String),
+}
+
+impl Topology {
+    /// The endpoint a remote agent connects to (the world's own, or the router's).
+    pub fn agent_endpoint(&self) -> &str {
+        match self {
+            Topology::Listen(e) | Topology::Router(e) => e,
+        }
+    }
+}
+
+/// How the world accepts remote agents.
 #[derive(Debug, Clone)]
 pub struct RemoteOptions {
-    /// The Zenoh endpoint, `tcp/HOST:PORT`.
-    pub listen: String,
-    /// User/password authentication, from a security file.
+    /// Listen, or connect to a router; a Zenoh endpoint `tcp/HOST:PORT`.
+    pub topology: Topology,
+    /// User/password authentication, from a security file: required of every agent when the
+    /// world listens, presented to the router when it connects to one.
     pub security: Option<Security>,
 }
 
@@ -58,27 +79,54 @@ pub(super) struct RemoteHub {
 }
 
 impl RemoteHub {
-    /// Opens the session on `opts.listen`, answers run information queries, declares the
-    /// world's token, watches the agents', and starts the wake-up bridge.
+    /// Opens the session (listening, or connected to the router: tried again until
+    /// `until`, or `stop`), answers run information queries, declares the world's token,
+    /// watches the agents', and starts the wake-up bridge.
     pub(super) fn open(
         opts: &RemoteOptions,
         run: &RunPrefix,
         info: RunInfo,
+        until: std::time::Instant,
+        stop: &AtomicBool,
     ) -> Result<RemoteHub, RemoteError> {
-        let dictionary = ipc::private_root().join(format!("zenoh-users-{}", std::process::id()));
-        let cfg = remote::session_config(
-            &Role::Listen(&opts.listen),
-            opts.security.as_ref(),
-            &dictionary,
-        )?;
-        let session = remote::open(cfg);
-        // Zenoh has read the dictionary: it need not stay on disk.
-        let _ = std::fs::remove_file(&dictionary);
-        let session = session?;
+        let session = match &opts.topology {
+            Topology::Listen(e) => {
+                let dictionary =
+                    ipc::private_root().join(format!("zenoh-users-{}", std::process::id()));
+                let cfg =
+                    remote::session_config(&Role::Listen(e), opts.security.as_ref(), &dictionary)?;
+                let session = remote::open(cfg);
+                // Zenoh has read the dictionary: it need not stay on disk.
+                let _ = std::fs::remove_file(&dictionary);
+                session?
+            }
+            Topology::Router(e) => {
+                let cfg = remote::session_config(
+                    &Role::ViaRouter(e),
+                    opts.security.as_ref(),
+                    &ipc::private_root(),
+                )?;
+                match remote::open_connected(&cfg, until, stop) {
+                    Ok(Some(s)) => s,
+                    Ok(None) => return Err(RemoteError::zenoh("router", "stopped by a signal")),
+                    Err(err) => {
+                        return Err(RemoteError::zenoh(
+                            "router",
+                            format!(
+                                "no Zenoh router took the connection at {e} ({err}); start one \
+                                 (`swarm zenoh-router --listen {e}`) or check --zenoh-connect \
+                                 and --zenoh-security"
+                            ),
+                        ))
+                    }
+                }
+            }
+        };
         let (wake, bridge) = bridge(run, info.agents as usize)?;
 
-        // Run information for every agent that asks; an agent asking for another run under
-        // this endpoint is refused, and the refusal logged.
+        // Run information for every agent that asks. Peer to peer, the world is all there is
+        // at its endpoint: an agent asking for another run is refused, and the refusal
+        // logged. A router may carry several runs: the world answers for its own only.
         let mut answer = Vec::new();
         wire::encode::<RunInfo, u8>(
             &mut answer,
@@ -88,8 +136,12 @@ impl RemoteHub {
         );
         let ours = run.info();
         let shown = run.to_string();
+        let asked_for = match opts.topology {
+            Topology::Listen(_) => "swarmlab/*/info".to_string(),
+            Topology::Router(_) => run.info(),
+        };
         let info_q = session
-            .declare_queryable("swarmlab/*/info")
+            .declare_queryable(asked_for)
             .callback(move |query| {
                 let asked = query.key_expr().as_str().to_string();
                 if asked == ours {
@@ -428,16 +480,20 @@ impl RemoteLink {
 }
 
 /// Logs every network connection Zenoh refuses while it is established (no credentials,
-/// an unknown user, a wrong password) on standard error, as the world's other refusals:
-/// Zenoh reports them only through `tracing`, at debug level, and says nothing otherwise.
-pub fn log_refused_connections() {
+/// an unknown user, a wrong password) on standard error as `WHO: refused a network
+/// connection: ...`, as the world's other refusals: Zenoh reports them only through
+/// `tracing`, at debug level, and says nothing otherwise.
+pub fn log_refused_connections(who: &'static str) {
     use tracing_subscriber::layer::SubscriberExt;
     use tracing_subscriber::util::SubscriberInitExt;
-    let _ = tracing_subscriber::registry().with(Refusals).try_init();
+    let _ = tracing_subscriber::registry()
+        .with(Refusals(who))
+        .try_init();
 }
 
-/// A `tracing` layer that prints Zenoh's authentication failures and nothing else.
-struct Refusals;
+/// A `tracing` layer that prints Zenoh's authentication failures and nothing else, under
+/// the name of the program.
+struct Refusals(&'static str);
 
 struct Message(String);
 
@@ -468,7 +524,7 @@ impl<S: tracing::Subscriber> tracing_subscriber::Layer<S> for Refusals {
         let mut m = Message(String::new());
         event.record(&mut m);
         if m.0.contains("UsrPwd") {
-            eprintln!("world-server: refused a network connection: {}", m.0);
+            eprintln!("{}: refused a network connection: {}", self.0, m.0);
         }
     }
 }

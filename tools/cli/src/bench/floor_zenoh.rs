@@ -152,11 +152,10 @@ pub fn lead(agents: &mut Agents) -> anyhow::Result<f64> {
 pub fn agent(run: &RunPrefix, robots: u32, agents: u32, k: u32) -> anyhow::Result<()> {
     let endpoint = std::env::var(ENDPOINT_ENV).with_context(|| format!("{ENDPOINT_ENV} unset"))?;
     let dict = std::env::temp_dir();
-    let session = remote::open(remote::session_config(
-        &Role::Connect(&endpoint),
-        None,
-        &dict,
-    )?)?;
+    let cfg = remote::session_config(&Role::Connect(&endpoint), None, &dict)?;
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let session = remote::open_connected(&cfg, Instant::now() + CONNECT_TIMEOUT, &never)?
+        .context("no session")?;
     let frames = session
         .declare_subscriber(run.agent_frame(k))
         .wait()

@@ -14,6 +14,7 @@ pub mod run;
 pub mod run_agents;
 pub mod run_live;
 pub mod run_remote;
+pub mod zenoh_router;
 
 /// Exit code of `swarm run` for a run that completed with faults it did not recover from
 /// (agents lost and not restored, restarts exhausted, recording incomplete).

@@ -1,6 +1,7 @@
 //! `swarm run`'s network transport: `--transport zenoh` (every agent it starts joins over
 //! Zenoh on the loopback), `--remote-agents K,...` (blocks left to agents on other machines,
-//! with the command that starts each) and the world's listening endpoint and security.
+//! with the command that starts each), the world's listening endpoint or the Zenoh router it
+//! connects to instead, and security.
 
 use std::path::PathBuf;
 use swarmlab_services::names::RunPrefix;
@@ -20,8 +21,12 @@ pub struct RemoteArgs {
     pub remote_agents: Vec<u32>,
     /// Where the world listens for remote agents, e.g. tcp/127.0.0.1:7447 [with --transport
     /// zenoh: a free loopback port].
-    #[arg(long, value_name = "ENDPOINT")]
+    #[arg(long, value_name = "ENDPOINT", conflicts_with = "zenoh_router")]
     pub zenoh_listen: Option<String>,
+    /// Instead of listening, the world connects to the Zenoh router at this endpoint (`swarm
+    /// zenoh-router`, or zenohd), and every agent over Zenoh connects there too.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub zenoh_router: Option<String>,
     /// Allow a --zenoh-listen address off the loopback.
     #[arg(long)]
     pub zenoh_allow_remote: bool,
@@ -50,15 +55,21 @@ impl RemoteArgs {
         agent_cmd: bool,
     ) -> Result<RemotePlan, String> {
         let zenoh = self.transport == "zenoh";
-        let any = zenoh || !self.remote_agents.is_empty() || self.zenoh_listen.is_some();
+        let any = zenoh
+            || !self.remote_agents.is_empty()
+            || self.zenoh_listen.is_some()
+            || self.zenoh_router.is_some();
         if !any {
             if self.zenoh_allow_remote || self.zenoh_security.is_some() {
-                return Err("--zenoh-allow-remote and --zenoh-security need --zenoh-listen or --transport zenoh".into());
+                return Err("--zenoh-allow-remote and --zenoh-security need --zenoh-listen, --zenoh-router or --transport zenoh".into());
             }
             return Ok(RemotePlan::default());
         }
         if in_process {
-            return Err("--transport zenoh, --remote-agents and --zenoh-listen name agent processes; they have no meaning with --in-process".into());
+            return Err("--transport zenoh, --remote-agents, --zenoh-listen and --zenoh-router name agent processes; they have no meaning with --in-process".into());
+        }
+        if self.zenoh_router.is_some() && self.zenoh_allow_remote {
+            return Err("--zenoh-allow-remote is for --zenoh-listen: with --zenoh-router the world listens nowhere (the router's own --listen decides who may connect)".into());
         }
         if zenoh && agent_cmd {
             return Err("--transport zenoh starts robot-agent over the network; an --agent-cmd program speaks shared memory only".into());
@@ -75,24 +86,30 @@ impl RemoteArgs {
                 return Err(format!("--remote-agents {k} is given twice"));
             }
         }
-        let listen = match &self.zenoh_listen {
-            Some(l) => l.clone(),
-            None if zenoh => format!("tcp/127.0.0.1:{}", free_port()?),
-            None => {
-                return Err(
-                    "--remote-agents needs --zenoh-listen ENDPOINT (e.g. tcp/127.0.0.1:7447)"
-                        .into(),
-                )
-            }
-        };
-        remote::check_listen(&listen, self.zenoh_allow_remote).map_err(|e| e.to_string())?;
         if let Some(f) = &self.zenoh_security {
             remote::Security::from_file(f).map_err(|e| e.to_string())?;
         }
-        let mut world_args = vec!["--zenoh-listen".to_string(), listen.clone()];
-        if self.zenoh_allow_remote {
-            world_args.push("--zenoh-allow-remote".into());
-        }
+        let (mut world_args, connect) = if let Some(router) = &self.zenoh_router {
+            remote::endpoint_host(router).map_err(|e| format!("--zenoh-router: {e}"))?;
+            let args = vec!["--zenoh-connect".to_string(), router.clone()];
+            (args, router.clone())
+        } else {
+            let listen = match &self.zenoh_listen {
+                Some(l) => l.clone(),
+                None if zenoh => format!("tcp/127.0.0.1:{}", free_port()?),
+                None => return Err(
+                    "--remote-agents needs --zenoh-listen ENDPOINT (e.g. tcp/127.0.0.1:7447) or --zenoh-router ENDPOINT"
+                        .into(),
+                ),
+            };
+            remote::check_listen(&listen, self.zenoh_allow_remote, "--zenoh-listen")
+                .map_err(|e| e.to_string())?;
+            let mut args = vec!["--zenoh-listen".to_string(), listen.clone()];
+            if self.zenoh_allow_remote {
+                args.push("--zenoh-allow-remote".into());
+            }
+            (args, connect_endpoint(&listen))
+        };
         let security = self
             .zenoh_security
             .as_ref()
@@ -100,7 +117,6 @@ impl RemoteArgs {
         if let Some(f) = &security {
             world_args.extend(["--zenoh-security".into(), f.clone()]);
         }
-        let connect = connect_endpoint(&listen);
         let mut agent_args = Vec::new();
         if zenoh {
             agent_args.extend(["--zenoh-connect".into(), connect.clone()]);
