@@ -2,9 +2,11 @@
 //! experiment` and the tests: a [`Proc`] is started with a parent-death signal (it never
 //! outlives the process that started it, even one killed with SIGKILL) and killed and reaped
 //! when dropped, on every exit path; [`Children`] is a set of them; [`procfs`] reads what
-//! `/proc` says of a process; [`find_binary`] locates a sibling binary of the workspace.
+//! `/proc` says of a process; [`find_binary`] locates a sibling binary of the workspace;
+//! [`netns`] makes a pair of network namespaces to run a world and its agents apart.
 
 mod child;
+pub mod netns;
 pub mod procfs;
 
 pub use child::{Children, Options, Proc, ProcError};
