@@ -7,6 +7,7 @@
 
 pub mod floor;
 mod floor_zenoh;
+pub mod netns;
 mod pairs;
 pub mod procs;
 pub mod python;
@@ -144,6 +145,9 @@ pub struct Plan {
     pub recording_pairs: usize,
     /// Whether to measure the runtime over Zenoh (`runtime-zenoh`) and its floor.
     pub zenoh: bool,
+    /// Whether to measure the runtime over Zenoh across a pair of network namespaces
+    /// (`runtime-zenoh-netns`, [`netns`]; needs root).
+    pub netns: bool,
     /// The Python interpreter of the Python rows (`python::DEFAULT_PYTHON`), or `None`: no
     /// Python rows.
     pub python: Option<String>,
@@ -164,6 +168,7 @@ impl Plan {
             idle: true,
             recording_pairs: 5,
             zenoh: true,
+            netns: false,
             python: Some(python::DEFAULT_PYTHON.into()),
         }
     }
@@ -196,6 +201,7 @@ impl Plan {
             idle: true,
             recording_pairs: 5,
             zenoh: false,
+            netns: false,
             python: Some(python::DEFAULT_PYTHON.into()),
         }
     }
@@ -255,6 +261,18 @@ pub fn run(plan: &Plan, stop: &AtomicBool, mut row: impl FnMut(&Row)) -> anyhow:
             );
             push(r, &mut rows);
         }
+    }
+    // 1n: the same across a pair of network namespaces (world in one, agents in the other).
+    if plan.netns {
+        check_stop!();
+        netns::rows(
+            &exe,
+            &plan.paper_agents,
+            plan.paper_steps,
+            plan.reps,
+            stop,
+            |r| push(r, &mut rows),
+        );
     }
     // 1a: what recording costs, as alternating pairs: 20 agent processes, then in-process.
     if plan.record {

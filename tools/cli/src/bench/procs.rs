@@ -83,11 +83,24 @@ pub fn run_sampled(
     every: Duration,
     timeout: Duration,
 ) -> anyhow::Result<(Output, PeakRss)> {
+    run_sampled_under(cmd, role, expect, every, timeout, None)
+}
+
+/// [`run_sampled`], sampling the descendants of `root` (a process that started others
+/// beside `cmd`, such as this one) instead of `cmd`'s own.
+pub fn run_sampled_under(
+    cmd: Command,
+    role: &str,
+    expect: usize,
+    every: Duration,
+    timeout: Duration,
+    root: Option<u32>,
+) -> anyhow::Result<(Output, PeakRss)> {
     let mut cmd = cmd;
     cmd.stdout(Stdio::piped()).stderr(Stdio::piped());
     let mut kids = Children::default();
     let i = kids.spawn(role, cmd)?;
-    let pid = kids.get(i).pid();
+    let pid = root.unwrap_or(kids.get(i).pid());
     let (tx, rx) = std::sync::mpsc::channel();
     let until = Instant::now() + timeout;
     let sampler = std::thread::scope(|s| {

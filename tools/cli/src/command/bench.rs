@@ -33,6 +33,10 @@ pub struct BenchArgs {
     /// Zenoh, the floors, 10,000 robots in 2 agents over both.
     #[arg(long, conflicts_with = "quick")]
     pub transports: bool,
+    /// Also measure the runtime over Zenoh across a pair of network namespaces joined by a
+    /// veth pair (world in one, agents in the other: `runtime-zenoh-netns`); needs root.
+    #[arg(long)]
+    pub netns: bool,
 }
 
 /// Flags of the hidden `swarm bench-probe`.
@@ -92,6 +96,7 @@ pub fn run(args: &BenchArgs, stop: &AtomicBool) -> anyhow::Result<Vec<Row>> {
         Plan::full()
     };
     plan.reps = args.reps as usize;
+    plan.netns = args.netns;
     if !args.transports {
         plan.python = (!args.no_python).then(|| args.python.clone());
     }
@@ -319,6 +324,18 @@ pub fn render(rows: &[Row]) -> String {
                 ));
             }
             note = parts.join("; ");
+        } else if r.kind == bench::netns::KIND {
+            let lo = rows
+                .iter()
+                .find(|x| x.kind == "runtime-zenoh" && x.robots == r.robots && x.agents == r.agents)
+                .and_then(|x| x.ticks_per_second);
+            if let (Some(t), Some(l)) = (r.ticks_per_second, lo) {
+                note = format!(
+                    "{:.2} × runtime-zenoh on the loopback, {:+.0} µs per tick across the veth pair",
+                    t / l,
+                    (1.0 / t - 1.0 / l) * 1e6
+                );
+            }
         } else if r.kind == "runtime" {
             if let (Some(t), Some(f)) = (r.ticks_per_second, floor_of(r.robots, r.agents)) {
                 note = format!("{:.2} × floor-iceoryx2", t / f);
