@@ -83,10 +83,14 @@ pub struct Row {
     pub python_package_us_per_tick: Option<f64>,
     /// `python-agent`: of that, the notification that wakes the world after the commands.
     pub python_waking_us_per_tick: Option<f64>,
-    /// `recording-cost`: recorded ÷ unrecorded ticks per second of each alternating pair.
+    /// `recording-cost`: recorded ÷ unrecorded ticks per second of each alternating pair;
+    /// `runtime-zenoh-netns`: netns ÷ loopback.
     pub pair_ratios: Vec<f64>,
     /// `recording-cost`: the median of `pair_ratios`.
     pub recording_ratio: Option<f64>,
+    /// `runtime-zenoh-netns`: the median over its repetitions of netns ÷ loopback, each
+    /// repetition paired with the same run on the loopback just before it (`pair_ratios`).
+    pub netns_ratio: Option<f64>,
     /// Why the row was not measured.
     pub skipped: Option<String>,
 }

@@ -2,12 +2,16 @@
 //! one network namespace and its K agents in another, over Zenoh across the veth pair that
 //! joins them ([`swarmlab_proc::netns`]), as two machines on one. In the world's namespace
 //! `swarm run --remote-agents 0,..,K-1 --zenoh-listen` starts the world and waits; in the
-//! agents' namespace the bench starts the K `robot-agent --zenoh-connect`s. The pair is made
+//! agents' namespace the bench starts the K `robot-agent --zenoh-connect`s. Each repetition
+//! is one of a pair, after the same run on the loopback (`swarm run --transport zenoh`), and
+//! the note gives the median of netns ÷ loopback over the pairs: a shared machine slows
+//! both runs of a pair alike, while rows measured minutes apart may meet different loads.
+//! The pair is made
 //! once for the rows and deleted when they are done, on every exit path (its drop; a
 //! Ctrl-C stops the bench between repetitions and so drops it too). Needs root: without it
 //! the rows say why and are skipped.
 
-use super::{parse_json, procs, scenario_args, tps_of, Row, PAPER};
+use super::{median, parse_json, procs, scenario_args, tps_of, Row, PAPER};
 use anyhow::Context;
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -71,6 +75,20 @@ fn measure(
         if stop.load(Ordering::Relaxed) {
             break;
         }
+        // The pair's loopback half: the same run with every agent over Zenoh on the loopback.
+        let mut lo = Command::new(exe);
+        lo.args(["run", "--json", "--no-record", "-q", "--transport", "zenoh"])
+            .args(["--agents", &k.to_string()]);
+        scenario_args(&mut lo, PAPER, steps);
+        let (out, _) = procs::run_sampled(
+            lo,
+            "swarm run (loopback)",
+            0,
+            Duration::from_secs(3600),
+            Duration::from_secs(120 + steps / 10),
+        )?;
+        let loopback = tps_of(&parse_json(&out, "swarm run (loopback)")?)?;
+
         let run = RunPrefix::unique("bench-ns");
         let endpoint = pair.world_endpoint(*port);
         *port += 1;
@@ -104,7 +122,9 @@ fn measure(
         )?;
         kids.wait_all(Duration::from_secs(10));
         let v = parse_json(&out, "swarm run")?;
-        tps.push(tps_of(&v)?);
+        let t = tps_of(&v)?;
+        tps.push(t);
+        row.pair_ratios.push(t / loopback);
         let world = peaks.max("world-server");
         let total = world.unwrap_or(0) + peaks.sum("robot-agent");
         row.peak_rss_bytes = row.peak_rss_bytes.max(Some(total));
@@ -112,5 +132,6 @@ fn measure(
         row.peak_rss_agent_bytes = row.peak_rss_agent_bytes.max(peaks.max("robot-agent"));
     }
     row.set_rates(tps);
+    row.netns_ratio = median(&row.pair_ratios);
     Ok(())
 }

@@ -324,18 +324,13 @@ pub fn render(rows: &[Row]) -> String {
                 ));
             }
             note = parts.join("; ");
-        } else if r.kind == bench::netns::KIND {
-            let lo = rows
-                .iter()
-                .find(|x| x.kind == "runtime-zenoh" && x.robots == r.robots && x.agents == r.agents)
-                .and_then(|x| x.ticks_per_second);
-            if let (Some(t), Some(l)) = (r.ticks_per_second, lo) {
-                note = format!(
-                    "{:.2} × runtime-zenoh on the loopback, {:+.0} µs per tick across the veth pair",
-                    t / l,
-                    (1.0 / t - 1.0 / l) * 1e6
-                );
-            }
+        } else if let Some(ratio) = r.netns_ratio {
+            let pairs: Vec<String> = r.pair_ratios.iter().map(|x| format!("{x:.2}")).collect();
+            note = format!(
+                "{ratio:.2} × runtime-zenoh on the loopback: median of netns ÷ loopback over {} alternating pairs: {}",
+                r.pair_ratios.len(),
+                pairs.join(", ")
+            );
         } else if r.kind == "runtime" {
             if let (Some(t), Some(f)) = (r.ticks_per_second, floor_of(r.robots, r.agents)) {
                 note = format!("{:.2} × floor-iceoryx2", t / f);
