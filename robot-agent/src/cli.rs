@@ -29,7 +29,8 @@ struct Args {
     #[arg(long, default_value_t = 60.0)]
     connect_timeout: f64,
     /// Join a world on another machine over the network (Zenoh) at this endpoint, e.g.
-    /// tcp/192.0.2.10:7447 (the world's --zenoh-listen), instead of shared memory.
+    /// tcp/192.0.2.10:7447 (the world's --zenoh-listen, or the Zenoh router its
+    /// --zenoh-connect names), instead of shared memory.
     #[arg(long, value_name = "ENDPOINT")]
     zenoh_connect: Option<String>,
     /// Security file (TOML) of the network link: user/password authentication (README).
