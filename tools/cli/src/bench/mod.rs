@@ -7,6 +7,7 @@
 
 pub mod floor;
 mod floor_zenoh;
+pub mod netns;
 mod pairs;
 pub mod procs;
 pub mod python;
@@ -82,10 +83,14 @@ pub struct Row {
     pub python_package_us_per_tick: Option<f64>,
     /// `python-agent`: of that, the notification that wakes the world after the commands.
     pub python_waking_us_per_tick: Option<f64>,
-    /// `recording-cost`: recorded ÷ unrecorded ticks per second of each alternating pair.
+    /// `recording-cost`: recorded ÷ unrecorded ticks per second of each alternating pair;
+    /// `runtime-zenoh-netns`: netns ÷ loopback.
     pub pair_ratios: Vec<f64>,
     /// `recording-cost`: the median of `pair_ratios`.
     pub recording_ratio: Option<f64>,
+    /// `runtime-zenoh-netns`: the median over its repetitions of netns ÷ loopback, each
+    /// repetition paired with the same run on the loopback just before it (`pair_ratios`).
+    pub netns_ratio: Option<f64>,
     /// Why the row was not measured.
     pub skipped: Option<String>,
 }
@@ -144,6 +149,9 @@ pub struct Plan {
     pub recording_pairs: usize,
     /// Whether to measure the runtime over Zenoh (`runtime-zenoh`) and its floor.
     pub zenoh: bool,
+    /// Whether to measure the runtime over Zenoh across a pair of network namespaces
+    /// (`runtime-zenoh-netns`, [`netns`]; needs root).
+    pub netns: bool,
     /// The Python interpreter of the Python rows (`python::DEFAULT_PYTHON`), or `None`: no
     /// Python rows.
     pub python: Option<String>,
@@ -164,6 +172,7 @@ impl Plan {
             idle: true,
             recording_pairs: 5,
             zenoh: true,
+            netns: false,
             python: Some(python::DEFAULT_PYTHON.into()),
         }
     }
@@ -196,6 +205,7 @@ impl Plan {
             idle: true,
             recording_pairs: 5,
             zenoh: false,
+            netns: false,
             python: Some(python::DEFAULT_PYTHON.into()),
         }
     }
@@ -255,6 +265,18 @@ pub fn run(plan: &Plan, stop: &AtomicBool, mut row: impl FnMut(&Row)) -> anyhow:
             );
             push(r, &mut rows);
         }
+    }
+    // 1n: the same across a pair of network namespaces (world in one, agents in the other).
+    if plan.netns {
+        check_stop!();
+        netns::rows(
+            &exe,
+            &plan.paper_agents,
+            plan.paper_steps,
+            plan.reps,
+            stop,
+            |r| push(r, &mut rows),
+        );
     }
     // 1a: what recording costs, as alternating pairs: 20 agent processes, then in-process.
     if plan.record {
