@@ -300,7 +300,8 @@ pub fn render(rows: &[Row]) -> String {
             let pairs: Vec<String> = r.pair_ratios.iter().map(|x| format!("{x:.2}")).collect();
             note = format!(
                 "recorded ÷ unrecorded {ratio:.2} (cost {:.0} %), median of {} alternating pairs: {}",
-                (1.0 - ratio) * 100.0,
+                // Rounded first, and + 0.0 so a cost that rounds to nothing prints as 0, not -0.
+                ((1.0 - ratio) * 100.0).round() + 0.0,
                 r.pair_ratios.len(),
                 pairs.join(", ")
             );
