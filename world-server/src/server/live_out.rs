@@ -4,18 +4,17 @@
 //! viewer: the live services overwrite a viewer's oldest sample when it falls behind, so the
 //! lockstep never waits on one.
 
+use super::streams::TickStreams;
 use crate::events::WorldEvent;
-use crate::trace;
 use crate::world::World;
 use iceoryx2::port::notifier::Notifier;
-use iceoryx2::port::publisher::Publisher;
-use iceoryx2::prelude::{AllocationStrategy, Node};
+use iceoryx2::prelude::Node;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 use swarmlab_services::ipc::{Ipc, IpcError, Side};
 use swarmlab_services::live;
 use swarmlab_services::names::RunPrefix;
-use swarmlab_services::{Config, PuckRecord, RobotRecord, TraceEvent, TraceHeader};
+use swarmlab_services::{Config, TraceEvent};
 
 /// Simulated ticks per simulated second: a tick is 10 ms of simulated time (the trace's
 /// `tick_ns`).
@@ -52,12 +51,9 @@ pub fn parse_realtime(s: &str) -> Result<f64, String> {
 
 /// The live publishers: one sample per service per tick, never waited on.
 pub(super) struct LivePorts {
-    robots: Publisher<Ipc, [RobotRecord], TraceHeader>,
-    pucks: Publisher<Ipc, [PuckRecord], TraceHeader>,
-    events: Publisher<Ipc, [TraceEvent], TraceHeader>,
+    streams: TickStreams,
     wake: Notifier<Ipc>,
     last_wake: Instant,
-    seq: u64,
 }
 
 impl LivePorts {
@@ -66,35 +62,32 @@ impl LivePorts {
         run: &RunPrefix,
         cfg: &Config,
     ) -> Result<LivePorts, IpcError> {
-        let err = |name: String| move |e| IpcError::new("cannot create publisher on", &name, e);
-        let robots = live::live_robots_service(node, run, cfg.robots, Side::Create)?
-            .publisher_builder()
-            .initial_max_slice_len(cfg.robots as usize)
-            .create()
-            .map_err(err(run.live_robots()))?;
-        let pucks = live::live_pucks_service(node, run, cfg.robots, Side::Create)?
-            .publisher_builder()
-            .initial_max_slice_len(cfg.pucks.max(1) as usize)
-            .create()
-            .map_err(err(run.live_pucks()))?;
-        let events = live::live_events_service(node, run, cfg.robots, Side::Create)?
-            .publisher_builder()
-            .initial_max_slice_len(64)
-            .allocation_strategy(AllocationStrategy::PowerOfTwo)
-            .create()
-            .map_err(err(run.live_events()))?;
+        let streams = TickStreams::create(
+            (
+                (
+                    live::live_robots_service(node, run, cfg.robots, Side::Create)?,
+                    run.live_robots(),
+                ),
+                (
+                    live::live_pucks_service(node, run, cfg.robots, Side::Create)?,
+                    run.live_pucks(),
+                ),
+                (
+                    live::live_events_service(node, run, cfg.robots, Side::Create)?,
+                    run.live_events(),
+                ),
+            ),
+            cfg,
+        )?;
         let wake = live::live_wake_service(node, run, Side::Create)?
             .notifier_builder()
             .default_event_id(live::EVENT_LIVE)
             .create()
             .map_err(|e| IpcError::new("cannot create notifier on", &run.live_wake(), e))?;
         Ok(LivePorts {
-            robots,
-            pucks,
-            events,
+            streams,
             wake,
             last_wake: Instant::now(),
-            seq: 0,
         })
     }
 
@@ -102,35 +95,10 @@ impl LivePorts {
     /// the server's own (`pending`, agents joining or leaving; left for the recorder's
     /// sample). A sample that cannot be loaned is skipped: the viewer sees a gap.
     pub(super) fn publish(&mut self, world: &World, events: &[WorldEvent], pending: &[TraceEvent]) {
-        let tick = world.tick();
-        let header = |count: usize, seq: u64| TraceHeader {
-            seq,
-            tick,
-            count: count as u32,
-            ..TraceHeader::default()
-        };
-        let robots = world.robots();
-        if let Ok(mut sample) = self.robots.loan_slice_uninit(robots.len()) {
-            *sample.user_header_mut() = header(robots.len(), self.seq);
-            trace::write_robots(sample.payload_mut(), robots);
-            // SAFETY: every element was written above.
-            let _ = unsafe { sample.assume_init() }.send();
-        }
-        let pucks = world.pucks();
-        if let Ok(mut sample) = self.pucks.loan_slice_uninit(pucks.len()) {
-            *sample.user_header_mut() = header(pucks.len(), self.seq);
-            trace::write_pucks(sample.payload_mut(), pucks);
-            // SAFETY: every element was written above.
-            let _ = unsafe { sample.assume_init() }.send();
-        }
-        let n = events.len() + pending.len();
-        if let Ok(mut sample) = self.events.loan_slice_uninit(n) {
-            *sample.user_header_mut() = header(n, self.seq);
-            trace::write_events(sample.payload_mut(), events, pending.iter().copied());
-            // SAFETY: `n` records for `n` slots, all written above.
-            let _ = unsafe { sample.assume_init() }.send();
-        }
-        self.seq += 1;
+        let _ = self.streams.send_robots(world);
+        let _ = self.streams.send_pucks(world);
+        let _ = self.streams.send_events(world, events, pending);
+        self.streams.seq += 1;
         if self.last_wake.elapsed() >= WAKE_EVERY {
             self.last_wake = Instant::now();
             let _ = self.wake.notify();
@@ -139,12 +107,7 @@ impl LivePorts {
 
     /// Tells the viewer the run is over: an empty final sample with the state digest.
     pub(super) fn finish(&mut self, world: &World) {
-        if let Ok(sample) = self.robots.loan_slice_uninit(0) {
-            let mut sample = sample;
-            *sample.user_header_mut() = trace::final_header(self.seq, world);
-            // SAFETY: an empty slice.
-            let _ = unsafe { sample.assume_init() }.send();
-        }
+        self.streams.send_final(world);
         let _ = self.wake.notify();
     }
 }

@@ -12,6 +12,7 @@ mod live_out;
 mod merge;
 pub mod remote;
 mod run_ports;
+mod streams;
 mod trace_out;
 
 use crate::events::WorldEvent;

@@ -3,30 +3,27 @@
 //! acknowledgements, holds the world back while the recorder is more than a window behind,
 //! and at the end waits (bounded) for the recorder to finish its file.
 
+use super::streams::TickStreams;
 use super::WAIT_SLICE;
 use crate::events::WorldEvent;
-use crate::trace;
 use crate::world::World;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
-use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::prelude::{AllocationStrategy, Node};
+use iceoryx2::prelude::Node;
 use iceoryx2::service::port_factory::publish_subscribe;
 use std::time::{Duration, Instant};
 use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
 use swarmlab_services::names::RunPrefix;
 use swarmlab_services::trace::ACK_HELLO;
-use swarmlab_services::{Config, PuckRecord, RecorderAck, RobotRecord, TraceEvent, TraceHeader};
+use swarmlab_services::{Config, RecorderAck, TraceEvent};
 
 /// How long the world waits at the end for the recorder to finish its file.
 const RECORDER_FINISH_TIMEOUT: Duration = Duration::from_secs(30);
 
 /// The trace publishers and the recorder's acknowledgements.
 pub(super) struct TracePorts {
-    robots: Publisher<Ipc, [RobotRecord], TraceHeader>,
-    pucks: Publisher<Ipc, [PuckRecord], TraceHeader>,
-    events: Publisher<Ipc, [TraceEvent], TraceHeader>,
+    streams: TickStreams,
     acks: Subscriber<Ipc, RecorderAck, ()>,
     ack_service: publish_subscribe::PortFactory<Ipc, RecorderAck, ()>,
     /// Wakes the recorder: every `wake_every` samples, before waiting on it, at the end.
@@ -34,7 +31,6 @@ pub(super) struct TracePorts {
     wake_every: u64,
     /// Samples published since the recorder was last woken.
     unannounced: u64,
-    seq: u64,
     /// The next trace tick the recorder waits for; `None` while no recorder is attached.
     pub(super) recorder_next: Option<u64>,
     window: u64,
@@ -48,22 +44,23 @@ impl TracePorts {
         run: &RunPrefix,
         cfg: &Config,
     ) -> Result<TracePorts, IpcError> {
-        let robots = ipc::trace_robots_service(node, run, cfg.robots, Side::Create)?
-            .publisher_builder()
-            .initial_max_slice_len(cfg.robots as usize)
-            .create()
-            .map_err(|e| IpcError::new("cannot create publisher on", &run.trace_robots(), e))?;
-        let pucks = ipc::trace_pucks_service(node, run, cfg.robots, Side::Create)?
-            .publisher_builder()
-            .initial_max_slice_len(cfg.pucks.max(1) as usize)
-            .create()
-            .map_err(|e| IpcError::new("cannot create publisher on", &run.trace_pucks(), e))?;
-        let events = ipc::trace_events_service(node, run, cfg.robots, Side::Create)?
-            .publisher_builder()
-            .initial_max_slice_len(64)
-            .allocation_strategy(AllocationStrategy::PowerOfTwo)
-            .create()
-            .map_err(|e| IpcError::new("cannot create publisher on", &run.trace_events(), e))?;
+        let streams = TickStreams::create(
+            (
+                (
+                    ipc::trace_robots_service(node, run, cfg.robots, Side::Create)?,
+                    run.trace_robots(),
+                ),
+                (
+                    ipc::trace_pucks_service(node, run, cfg.robots, Side::Create)?,
+                    run.trace_pucks(),
+                ),
+                (
+                    ipc::trace_events_service(node, run, cfg.robots, Side::Create)?,
+                    run.trace_events(),
+                ),
+            ),
+            cfg,
+        )?;
         let ack_service = ipc::recorder_ack_service(node, run, Side::Create)?;
         let acks = ack_service
             .subscriber_builder()
@@ -76,16 +73,13 @@ impl TracePorts {
             .map_err(|e| IpcError::new("cannot create notifier on", &run.trace_wake(), e))?;
         let window = swarmlab_services::trace::trace_window(cfg.robots);
         Ok(TracePorts {
-            robots,
-            pucks,
-            events,
+            streams,
             acks,
             ack_service,
             wake,
             // Half the window: the recorder is woken well before the world would wait on it.
             wake_every: (window / 2).max(1),
             unannounced: 0,
-            seq: 0,
             recorder_next: None,
             window,
             pending: Vec::with_capacity(cfg.agents as usize * 2),
@@ -141,42 +135,15 @@ impl TracePorts {
             self.pending.clear();
             return Ok(());
         }
-        let header = |count: usize, seq: u64| TraceHeader {
-            seq,
-            tick,
-            count: count as u32,
-            ..TraceHeader::default()
-        };
-        let robots = world.robots();
-        let mut sample = self
-            .robots
-            .loan_slice_uninit(robots.len())
-            .map_err(|e| IpcError::new("cannot loan on", "trace/robots", e))?;
-        *sample.user_header_mut() = header(robots.len(), self.seq);
-        trace::write_robots(sample.payload_mut(), robots);
-        // SAFETY: every element was written above.
-        let _ = unsafe { sample.assume_init() }.send();
-
-        let pucks = world.pucks();
-        let mut sample = self
-            .pucks
-            .loan_slice_uninit(pucks.len())
-            .map_err(|e| IpcError::new("cannot loan on", "trace/pucks", e))?;
-        *sample.user_header_mut() = header(pucks.len(), self.seq);
-        trace::write_pucks(sample.payload_mut(), pucks);
-        // SAFETY: every element was written above.
-        let _ = unsafe { sample.assume_init() }.send();
-
-        let n = events.len() + self.pending.len();
-        let mut sample = self
-            .events
-            .loan_slice_uninit(n)
-            .map_err(|e| IpcError::new("cannot loan on", "trace/events", e))?;
-        *sample.user_header_mut() = header(n, self.seq);
-        trace::write_events(sample.payload_mut(), events, self.pending.drain(..));
-        // SAFETY: `n` records for `n` slots, all written above.
-        let _ = unsafe { sample.assume_init() }.send();
-        self.seq += 1;
+        let loan = |stream: &'static str| move |e| IpcError::new("cannot loan on", stream, e);
+        let streams = &self.streams;
+        streams.send_robots(world).map_err(loan("trace/robots"))?;
+        streams.send_pucks(world).map_err(loan("trace/pucks"))?;
+        streams
+            .send_events(world, events, &self.pending)
+            .map_err(loan("trace/events"))?;
+        self.pending.clear();
+        self.streams.seq += 1;
         self.unannounced += 1;
         if self.unannounced >= self.wake_every {
             self.wake_recorder();
@@ -197,12 +164,7 @@ impl TracePorts {
         if self.recorder_next.is_none() {
             return;
         }
-        if let Ok(sample) = self.robots.loan_slice_uninit(0) {
-            let mut sample = sample;
-            *sample.user_header_mut() = trace::final_header(self.seq, world);
-            // SAFETY: an empty slice.
-            let _ = unsafe { sample.assume_init() }.send();
-        }
+        self.streams.send_final(world);
         self.wake_recorder();
         let until = Instant::now() + RECORDER_FINISH_TIMEOUT;
         while Instant::now() < until {
