@@ -475,7 +475,6 @@ macro_rules! finish {
         }
     };
 }
-pub(crate) use finish;
 
 /// Run information: one publisher (the world), history of one for late joiners.
 pub fn info_service(
@@ -624,6 +623,52 @@ pub fn agent_wake_service(
 /// Subscribers a trace service admits: the recorder, and a resumed recorder beside a dying one.
 pub const TRACE_SUBSCRIBERS: usize = 2;
 
+/// How one of the world's record streams (robots, pucks or events after each step) is
+/// served: `trace/*` for the recorder, `live/*` for a live viewer.
+#[derive(Debug, Clone, Copy)]
+pub struct StreamLimits {
+    /// Subscribers the service admits.
+    pub subscribers: usize,
+    /// Nodes the service admits.
+    pub nodes: usize,
+    /// Samples a subscriber holds.
+    pub buffer: usize,
+    /// A full subscriber loses its oldest sample (`live/*`) rather than holding the
+    /// publisher back (`trace/*`).
+    pub safe_overflow: bool,
+}
+
+/// The service of a record stream named `name`: one publisher (the world), slices of `R`
+/// behind a [`TraceHeader`], no history.
+pub fn stream_service<R: Debug + ZeroCopySend + 'static>(
+    node: &Node<Ipc>,
+    name: String,
+    limits: StreamLimits,
+    side: Side,
+) -> Result<publish_subscribe::PortFactory<Ipc, [R], TraceHeader>, IpcError> {
+    let b = node
+        .service_builder(&service_name(&name)?)
+        .publish_subscribe::<[R]>()
+        .user_header::<TraceHeader>()
+        .max_publishers(1)
+        .max_subscribers(limits.subscribers)
+        .max_nodes(limits.nodes)
+        .subscriber_max_buffer_size(limits.buffer)
+        .history_size(0)
+        .enable_safe_overflow(limits.safe_overflow);
+    finish!(b, side, name)
+}
+
+/// The limits of the `trace/*` streams: lossless, paced by the recorder's acknowledgements.
+fn trace_limits(robots: u32) -> StreamLimits {
+    StreamLimits {
+        subscribers: TRACE_SUBSCRIBERS,
+        nodes: TRACE_SUBSCRIBERS + 2,
+        buffer: trace_buffer(robots),
+        safe_overflow: false,
+    }
+}
+
 macro_rules! trace_service {
     ($(#[$doc:meta])* $fn:ident, $name:ident, $record:ty) => {
         $(#[$doc])*
@@ -633,18 +678,7 @@ macro_rules! trace_service {
             robots: u32,
             side: Side,
         ) -> Result<publish_subscribe::PortFactory<Ipc, [$record], TraceHeader>, IpcError> {
-            let name = run.$name();
-            let b = node
-                .service_builder(&service_name(&name)?)
-                .publish_subscribe::<[$record]>()
-                .user_header::<TraceHeader>()
-                .max_publishers(1)
-                .max_subscribers(TRACE_SUBSCRIBERS)
-                .max_nodes(TRACE_SUBSCRIBERS + 2)
-                .subscriber_max_buffer_size(trace_buffer(robots))
-                .history_size(0)
-                .enable_safe_overflow(false);
-            finish!(b, side, name)
+            stream_service(node, run.$name(), trace_limits(robots), side)
         }
     };
 }
@@ -676,13 +710,25 @@ pub fn trace_wake_service(
     run: &RunPrefix,
     side: Side,
 ) -> Result<event::PortFactory<Ipc>, IpcError> {
-    let name = run.trace_wake();
+    // Only the limits' subscriber and node counts apply to an event.
+    stream_wake_service(node, run.trace_wake(), trace_limits(0), side)
+}
+
+/// The wake-up event of a record stream's readers, named `name`: one notifier (the world),
+/// as many listeners as the streams have subscribers; a listener also wakes when the world's
+/// process dies.
+pub fn stream_wake_service(
+    node: &Node<Ipc>,
+    name: String,
+    limits: StreamLimits,
+    side: Side,
+) -> Result<event::PortFactory<Ipc>, IpcError> {
     let b = node
         .service_builder(&service_name(&name)?)
         .event()
         .max_notifiers(1)
-        .max_listeners(TRACE_SUBSCRIBERS)
-        .max_nodes(TRACE_SUBSCRIBERS + 2)
+        .max_listeners(limits.subscribers)
+        .max_nodes(limits.nodes)
         .event_id_max_value(EVENT_NOTIFIER_DEAD.as_value())
         .notifier_dead_event(EVENT_NOTIFIER_DEAD)
         .disable_notifier_created_event()

@@ -5,7 +5,7 @@
 //! slow or absent viewer never slows the lockstep; a subscriber counts what it lost from the
 //! gaps in the samples' sequence numbers.
 
-use crate::ipc::{finish, service_name, Ipc, IpcError, Side, EVENT_NOTIFIER_DEAD};
+use crate::ipc::{stream_service, stream_wake_service, Ipc, IpcError, Side, StreamLimits};
 use crate::names::RunPrefix;
 use crate::trace::{PuckRecord, RobotRecord, TraceEvent, TraceHeader};
 use iceoryx2::prelude::*;
@@ -24,6 +24,17 @@ pub fn live_buffer(robots: u32) -> usize {
     (4 * 1024 * 1024 / per_sample).clamp(2, 16)
 }
 
+/// The limits of the `live/*` streams: a full ring loses its oldest sample, so the world
+/// never waits on a viewer.
+fn live_limits(robots: u32) -> StreamLimits {
+    StreamLimits {
+        subscribers: LIVE_SUBSCRIBERS,
+        nodes: LIVE_SUBSCRIBERS + 1,
+        buffer: live_buffer(robots),
+        safe_overflow: true,
+    }
+}
+
 macro_rules! live_service {
     ($(#[$doc:meta])* $fn:ident, $name:ident, $record:ty) => {
         $(#[$doc])*
@@ -33,19 +44,7 @@ macro_rules! live_service {
             robots: u32,
             side: Side,
         ) -> Result<publish_subscribe::PortFactory<Ipc, [$record], TraceHeader>, IpcError> {
-            let name = run.$name();
-            let b = node
-                .service_builder(&service_name(&name)?)
-                .publish_subscribe::<[$record]>()
-                .user_header::<TraceHeader>()
-                .max_publishers(1)
-                .max_subscribers(LIVE_SUBSCRIBERS)
-                .max_nodes(LIVE_SUBSCRIBERS + 1)
-                .subscriber_max_buffer_size(live_buffer(robots))
-                .history_size(0)
-                // A full ring loses its oldest sample: the world never waits on a viewer.
-                .enable_safe_overflow(true);
-            finish!(b, side, name)
+            stream_service(node, run.$name(), live_limits(robots), side)
         }
     };
 }
@@ -77,18 +76,8 @@ pub fn live_wake_service(
     run: &RunPrefix,
     side: Side,
 ) -> Result<event::PortFactory<Ipc>, IpcError> {
-    let name = run.live_wake();
-    let b = node
-        .service_builder(&service_name(&name)?)
-        .event()
-        .max_notifiers(1)
-        .max_listeners(LIVE_SUBSCRIBERS)
-        .max_nodes(LIVE_SUBSCRIBERS + 1)
-        .event_id_max_value(EVENT_NOTIFIER_DEAD.as_value())
-        .notifier_dead_event(EVENT_NOTIFIER_DEAD)
-        .disable_notifier_created_event()
-        .disable_notifier_dropped_event();
-    finish!(b, side, name)
+    // Only the limits' subscriber and node counts apply to an event.
+    stream_wake_service(node, run.live_wake(), live_limits(0), side)
 }
 
 #[cfg(test)]
