@@ -130,6 +130,28 @@ pub fn write_events(
     }
 }
 
+/// Appends the records of `world`'s current state (every robot, every puck) and of `events`
+/// to owned buffers: the in-process engine's side of what the world publishes.
+pub fn append_tick(
+    world: &World,
+    events: &[WorldEvent],
+    robots: &mut Vec<RobotRecord>,
+    pucks: &mut Vec<PuckRecord>,
+    records: &mut Vec<TraceEvent>,
+) {
+    let from = robots.len();
+    robots.resize(from + world.robots().len(), RobotRecord::default());
+    for (i, (slot, r)) in robots[from..].iter_mut().zip(world.robots()).enumerate() {
+        write_robot(i as u32, r, slot);
+    }
+    pucks.extend(world.pucks().iter().map(|p| {
+        let mut rec = PuckRecord::default();
+        write_puck(p, &mut rec);
+        rec
+    }));
+    records.extend(events.iter().map(event_record));
+}
+
 /// The header of the empty sample that ends a run: the final flag and the state digest.
 pub fn final_header(seq: u64, world: &World) -> TraceHeader {
     let mut digest = [0u8; 64];

@@ -13,6 +13,7 @@ use std::io::{Seek, SeekFrom, Write};
 use swarmlab_engine::Engine;
 use swarmlab_services::{PuckRecord, RobotRecord, Scenario, TraceEvent};
 use swarmlab_trace::{RecorderOptions, TickSample, TraceMeta, TraceWriter};
+use swarmlab_world_server::trace::append_tick;
 
 /// A sink that keeps nothing: the bench measures encoding and compression, not a disk.
 #[derive(Default)]
@@ -62,28 +63,13 @@ fn ticks(from: u64, n: u64) -> Vec<Tick> {
         |_| {},
         |w, events| {
             if w.tick() >= from && w.tick() < from + n {
-                let mut robots = vec![RobotRecord::default(); w.robots().len()];
-                for (i, (slot, r)) in robots.iter_mut().zip(w.robots()).enumerate() {
-                    swarmlab_world_server::trace::write_robot(i as u32, r, slot);
-                }
-                let pucks = w
-                    .pucks()
-                    .iter()
-                    .map(|p| {
-                        let mut rec = PuckRecord::default();
-                        swarmlab_world_server::trace::write_puck(p, &mut rec);
-                        rec
-                    })
-                    .collect();
-                let events = events
-                    .iter()
-                    .map(swarmlab_world_server::trace::event_record)
-                    .collect();
+                let (mut robots, mut pucks, mut records) = (Vec::new(), Vec::new(), Vec::new());
+                append_tick(w, events, &mut robots, &mut pucks, &mut records);
                 out.push(Tick {
                     tick: w.tick(),
                     robots,
                     pucks,
-                    events,
+                    events: records,
                 });
             }
             Ok::<(), ()>(())

@@ -16,7 +16,7 @@ use std::io::Cursor;
 use swarmlab_engine::Engine;
 use swarmlab_services::{PuckRecord, RobotRecord, Scenario, TraceEvent};
 use swarmlab_trace::{RecorderOptions, RunEnd, TickSample, TraceMeta, TraceWriter};
-use swarmlab_world_server::trace::{event_record, write_puck, write_robot};
+use swarmlab_world_server::trace::append_tick;
 
 /// One tick's records.
 struct Tick {
@@ -61,24 +61,13 @@ fn main() {
         None,
         |_| {},
         |w, events| {
-            let mut robots = vec![RobotRecord::default(); w.robots().len()];
-            for (i, (slot, r)) in robots.iter_mut().zip(w.robots()).enumerate() {
-                write_robot(i as u32, r, slot);
-            }
-            let pucks = w
-                .pucks()
-                .iter()
-                .map(|p| {
-                    let mut rec = PuckRecord::default();
-                    write_puck(p, &mut rec);
-                    rec
-                })
-                .collect();
+            let (mut robots, mut pucks, mut records) = (Vec::new(), Vec::new(), Vec::new());
+            append_tick(w, events, &mut robots, &mut pucks, &mut records);
             ticks.push(Tick {
                 tick: w.tick(),
                 robots,
                 pucks,
-                events: events.iter().map(event_record).collect(),
+                events: records,
             });
             Ok::<(), ()>(())
         },

@@ -34,22 +34,15 @@ impl Capture {
         events: &[WorldEvent],
         out: &mut TraceWriter<W>,
     ) -> Result<(), RecordError> {
-        self.robots
-            .resize(world.robots().len(), RobotRecord::default());
-        for (i, (slot, r)) in self.robots.iter_mut().zip(world.robots()).enumerate() {
-            swarmlab_world_server::trace::write_robot(i as u32, r, slot);
-        }
+        self.robots.clear();
         self.pucks.clear();
-        for p in world.pucks() {
-            let mut rec = PuckRecord::default();
-            swarmlab_world_server::trace::write_puck(p, &mut rec);
-            self.pucks.push(rec);
-        }
         self.events.clear();
-        self.events.extend(
-            events
-                .iter()
-                .map(swarmlab_world_server::trace::event_record),
+        swarmlab_world_server::trace::append_tick(
+            world,
+            events,
+            &mut self.robots,
+            &mut self.pucks,
+            &mut self.events,
         );
         out.write_tick(&TickSample {
             seq: self.seq,

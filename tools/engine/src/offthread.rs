@@ -105,21 +105,12 @@ impl<W: Write + Seek + Send + 'static> OffThread<W> {
     /// thread has failed.
     pub fn sample(&mut self, world: &World, events: &[WorldEvent]) -> Result<(), RecordError> {
         let b = &mut self.filling;
-        let from = b.robots.len();
-        b.robots
-            .resize(from + world.robots().len(), RobotRecord::default());
-        for (i, (slot, r)) in b.robots[from..].iter_mut().zip(world.robots()).enumerate() {
-            swarmlab_world_server::trace::write_robot(i as u32, r, slot);
-        }
-        b.pucks.extend(world.pucks().iter().map(|p| {
-            let mut rec = PuckRecord::default();
-            swarmlab_world_server::trace::write_puck(p, &mut rec);
-            rec
-        }));
-        b.events.extend(
-            events
-                .iter()
-                .map(swarmlab_world_server::trace::event_record),
+        swarmlab_world_server::trace::append_tick(
+            world,
+            events,
+            &mut b.robots,
+            &mut b.pucks,
+            &mut b.events,
         );
         b.ticks.push(TickSpan {
             seq: self.seq,
