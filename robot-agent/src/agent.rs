@@ -170,14 +170,24 @@ pub enum AgentError {
         /// What is wrong.
         why: swarmlab_services::wire::WireError,
     },
-    /// The world-server process died.
-    #[error("the world-server of run '{run}' is gone (last frame: tick {last_tick:?})")]
+    /// The world-server process died, or (over the network) its link did.
+    #[error("the world-server of run '{run}' is gone: {how} (last frame answered: {})", last_frame(.last_tick))]
     WorldGone {
         /// The run prefix.
         run: String,
         /// The last tick answered.
         last_tick: Option<u64>,
+        /// How the agent saw it ([`WorldLink::world_gone_how`]).
+        how: String,
     },
+}
+
+/// `tick N`, or `none` before the first frame.
+fn last_frame(tick: &Option<u64>) -> String {
+    match tick {
+        Some(t) => format!("tick {t}"),
+        None => "none".into(),
+    }
 }
 
 /// One robot's decision-maker, driven by the agent loop: one frame in, one command out, every
@@ -295,6 +305,8 @@ pub(crate) trait WorldLink {
     ) -> Result<Option<Answer>, AgentError>;
     /// Whether the world still runs.
     fn world_alive(&mut self) -> bool;
+    /// How the link saw the world go, once [`WorldLink::world_alive`] said so.
+    fn world_gone_how(&mut self) -> String;
 }
 
 /// Resolves the block `select` names in the world's layout.
@@ -393,10 +405,17 @@ fn run_block<B: Brain, L: WorldLink>(
         if opts.stop.load(Ordering::Relaxed) {
             return Ok(AgentExit::Stopped);
         }
-        if Instant::now() >= until || !link.world_alive() {
+        let late = Instant::now() >= until;
+        if late || !link.world_alive() {
+            let how = if late {
+                format!("no answer to the hello within {:?}", opts.connect_timeout)
+            } else {
+                link.world_gone_how()
+            };
             return Err(AgentError::WorldGone {
                 run: run.to_string(),
                 last_tick: None,
+                how,
             });
         }
     };
@@ -445,6 +464,7 @@ fn run_block<B: Brain, L: WorldLink>(
                 return Err(AgentError::WorldGone {
                     run: run.to_string(),
                     last_tick,
+                    how: link.world_gone_how(),
                 });
             }
             last_frame = Instant::now();
@@ -693,5 +713,9 @@ impl WorldLink for LocalLink {
             Some(w) => w.alive(&self.node, &self.info_service),
             None => ipc::publisher_alive(&self.node, &self.info_service),
         }
+    }
+
+    fn world_gone_how(&mut self) -> String {
+        "its process ended".into()
     }
 }

@@ -43,6 +43,10 @@ pub(crate) struct RemoteLink {
     _token: zenoh::liveliness::LivelinessToken,
     _world_watch: zenoh::pubsub::Subscriber<()>,
     world_gone: Arc<AtomicBool>,
+    /// The endpoint connected to, and whether a Zenoh router answered there (the world
+    /// connects to the same router) rather than the world itself.
+    endpoint: String,
+    via_router: bool,
     commands: zenoh::pubsub::Publisher<'static>,
     frames: zenoh::pubsub::Subscriber<FifoChannelHandler<Sample>>,
     resume: zenoh::pubsub::Subscriber<FifoChannelHandler<Sample>>,
@@ -54,7 +58,7 @@ pub(crate) struct RemoteLink {
     out: Vec<RobotCommand>,
     /// Bytes of one commands message.
     out_len: usize,
-    _session: zenoh::Session,
+    session: zenoh::Session,
 }
 
 impl RemoteLink {
@@ -145,6 +149,7 @@ impl RemoteLink {
             .declare_token(run.agent_alive(k, peer))
             .wait()
             .map_err(|e| RemoteError::zenoh("liveliness token", e))?;
+        let via_router = session.info().routers_zid().wait().next().is_some();
         let n = block.len();
         Ok(Some(Joined {
             info,
@@ -158,6 +163,8 @@ impl RemoteLink {
                 _token: token,
                 _world_watch: world_watch,
                 world_gone,
+                endpoint: r.connect.clone(),
+                via_router,
                 commands,
                 frames,
                 resume,
@@ -167,7 +174,7 @@ impl RemoteLink {
                 out_len: size_of::<wire::Envelope>()
                     + size_of::<CommandHeader>()
                     + n * size_of::<RobotCommand>(),
-                _session: session,
+                session,
             },
         }))
     }
@@ -346,5 +353,21 @@ impl WorldLink for RemoteLink {
 
     fn world_alive(&mut self) -> bool {
         !self.world_gone.load(Ordering::Acquire)
+    }
+
+    fn world_gone_how(&mut self) -> String {
+        let router_up = || self.session.info().routers_zid().wait().next().is_some();
+        if self.via_router && !router_up() {
+            // The world's token went with the router: the world may still run, and resumes
+            // this block's robots when an agent for it comes back.
+            format!(
+                "the Zenoh router at {} is gone or unreachable, and the world's liveliness \
+                 with it (the world may still run: start this agent again once the router is \
+                 back, and it resumes its robots)",
+                self.endpoint
+            )
+        } else {
+            "its liveliness token went away (the world ended, or its link did)".into()
+        }
     }
 }

@@ -19,6 +19,8 @@ use std::fmt::Debug;
 
 /// The iceoryx2 service flavour every process uses: shared memory between processes.
 pub type Ipc = ipc::Service;
+/// [`Ipc`] with ports that may move to, and be shared with, other threads.
+pub type IpcThreadSafe = ipc_threadsafe::Service;
 
 /// Event id an agent notifies after publishing commands.
 pub const EVENT_COMMANDS: EventId = EventId::new(0);
@@ -347,6 +349,20 @@ pub fn node_with(
     limit: std::time::Duration,
     cleanup: bool,
 ) -> Result<Node<Ipc>, IpcError> {
+    node_of::<Ipc>(name, limit, cleanup)
+}
+
+/// [`node_with`] of any iceoryx2 service type: [`IpcThreadSafe`] for ports that another
+/// thread uses (the same services, the same processes see them: the two types differ only
+/// in the locks around a port).
+pub fn node_of<S: iceoryx2::service::Service + 'static>(
+    name: &str,
+    limit: std::time::Duration,
+    cleanup: bool,
+) -> Result<Node<S>, IpcError>
+where
+    Node<S>: Send,
+{
     let limit = limit.max(NODE_CREATION_LIMIT);
     let cfg = config()?;
     let node_name: NodeName = name
@@ -361,7 +377,7 @@ pub fn node_with(
                 .name(&node_name)
                 .config(cfg)
                 .signal_handling_mode(SignalHandlingMode::Disabled)
-                .create::<Ipc>()
+                .create::<S>()
                 .inspect(|node| {
                     if cleanup {
                         let _ = node.try_cleanup_dead_nodes();
@@ -514,12 +530,12 @@ pub fn status_service(
 }
 
 /// The event every agent notifies once its commands are out; the world listens.
-pub fn world_wake_service(
-    node: &Node<Ipc>,
+pub fn world_wake_service<S: iceoryx2::service::Service>(
+    node: &Node<S>,
     run: &RunPrefix,
     agents: usize,
     side: Side,
-) -> Result<event::PortFactory<Ipc>, IpcError> {
+) -> Result<event::PortFactory<S>, IpcError> {
     let name = run.world_wake();
     let b = node
         .service_builder(&service_name(&name)?)

@@ -254,6 +254,24 @@ pub fn wait_for_tick(prefix: &str, tick: u64, timeout: Duration) -> bool {
 /// The tick the world of run `prefix` last published on its status service, if a world of
 /// that prefix is up.
 pub fn world_tick(prefix: &str) -> Option<u64> {
+    world_status(prefix).map(|s| s.tick)
+}
+
+/// Waits until the world of run `prefix` says `n` agent blocks are connected and alive, up
+/// to `timeout`; whether it did.
+pub fn wait_for_agents_online(prefix: &str, n: u32, timeout: Duration) -> bool {
+    let until = Instant::now() + timeout;
+    while Instant::now() < until {
+        if world_status(prefix).is_some_and(|s| s.agents_online == n) {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    false
+}
+
+/// The status the world of run `prefix` last published, if a world of that prefix is up.
+pub fn world_status(prefix: &str) -> Option<swarmlab_services::WorldStatus> {
     use swarmlab_services::ipc::{self, Side};
     use swarmlab_services::names::RunPrefix;
     let run = RunPrefix::new(prefix).ok()?;
@@ -268,7 +286,7 @@ pub fn world_tick(prefix: &str) -> Option<u64> {
     let mut last = None;
     while Instant::now() < until {
         while let Ok(Some(s)) = sub.receive() {
-            last = Some(s.payload().tick);
+            last = Some(*s.payload());
         }
         if last.is_some() {
             break;

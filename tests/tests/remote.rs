@@ -1,7 +1,8 @@
 //! Remote agents over Zenoh on the loopback, peer to peer and through a Zenoh router (`swarm
 //! zenoh-router` started as a process): the same digest as over shared memory, a mixed run,
-//! a killed remote agent seen gone through its liveliness token and resumed, a killed world
-//! ending remote agents with the local code, and the refusals (no or wrong credentials,
+//! a killed remote agent seen gone through its liveliness token and resumed, a killed router
+//! ending its agents with a message that names it and a new router taking the run on, a
+//! killed world ending remote agents with the local code, and the refusals (no or wrong credentials,
 //! another run, a second agent for a driven block, the router's bad endpoints).
 
 use std::time::Duration;
@@ -129,6 +130,10 @@ fn kill_and_resume(t: &mut Setup, world_flags: &[&str], agent_endpoint: &str) {
     );
     let again = remote_agent(t, 0, agent_endpoint);
     let again = t.spawn(again);
+    assert!(
+        swarmlab_tests::wait_for_agents_online(&t.prefix, 2, Duration::from_secs(60)),
+        "block 0 is driven again"
+    );
     let back = swarmlab_tests::world_tick(&t.prefix).expect("the world is up");
     assert!(
         t.wait_for_tick(back + 50, Duration::from_secs(60)),
@@ -170,9 +175,14 @@ fn a_killed_remote_agent_goes_offline_through_liveliness_and_a_restarted_one_res
 /// and its endpoint.
 fn router(t: &mut Setup, flags: &[&str]) -> (usize, String) {
     let e = endpoint();
+    (router_at(t, &e, flags), e)
+}
+
+/// [`router`] on a given endpoint.
+fn router_at(t: &mut Setup, e: &str, flags: &[&str]) -> usize {
     let mut r = t.swarm();
-    r.args(["zenoh-router", "--listen", &e]).args(flags);
-    (t.spawn(r), e)
+    r.args(["zenoh-router", "--listen", e]).args(flags);
+    t.spawn(r)
 }
 
 #[test]
@@ -226,6 +236,88 @@ fn through_a_router_a_killed_remote_agent_goes_offline_and_a_restarted_one_resum
     let mut t = setup("zrrestart");
     let (_, e) = router(&mut t, &[]);
     kill_and_resume(&mut t, &["--zenoh-connect", &e], &e);
+}
+
+#[test]
+fn a_dead_router_ends_its_agents_saying_so_and_through_a_new_router_they_resume() {
+    let mut t = setup("zrouterdies");
+    let (r, e) = router(&mut t, &[]);
+    let mut world = t.world();
+    world.args([
+        "--agents",
+        "2",
+        "--steps",
+        "100000000",
+        "--deadline-ms",
+        "600000",
+        "--json",
+        "--zenoh-connect",
+        &e,
+    ]);
+    let w = t.spawn(world);
+    let agents: Vec<usize> = (0..2)
+        .map(|k| {
+            let a = remote_agent(&t, k, &e);
+            t.spawn(a)
+        })
+        .collect();
+    assert!(
+        t.wait_for_tick(1, Duration::from_secs(60)),
+        "the run never started"
+    );
+    t.signal(r, libc::SIGKILL);
+    for a in agents {
+        let out = t.wait(a, Duration::from_secs(30));
+        assert_eq!(
+            out.status.code(),
+            Some(3),
+            "an agent that lost its world exits 3: {}",
+            stderr(&out)
+        );
+        assert!(
+            stderr(&out).contains(&format!("the Zenoh router at {e} is gone or unreachable")),
+            "the agent names the router, not the world, as what went: {}",
+            stderr(&out)
+        );
+    }
+    let before = swarmlab_tests::world_tick(&t.prefix).expect("the world is up");
+    assert!(
+        t.wait_for_tick(before + 20, Duration::from_secs(60)),
+        "the world goes on without its router"
+    );
+    // A new router on the same endpoint: the world's session connects to it again, and
+    // agents started again resume their robots.
+    router_at(&mut t, &e, &[]);
+    let again: Vec<usize> = (0..2)
+        .map(|k| {
+            let a = remote_agent(&t, k, &e);
+            t.spawn(a)
+        })
+        .collect();
+    assert!(
+        swarmlab_tests::wait_for_agents_online(&t.prefix, 2, Duration::from_secs(60)),
+        "both blocks are driven again"
+    );
+    let back = swarmlab_tests::world_tick(&t.prefix).expect("the world is up");
+    assert!(
+        t.wait_for_tick(back + 50, Duration::from_secs(60)),
+        "the world goes on"
+    );
+    t.signal(w, libc::SIGINT);
+    let out = t.wait(w, Duration::from_secs(30));
+    assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
+    let s = json(&out);
+    assert_eq!(s["faults"]["agents_lost"], 2, "{}", stderr(&out));
+    assert_eq!(s["faults"]["restarts"], 2, "{}", stderr(&out));
+    for a in again {
+        let out = t.wait(a, Duration::from_secs(10));
+        assert!(out.status.success(), "{}", stderr(&out));
+        assert!(
+            stderr(&out).contains("resumed 10 controllers"),
+            "the new agent resumes every robot: {}",
+            stderr(&out)
+        );
+    }
 }
 
 #[test]

@@ -3,8 +3,8 @@
 //! the same router), the run information answered to every agent that asks, the
 //! world's liveliness token (a remote agent watches it) and the agents' tokens (the world
 //! watches them), and one [`RemoteLink`] per block: its frames and resume publishers and
-//! its commands subscriber. Received commands are queued by Zenoh's threads and the world
-//! woken through its own `world/wake` listener (a bridge thread notifies it), so the loop
+//! its commands subscriber. Received commands are queued by Zenoh's threads, which wake the
+//! world through its own `world/wake` listener (a thread-safe notifier), so the loop
 //! waits on one listener whatever the transport. Zenoh owns every buffer it sends or
 //! receives: a message costs one allocation on each side (the local path's samples are
 //! loaned, none).
@@ -13,9 +13,8 @@ use crate::world::World;
 use std::collections::VecDeque;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
-use swarmlab_services::ipc::{self, IpcError, Side};
+use swarmlab_services::ipc::{self, IpcError, IpcThreadSafe, Side};
 use swarmlab_services::names::RunPrefix;
 use swarmlab_services::remote::{self, RemoteError, Role, Security};
 use swarmlab_services::state::RESUME_REFUSED;
@@ -71,17 +70,16 @@ pub(super) struct RemoteHub {
     live: Arc<Mutex<Vec<Vec<u64>>>>,
     /// Set by Zenoh when a token went away: the world checks its agents at once.
     pub(super) changed: Arc<AtomicBool>,
-    wake: mpsc::SyncSender<()>,
+    wake: Arc<Waker>,
     nonce: u64,
     run: RunPrefix,
     session: zenoh::Session,
-    _bridge: Option<std::thread::JoinHandle<()>>,
 }
 
 impl RemoteHub {
     /// Opens the session (listening, or connected to the router: tried again until
     /// `until`, or `stop`), answers run information queries, declares the world's token,
-    /// watches the agents', and starts the wake-up bridge.
+    /// watches the agents', and opens the wake-up notifier.
     pub(super) fn open(
         opts: &RemoteOptions,
         run: &RunPrefix,
@@ -122,7 +120,7 @@ impl RemoteHub {
                 }
             }
         };
-        let (wake, bridge) = bridge(run, info.agents as usize)?;
+        let wake = Arc::new(Waker::open(run, info.agents as usize)?);
 
         // Run information for every agent that asks. Peer to peer, the world is all there is
         // at its endpoint: an agent asking for another run is refused, and the refusal
@@ -195,7 +193,7 @@ impl RemoteHub {
                         SampleKind::Delete => {
                             peers.retain(|&p| p != peer);
                             changed.store(true, Ordering::Release);
-                            let _ = wake.try_send(());
+                            wake.wake();
                         }
                     }
                 })
@@ -212,7 +210,6 @@ impl RemoteHub {
             nonce: info.nonce,
             run: run.clone(),
             session,
-            _bridge: Some(bridge),
         })
     }
 
@@ -245,7 +242,7 @@ impl RemoteHub {
                     }
                     q.push_back(sample.payload().clone());
                     drop(q);
-                    let _ = wake.try_send(());
+                    wake.wake();
                 })
                 .wait()
                 .map_err(|e| RemoteError::zenoh("subscriber", e))?
@@ -284,48 +281,45 @@ fn parse_token(key: &str, prefix: &str) -> Option<(u32, u64)> {
     Some((k.parse().ok()?, u64::from_str_radix(peer, 16).ok()?))
 }
 
-/// The thread that turns Zenoh's arrivals into wake-ups of the world's listener: it owns a
-/// node and a notifier of `world/wake` (iceoryx2 ports stay on one thread).
-fn bridge(
-    run: &RunPrefix,
-    agents: usize,
-) -> Result<(mpsc::SyncSender<()>, std::thread::JoinHandle<()>), RemoteError> {
-    let (tx, rx) = mpsc::sync_channel::<()>(1);
-    let (ready_tx, ready_rx) = mpsc::channel::<Result<(), IpcError>>();
-    let run = run.clone();
-    let handle = std::thread::Builder::new()
-        .name("zenoh-wake".into())
-        .spawn(move || {
-            let setup = || -> Result<_, IpcError> {
-                let node =
-                    ipc::node_with(&run.node("world-zenoh"), ipc::NODE_CREATION_LIMIT, false)?;
-                let notifier = ipc::world_wake_service(&node, &run, agents, Side::Open)?
-                    .notifier_builder()
-                    .default_event_id(ipc::EVENT_COMMANDS)
-                    .create()
-                    .map_err(|e| IpcError::new("cannot notify on", &run.world_wake(), e))?;
-                Ok((node, notifier))
-            };
-            let (_node, notifier) = match setup() {
-                Ok(v) => {
-                    let _ = ready_tx.send(Ok(()));
-                    v
-                }
-                Err(e) => {
-                    let _ = ready_tx.send(Err(e));
-                    return;
-                }
-            };
-            // Ends when every sender (the hub and the links' callbacks) is gone.
-            while rx.recv().is_ok() {
-                let _ = notifier.notify();
-            }
+/// Wakes the world's listener from Zenoh's threads: a node and a notifier of `world/wake`
+/// of the thread-safe service type (the same service the world listens on), called straight
+/// from the callbacks that queue an arrival, so a commands message costs the world one
+/// wake-up, not a hand-over to a thread of ours first.
+pub(super) struct Waker {
+    // The port before its node.
+    notifier: iceoryx2::port::notifier::Notifier<IpcThreadSafe>,
+    _node: iceoryx2::node::Node<IpcThreadSafe>,
+}
+
+impl Waker {
+    fn open(run: &RunPrefix, agents: usize) -> Result<Waker, RemoteError> {
+        let node = ipc::node_of::<IpcThreadSafe>(
+            &run.node("world-zenoh"),
+            ipc::NODE_CREATION_LIMIT,
+            false,
+        )
+        .map_err(|e| RemoteError::zenoh("wake-up notifier", e))?;
+        let notifier = ipc::world_wake_service(&node, run, agents, Side::Open)
+            .map_err(|e| RemoteError::zenoh("wake-up notifier", e))?
+            .notifier_builder()
+            .default_event_id(ipc::EVENT_COMMANDS)
+            .create()
+            .map_err(|e| {
+                RemoteError::zenoh(
+                    "wake-up notifier",
+                    IpcError::new("cannot notify on", &run.world_wake(), e),
+                )
+            })?;
+        Ok(Waker {
+            notifier,
+            _node: node,
         })
-        .map_err(|e| RemoteError::zenoh("wake-up thread", e))?;
-    match ready_rx.recv() {
-        Ok(Ok(())) => Ok((tx, handle)),
-        Ok(Err(e)) => Err(RemoteError::zenoh("wake-up bridge", e)),
-        Err(_) => Err(RemoteError::zenoh("wake-up bridge", "the thread died")),
+    }
+
+    /// Wakes the world (a lost wake-up costs at most one wait slice: the world looks at
+    /// every inbox whenever its wait ends).
+    fn wake(&self) {
+        let _ = self.notifier.notify();
     }
 }
 
