@@ -241,14 +241,7 @@ impl Drop for Setup {
 /// Waits until the world of run `prefix` reports a tick of at least `tick` on its status
 /// service, up to `timeout`; whether it did.
 pub fn wait_for_tick(prefix: &str, tick: u64, timeout: Duration) -> bool {
-    let until = Instant::now() + timeout;
-    while Instant::now() < until {
-        if world_tick(prefix).is_some_and(|t| t >= tick) {
-            return true;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    false
+    wait_for_status(prefix, timeout, |s| s.tick >= tick)
 }
 
 /// The tick the world of run `prefix` last published on its status service, if a world of
@@ -260,9 +253,19 @@ pub fn world_tick(prefix: &str) -> Option<u64> {
 /// Waits until the world of run `prefix` says `n` agent blocks are connected and alive, up
 /// to `timeout`; whether it did.
 pub fn wait_for_agents_online(prefix: &str, n: u32, timeout: Duration) -> bool {
+    wait_for_status(prefix, timeout, |s| s.agents_online == n)
+}
+
+/// Waits until a status the world of run `prefix` publishes satisfies `done`, up to
+/// `timeout`; whether one did.
+fn wait_for_status(
+    prefix: &str,
+    timeout: Duration,
+    done: impl Fn(&swarmlab_services::WorldStatus) -> bool,
+) -> bool {
     let until = Instant::now() + timeout;
     while Instant::now() < until {
-        if world_status(prefix).is_some_and(|s| s.agents_online == n) {
+        if world_status(prefix).is_some_and(|s| done(&s)) {
             return true;
         }
         std::thread::sleep(Duration::from_millis(20));

@@ -99,30 +99,11 @@ fn one_run_mixes_local_and_remote_agents_with_the_same_digest() {
 /// connected to a router) and restarts it: the world sees the token go, goes on, and the
 /// new agent resumes every robot.
 fn kill_and_resume(t: &mut Setup, world_flags: &[&str], agent_endpoint: &str) {
-    let mut world = t.world();
     // A deadline no test waits for: only the liveliness token tells the world the agent
     // is gone, so ticks going on prove it was seen.
-    world
-        .args([
-            "--agents",
-            "2",
-            "--steps",
-            "100000000",
-            "--deadline-ms",
-            "600000",
-            "--json",
-        ])
-        .args(world_flags);
-    let w = t.spawn(world);
-    let a0 = remote_agent(t, 0, agent_endpoint);
-    let a0 = t.spawn(a0);
-    let a1 = remote_agent(t, 1, agent_endpoint);
-    t.spawn(a1);
-    assert!(
-        t.wait_for_tick(1, Duration::from_secs(60)),
-        "the run never started"
-    );
-    t.signal(a0, libc::SIGKILL);
+    let flags = [&["--deadline-ms", "600000", "--json"], world_flags].concat();
+    let (w, agents) = endless_remote_run(t, &flags, agent_endpoint);
+    t.signal(agents[0], libc::SIGKILL);
     let before = swarmlab_tests::world_tick(&t.prefix).expect("the world is up");
     assert!(
         t.wait_for_tick(before + 20, Duration::from_secs(60)),
@@ -130,9 +111,19 @@ fn kill_and_resume(t: &mut Setup, world_flags: &[&str], agent_endpoint: &str) {
     );
     let again = remote_agent(t, 0, agent_endpoint);
     let again = t.spawn(again);
+    let out = resumed_then_stopped(t, w, &[again]);
+    for said in ["agent 0 (robots 0-9) is gone", "is back over the network"] {
+        assert!(stderr(&out).contains(said), "{}", stderr(&out));
+    }
+}
+
+/// Once `again` (agents started again, one per lost block) are all online and the world has
+/// gone on, stops the world; checks that it counted each as lost and restarted, and that
+/// each resumed every robot of its block. The world's output.
+fn resumed_then_stopped(t: &mut Setup, w: usize, again: &[usize]) -> std::process::Output {
     assert!(
         swarmlab_tests::wait_for_agents_online(&t.prefix, 2, Duration::from_secs(60)),
-        "block 0 is driven again"
+        "every block is driven again"
     );
     let back = swarmlab_tests::world_tick(&t.prefix).expect("the world is up");
     assert!(
@@ -143,25 +134,18 @@ fn kill_and_resume(t: &mut Setup, world_flags: &[&str], agent_endpoint: &str) {
     let out = t.wait(w, Duration::from_secs(30));
     assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
     let s = json(&out);
-    assert_eq!(s["faults"]["agents_lost"], 1, "{}", stderr(&out));
-    assert_eq!(s["faults"]["restarts"], 1, "{}", stderr(&out));
-    assert!(
-        stderr(&out).contains("agent 0 (robots 0-9) is gone"),
-        "{}",
-        stderr(&out)
-    );
-    assert!(
-        stderr(&out).contains("is back over the network"),
-        "{}",
-        stderr(&out)
-    );
-    let out = t.wait(again, Duration::from_secs(10));
-    assert!(out.status.success(), "{}", stderr(&out));
-    assert!(
-        stderr(&out).contains("resumed 10 controllers"),
-        "the new agent resumes every robot: {}",
-        stderr(&out)
-    );
+    assert_eq!(s["faults"]["agents_lost"], again.len(), "{}", stderr(&out));
+    assert_eq!(s["faults"]["restarts"], again.len(), "{}", stderr(&out));
+    for &a in again {
+        let agent = t.wait(a, Duration::from_secs(10));
+        assert!(agent.status.success(), "{}", stderr(&agent));
+        assert!(
+            stderr(&agent).contains("resumed 10 controllers"),
+            "the new agent resumes every robot: {}",
+            stderr(&agent)
+        );
+    }
+    out
 }
 
 #[test]
@@ -169,6 +153,33 @@ fn a_killed_remote_agent_goes_offline_through_liveliness_and_a_restarted_one_res
     let mut t = setup("zrestart");
     let e = endpoint();
     kill_and_resume(&mut t, &["--zenoh-listen", &e], &e);
+}
+
+/// Remote agents for blocks 0 and 1, connecting to `endpoint`, started as the test's
+/// processes.
+fn remote_agents(t: &mut Setup, endpoint: &str) -> Vec<usize> {
+    (0..2)
+        .map(|k| {
+            let a = remote_agent(t, k, endpoint);
+            t.spawn(a)
+        })
+        .collect()
+}
+
+/// A world of two blocks that runs until stopped (`world_flags` say how it meets its remote
+/// agents) and its two remote agents, once the run has started.
+fn endless_remote_run(t: &mut Setup, world_flags: &[&str], endpoint: &str) -> (usize, Vec<usize>) {
+    let mut world = t.world();
+    world
+        .args(["--agents", "2", "--steps", "100000000"])
+        .args(world_flags);
+    let w = t.spawn(world);
+    let agents = remote_agents(t, endpoint);
+    assert!(
+        t.wait_for_tick(1, Duration::from_secs(60)),
+        "the run never started"
+    );
+    (w, agents)
 }
 
 /// `swarm zenoh-router --listen ENDPOINT [flags]`, started as one of the test's processes,
@@ -242,29 +253,8 @@ fn through_a_router_a_killed_remote_agent_goes_offline_and_a_restarted_one_resum
 fn a_dead_router_ends_its_agents_saying_so_and_through_a_new_router_they_resume() {
     let mut t = setup("zrouterdies");
     let (r, e) = router(&mut t, &[]);
-    let mut world = t.world();
-    world.args([
-        "--agents",
-        "2",
-        "--steps",
-        "100000000",
-        "--deadline-ms",
-        "600000",
-        "--json",
-        "--zenoh-connect",
-        &e,
-    ]);
-    let w = t.spawn(world);
-    let agents: Vec<usize> = (0..2)
-        .map(|k| {
-            let a = remote_agent(&t, k, &e);
-            t.spawn(a)
-        })
-        .collect();
-    assert!(
-        t.wait_for_tick(1, Duration::from_secs(60)),
-        "the run never started"
-    );
+    let flags = ["--deadline-ms", "600000", "--json", "--zenoh-connect", &e];
+    let (w, agents) = endless_remote_run(&mut t, &flags, &e);
     t.signal(r, libc::SIGKILL);
     for a in agents {
         let out = t.wait(a, Duration::from_secs(30));
@@ -288,62 +278,15 @@ fn a_dead_router_ends_its_agents_saying_so_and_through_a_new_router_they_resume(
     // A new router on the same endpoint: the world's session connects to it again, and
     // agents started again resume their robots.
     router_at(&mut t, &e, &[]);
-    let again: Vec<usize> = (0..2)
-        .map(|k| {
-            let a = remote_agent(&t, k, &e);
-            t.spawn(a)
-        })
-        .collect();
-    assert!(
-        swarmlab_tests::wait_for_agents_online(&t.prefix, 2, Duration::from_secs(60)),
-        "both blocks are driven again"
-    );
-    let back = swarmlab_tests::world_tick(&t.prefix).expect("the world is up");
-    assert!(
-        t.wait_for_tick(back + 50, Duration::from_secs(60)),
-        "the world goes on"
-    );
-    t.signal(w, libc::SIGINT);
-    let out = t.wait(w, Duration::from_secs(30));
-    assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
-    let s = json(&out);
-    assert_eq!(s["faults"]["agents_lost"], 2, "{}", stderr(&out));
-    assert_eq!(s["faults"]["restarts"], 2, "{}", stderr(&out));
-    for a in again {
-        let out = t.wait(a, Duration::from_secs(10));
-        assert!(out.status.success(), "{}", stderr(&out));
-        assert!(
-            stderr(&out).contains("resumed 10 controllers"),
-            "the new agent resumes every robot: {}",
-            stderr(&out)
-        );
-    }
+    let again = remote_agents(&mut t, &e);
+    resumed_then_stopped(&mut t, w, &again);
 }
 
 #[test]
 fn a_killed_world_ends_remote_agents_with_the_local_code() {
     let mut t = setup("zworldkill");
     let e = endpoint();
-    let mut world = t.world();
-    world.args([
-        "--agents",
-        "2",
-        "--steps",
-        "100000000",
-        "--zenoh-listen",
-        &e,
-    ]);
-    let w = t.spawn(world);
-    let agents: Vec<usize> = (0..2)
-        .map(|k| {
-            let a = remote_agent(&t, k, &e);
-            t.spawn(a)
-        })
-        .collect();
-    assert!(
-        t.wait_for_tick(1, Duration::from_secs(60)),
-        "the run never started"
-    );
+    let (w, agents) = endless_remote_run(&mut t, &["--zenoh-listen", &e], &e);
     t.signal(w, libc::SIGKILL);
     for a in agents {
         let out = t.wait(a, Duration::from_secs(30));
