@@ -331,6 +331,10 @@ fn recorders_that_keep_dying_are_restarted_three_times_then_the_run_goes_on_unre
         t.wait_for_tick(tick + 64, Duration::from_secs(30)),
         "the world goes on"
     );
+    // The world sees its recorder go at once; `swarm run` notices the death when it next
+    // looks at its children (every 50 ms). A stop before that is a stop with a recorder that
+    // died, not a recorder out of restarts: give it ten looks first.
+    std::thread::sleep(Duration::from_millis(500));
     t.procs.signal(i, libc::SIGINT);
     let out = t.procs.wait(i, Duration::from_secs(60));
     assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));

@@ -1,10 +1,11 @@
 //! Criterion micro-benchmark of the recorder core: encoding one tick of the paper's run (20
-//! robots, 50 pucks) into MCAP, compression included. Each iteration writes the same 100
-//! consecutive ticks of a real run (ticks 1000..1100 of seed 1, as the in-process engine
-//! records them: `/robots` every tick, `/pucks` and `/events` when they changed, `/scene` and
-//! `/transforms` every 10 ticks and a keyframe) and closes the chunk, so zstd runs once per
-//! iteration as it does once per 100 ticks in a recording; the time per tick is the
-//! iteration's time / 100 (criterion prints it as the time per element's inverse).
+//! robots, 50 pucks) into MCAP, compression included. Each iteration writes the same chunk's
+//! worth of consecutive ticks of a real run (the recorder's default `flush_ticks`, 300:
+//! ticks 1000..1300 of seed 1, as the in-process engine records them: `/robots` every tick,
+//! `/pucks` and `/events` when they changed, `/scene` and `/transforms` every 10 ticks and a
+//! keyframe every 100) and closes the chunk, so a zstd frame and a chunk's indexes are made
+//! once per iteration as they are once per chunk in a recording; the time per tick is the
+//! iteration's time / the ticks (criterion prints ticks per second as the throughput).
 //!
 //! `cargo bench -p swarmlab-engine --bench record`.
 
@@ -89,16 +90,17 @@ fn encode(c: &mut Criterion) {
         resumed: false,
         started_utc: String::new(),
     };
-    let ticks = ticks(1000, 100);
+    let chunk = RecorderOptions::default().flush_ticks;
+    let ticks = ticks(1000, chunk);
     let mut group = c.benchmark_group("record");
     group.throughput(Throughput::Elements(ticks.len() as u64));
     for (name, options) in [
         (
-            "100 ticks at 20 robots, zstd included",
+            format!("{chunk} ticks at 20 robots, zstd included"),
             RecorderOptions::default(),
         ),
         (
-            "100 ticks at 20 robots, zstd included, no /scene or /transforms",
+            format!("{chunk} ticks at 20 robots, zstd included, no /scene or /transforms"),
             RecorderOptions {
                 scene: false,
                 ..RecorderOptions::default()
@@ -107,7 +109,7 @@ fn encode(c: &mut Criterion) {
     ] {
         let mut writer = TraceWriter::new(Discard::default(), &meta, options).expect("writer");
         let mut offset = 0;
-        group.bench_function(name, |b| {
+        group.bench_function(&name, |b| {
             b.iter(|| {
                 // Ticks must rise: each iteration writes the same records a run later.
                 for t in &ticks {
@@ -122,7 +124,7 @@ fn encode(c: &mut Criterion) {
                         .expect("write");
                 }
                 writer.flush().expect("flush");
-                offset += 100;
+                offset += chunk;
             })
         });
     }

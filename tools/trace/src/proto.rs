@@ -11,7 +11,7 @@
 //! decodes them and turns them back into the rows of [`crate::messages`].
 
 use crate::messages::{color_of, rejection_name, EventJson, PuckJson, RobotJson};
-use crate::numbers::round;
+use crate::numbers::round_i32;
 use std::borrow::Cow;
 use swarmlab_services::{
     Behaviour as WireBehaviour, Color as WireColor, PuckRecord, RobotRecord, TraceEvent,
@@ -26,7 +26,7 @@ const MRAD: f64 = 1000.0;
 /// `v` metres (or radians) as a whole number of thousandths, saturating.
 #[inline]
 pub fn thousandths(v: f64) -> i32 {
-    round(v * MM) as i32
+    round_i32(v * MM)
 }
 
 /// A whole number of thousandths back as the f32 the earlier traces held (the same value as
@@ -164,7 +164,7 @@ impl Robots {
             self.id.push(r.robot);
             self.x_mm.push(thousandths(r.x));
             self.y_mm.push(thousandths(r.y));
-            self.heading_mrad.push(round(r.heading * MRAD) as i32);
+            self.heading_mrad.push(round_i32(r.heading * MRAD));
             self.odometry_mm.push(thousandths(r.odometry));
             self.color.push(color_of(r.color) as i32);
             self.behaviour
@@ -282,28 +282,49 @@ pub fn encode_robots(tick: u64, robots: &[RobotRecord], buf: &mut Vec<u8>) {
         }
     };
     let zigzag = |v: i32| ((v << 1) ^ (v >> 31)) as u32 as u64;
+    // A column's values go into the room `open` reserved, with no capacity check per byte.
     macro_rules! varints {
         ($tag:expr, |$r:ident| $v:expr) => {{
             let from = open($tag, buf);
+            let room = buf.spare_capacity_mut();
+            let mut n = 0;
             for $r in robots {
-                put_varint($v, buf);
+                let mut v: u64 = $v;
+                while v >= 0x80 {
+                    room[n].write(v as u8 | 0x80);
+                    v >>= 7;
+                    n += 1;
+                }
+                room[n].write(v as u8);
+                n += 1;
             }
+            let len = buf.len() + n;
+            // SAFETY: the `n` bytes after the length were written just above, within the
+            // capacity (`room` is that spare capacity, and indexing it is checked).
+            unsafe { buf.set_len(len) };
             close(from, buf);
         }};
     }
     macro_rules! fixed {
         ($tag:expr, |$r:ident| $v:expr) => {{
             let from = open($tag, buf);
-            for $r in robots {
-                buf.extend_from_slice(&f32::to_le_bytes($v));
+            let room = buf.spare_capacity_mut();
+            for (i, $r) in robots.iter().enumerate() {
+                for (k, b) in f32::to_le_bytes($v).into_iter().enumerate() {
+                    room[4 * i + k].write(b);
+                }
             }
+            let len = buf.len() + 4 * robots.len();
+            // SAFETY: the 4 bytes of every robot after the length were written just above,
+            // within the capacity (`room` is that spare capacity, and indexing it is checked).
+            unsafe { buf.set_len(len) };
             close(from, buf);
         }};
     }
     varints!(2, |r| r.robot as u64);
     varints!(3, |r| zigzag(thousandths(r.x)));
     varints!(4, |r| zigzag(thousandths(r.y)));
-    varints!(5, |r| zigzag(round(r.heading * MRAD) as i32));
+    varints!(5, |r| zigzag(round_i32(r.heading * MRAD)));
     varints!(6, |r| zigzag(thousandths(r.odometry)));
     varints!(7, |r| color_of(r.color) as i32 as u64);
     varints!(8, |r| WireBehaviour::from_wire(r.behaviour) as i32 as u64);

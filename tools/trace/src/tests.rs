@@ -620,12 +620,19 @@ proptest::proptest! {
         use prost::Message;
         // Consecutive sets share most pucks (ids from a small range), as grasps leave them.
         let mut cache = crate::writer::PuckCache::default();
+        let bits = |p: &[PuckRecord]| -> Vec<(u32, u8, u32, u32)> {
+            p.iter().map(|p| (p.id, p.color, p.x.to_bits(), p.y.to_bits())).collect()
+        };
+        let mut last: Vec<PuckRecord> = Vec::new();
         for (tick, rows) in &sets {
             let pucks: Vec<PuckRecord> = rows
                 .iter()
                 .map(|&(id, color, x, y)| PuckRecord { id, color, pad: [0; 3], x, y })
                 .collect();
-            cache.update(&pucks);
+            let changed = cache.update(&pucks);
+            proptest::prop_assert_eq!(changed, bits(&pucks) != bits(&last), "changed or not");
+            proptest::prop_assert_eq!(cache.records(), &pucks[..]);
+            last = pucks.clone();
             let message = crate::proto::Pucks {
                 tick: *tick,
                 pucks: pucks.iter().map(crate::proto::Puck::from_record).collect(),

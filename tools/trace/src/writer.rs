@@ -177,6 +177,12 @@ pub struct PuckCache {
     encoded: Vec<Vec<u8>>,
 }
 
+/// Whether two puck records hold the same bits (so encode alike).
+fn same_bits(a: &PuckRecord, b: &PuckRecord) -> bool {
+    (a.id, a.color, a.pad, a.x.to_bits(), a.y.to_bits())
+        == (b.id, b.color, b.pad, b.x.to_bits(), b.y.to_bits())
+}
+
 impl PuckCache {
     /// An empty cache for about `pucks` pucks.
     pub fn with_capacity(pucks: usize) -> PuckCache {
@@ -186,26 +192,27 @@ impl PuckCache {
         }
     }
 
-    /// Takes `pucks` as the current set; whether it differs from the last one.
+    /// Takes `pucks` as the current set; whether it differs from the last one. One pass:
+    /// each slot is compared once (by its bits, which is what its encoding depends on), and
+    /// only a slot that changed is encoded and stored again.
     pub fn update(&mut self, pucks: &[PuckRecord]) -> bool {
-        if self.records == pucks {
-            return false;
-        }
-        if self.records.len() != pucks.len() {
+        let resized = self.records.len() != pucks.len();
+        if resized {
             self.records.clear();
+            self.records.resize(pucks.len(), PuckRecord::default());
             self.encoded.resize_with(pucks.len(), Vec::new);
         }
-        for (slot, p) in pucks.iter().enumerate() {
-            if self.records.get(slot) == Some(p) {
+        let mut changed = resized;
+        for ((old, p), bytes) in self.records.iter_mut().zip(pucks).zip(&mut self.encoded) {
+            if !resized && same_bits(old, p) {
                 continue;
             }
-            let bytes = &mut self.encoded[slot];
+            changed = true;
+            *old = *p;
             bytes.clear();
             prost::encoding::message::encode(2, &proto::Puck::from_record(p), bytes);
         }
-        self.records.clear();
-        self.records.extend_from_slice(pucks);
-        true
+        changed
     }
 
     /// The pucks of the last update.
