@@ -3,8 +3,10 @@
 //! memory, 20 times; prints bytes per robot-tick of the file and the writer's CPU time per
 //! tick (the best of the 20, thread CPU time, so a busy machine inflates it less than wall
 //! time). `--blank KIND` zeroes one kind of field in every record first (`positions`: x, y
-//! and heading; `odometry`; `model`: the model's reported values; `behaviour`; `events`),
-//! so the difference to a plain run is what that kind costs on disk.
+//! and heading; `odometry`; `model`: the model's reported values; `behaviour`; `events`;
+//! `pucks`: every tick's pucks are the first tick's, so `/pucks` is written once and the
+//! scene never draws a puck again), so the difference to a plain run is what that kind
+//! costs on disk.
 //!
 //! `--flush-ticks N`, `--scene-every N` and `--level L` set the recorder options of those
 //! names (chunk length in ticks, ticks between scenes, zstd level).
@@ -44,7 +46,14 @@ fn main() {
         .iter()
         .position(|a| a == "--blank")
         .map(|i| args.get(i + 1).cloned().unwrap_or_default());
-    let kinds = ["positions", "odometry", "model", "behaviour", "events"];
+    let kinds = [
+        "positions",
+        "odometry",
+        "model",
+        "behaviour",
+        "events",
+        "pucks",
+    ];
     if let Some(b) = &blank {
         if !kinds.contains(&b.as_str()) {
             eprintln!("trace_size: --blank takes one of {}", kinds.join(", "));
@@ -84,6 +93,12 @@ fn main() {
         }
         if blank.as_deref() == Some("events") {
             t.events.clear();
+        }
+    }
+    if blank.as_deref() == Some("pucks") {
+        let first = ticks.first().map(|t| t.pucks.clone()).unwrap_or_default();
+        for t in &mut ticks {
+            t.pucks.clone_from(&first);
         }
     }
 
