@@ -30,16 +30,25 @@ fn digest(v: &serde_json::Value) -> String {
     v["state_digest"].as_str().expect("a digest").to_string()
 }
 
+/// The state digest of `scenario` run by `swarm run` over shared memory (run prefix: the
+/// test's with an `s`), the reference of a run over Zenoh.
+fn shared_memory_digest(t: &mut Setup, scenario: &[&str]) -> String {
+    let mut shm = t.swarm();
+    shm.args(["run", "--run-prefix", &format!("{}s", t.prefix)])
+        .args(scenario)
+        .args(["--json", "--no-record"]);
+    let shm = t.output(shm, Duration::from_secs(120));
+    assert!(shm.status.success(), "{}", stderr(&shm));
+    digest(&json(&shm))
+}
+
 #[test]
 fn zenoh_agents_give_the_digest_of_shared_memory() {
     let mut t = setup("zdigest");
     let scenario = [
         "--agents", "4", "--robots", "20", "--steps", "300", "--seed", "7",
     ];
-    let mut shm = t.swarm_run();
-    shm.args(scenario).args(["--json", "--no-record"]);
-    let shm = t.output(shm, Duration::from_secs(120));
-    assert!(shm.status.success(), "{}", stderr(&shm));
+    let shm = shared_memory_digest(&mut t, &scenario);
 
     let mut z = t.swarm();
     z.args(["run", "--run-prefix", &format!("{}z", t.prefix)])
@@ -47,13 +56,9 @@ fn zenoh_agents_give_the_digest_of_shared_memory() {
         .args(["--json", "--no-record", "--transport", "zenoh"]);
     let z = t.output(z, Duration::from_secs(120));
     assert!(z.status.success(), "{}", stderr(&z));
-    let (a, b) = (json(&shm), json(&z));
+    let b = json(&z);
     assert_eq!(b["commands_missed"], 0, "no deadline missed over Zenoh");
-    assert_eq!(
-        digest(&a),
-        digest(&b),
-        "the same state over both transports"
-    );
+    assert_eq!(shm, digest(&b), "the same state over both transports");
 }
 
 #[test]
@@ -62,12 +67,7 @@ fn one_run_mixes_local_and_remote_agents_with_the_same_digest() {
     let scenario = [
         "--agents", "2", "--robots", "20", "--steps", "200", "--seed", "3",
     ];
-    let mut shm = t.swarm();
-    shm.args(["run", "--run-prefix", &format!("{}s", t.prefix)])
-        .args(scenario)
-        .args(["--json", "--no-record"]);
-    let shm = t.output(shm, Duration::from_secs(120));
-    assert!(shm.status.success(), "{}", stderr(&shm));
+    let shm = shared_memory_digest(&mut t, &scenario);
 
     // `swarm run` leaves block 1 to a remote agent and says how to start it.
     let e = endpoint();
@@ -90,7 +90,7 @@ fn one_run_mixes_local_and_remote_agents_with_the_same_digest() {
         "the launcher prints the command of the remote agent: {}",
         stderr(&out)
     );
-    assert_eq!(digest(&json(&shm)), digest(&json(&out)));
+    assert_eq!(shm, digest(&json(&out)));
     let out = t.wait(a, Duration::from_secs(30));
     assert!(out.status.success(), "{}", stderr(&out));
 }
@@ -202,12 +202,7 @@ fn through_a_router_the_digest_is_the_shared_memory_runs_and_the_router_stops_cl
     let scenario = [
         "--agents", "4", "--robots", "20", "--steps", "300", "--seed", "7",
     ];
-    let mut shm = t.swarm();
-    shm.args(["run", "--run-prefix", &format!("{}s", t.prefix)])
-        .args(scenario)
-        .args(["--json", "--no-record"]);
-    let shm = t.output(shm, Duration::from_secs(120));
-    assert!(shm.status.success(), "{}", stderr(&shm));
+    let shm = shared_memory_digest(&mut t, &scenario);
 
     let (r, e) = router(&mut t, &[]);
     // The world connects to the router, and so does every agent `swarm run` starts.
@@ -228,7 +223,7 @@ fn through_a_router_the_digest_is_the_shared_memory_runs_and_the_router_stops_cl
         "no deadline missed through the router"
     );
     assert_eq!(
-        digest(&json(&shm)),
+        shm,
         digest(&b),
         "the same state through a router as over shared memory"
     );

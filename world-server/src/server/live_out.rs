@@ -64,18 +64,9 @@ impl LivePorts {
     ) -> Result<LivePorts, IpcError> {
         let streams = TickStreams::create(
             (
-                (
-                    live::live_robots_service(node, run, cfg.robots, Side::Create)?,
-                    run.live_robots(),
-                ),
-                (
-                    live::live_pucks_service(node, run, cfg.robots, Side::Create)?,
-                    run.live_pucks(),
-                ),
-                (
-                    live::live_events_service(node, run, cfg.robots, Side::Create)?,
-                    run.live_events(),
-                ),
+                live::live_robots_service(node, run, cfg.robots, Side::Create)?,
+                live::live_pucks_service(node, run, cfg.robots, Side::Create)?,
+                live::live_events_service(node, run, cfg.robots, Side::Create)?,
             ),
             cfg,
         )?;

@@ -22,35 +22,41 @@ pub(super) struct TickStreams {
     pub(super) seq: u64,
 }
 
-/// The services of the three streams and their names (for errors).
+/// The services of the three streams: robots, pucks, events.
 pub(super) type Services = (
-    (PortFactory<Ipc, [RobotRecord], TraceHeader>, String),
-    (PortFactory<Ipc, [PuckRecord], TraceHeader>, String),
-    (PortFactory<Ipc, [TraceEvent], TraceHeader>, String),
+    PortFactory<Ipc, [RobotRecord], TraceHeader>,
+    PortFactory<Ipc, [PuckRecord], TraceHeader>,
+    PortFactory<Ipc, [TraceEvent], TraceHeader>,
 );
+
+/// The error of a publisher that could not be created on `service`.
+fn cannot_publish<S: iceoryx2::service::port_factory::PortFactory, E: std::fmt::Debug>(
+    service: &S,
+) -> impl FnOnce(E) -> IpcError + '_ {
+    move |e| IpcError::new("cannot create publisher on", service.name().as_str(), e)
+}
 
 impl TickStreams {
     /// Publishers on the three services of a run of `cfg`.
     pub(super) fn create(services: Services, cfg: &Config) -> Result<TickStreams, IpcError> {
-        let ((robots, r), (pucks, p), (events, e)) = services;
-        let err = |name: String| move |e| IpcError::new("cannot create publisher on", &name, e);
+        let (robots, pucks, events) = services;
         Ok(TickStreams {
             robots: robots
                 .publisher_builder()
                 .initial_max_slice_len(cfg.robots as usize)
                 .create()
-                .map_err(err(r))?,
+                .map_err(cannot_publish(&robots))?,
             pucks: pucks
                 .publisher_builder()
                 .initial_max_slice_len(cfg.pucks.max(1) as usize)
                 .create()
-                .map_err(err(p))?,
+                .map_err(cannot_publish(&pucks))?,
             events: events
                 .publisher_builder()
                 .initial_max_slice_len(64)
                 .allocation_strategy(AllocationStrategy::PowerOfTwo)
                 .create()
-                .map_err(err(e))?,
+                .map_err(cannot_publish(&events))?,
             seq: 0,
         })
     }

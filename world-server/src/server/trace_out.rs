@@ -46,18 +46,9 @@ impl TracePorts {
     ) -> Result<TracePorts, IpcError> {
         let streams = TickStreams::create(
             (
-                (
-                    ipc::trace_robots_service(node, run, cfg.robots, Side::Create)?,
-                    run.trace_robots(),
-                ),
-                (
-                    ipc::trace_pucks_service(node, run, cfg.robots, Side::Create)?,
-                    run.trace_pucks(),
-                ),
-                (
-                    ipc::trace_events_service(node, run, cfg.robots, Side::Create)?,
-                    run.trace_events(),
-                ),
+                ipc::trace_robots_service(node, run, cfg.robots, Side::Create)?,
+                ipc::trace_pucks_service(node, run, cfg.robots, Side::Create)?,
+                ipc::trace_events_service(node, run, cfg.robots, Side::Create)?,
             ),
             cfg,
         )?;
