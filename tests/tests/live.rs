@@ -189,12 +189,66 @@ fn file_scenes(path: &Path) -> Vec<(u64, Vec<u8>)> {
 }
 
 #[test]
+fn a_replay_of_a_file_without_the_scene_draws_it_from_the_records() {
+    let mut t = setup("live-redraw");
+    let trace = t.path("run.mcap");
+    let mut cmd = t.swarm_run();
+    cmd.args([
+        "--robots", "4", "--agents", "1", "--steps", "300", "--quiet",
+    ])
+    .arg("--record")
+    .arg(&trace);
+    let out = t.output(cmd, LIMIT);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(file_scenes(&trace).is_empty(), "recorded without --scene");
+    let port = free_port();
+    let mut cmd = t.swarm();
+    cmd.arg("replay")
+        .arg(&trace)
+        .args(["--live", &port.to_string(), "--realtime", "4"]);
+    let replay = t.spawn(cmd);
+    let mut ws = connect(port);
+    let channels = handshake(&mut ws);
+    assert_eq!(channels["/scene"]["schemaName"], "foxglove.SceneUpdate");
+    assert_eq!(
+        channels["/transforms"]["schemaName"],
+        "foxglove.FrameTransforms"
+    );
+    subscribe(&mut ws, &channels, &["/scene", "/transforms"]);
+    // The first drawing is the first tick's keyframe: every robot; the transforms put
+    // each robot's frame where the file's `/robots` has it.
+    let (mut scene, mut tf) = (None, None);
+    while scene.is_none() || tf.is_none() {
+        let (sub, time, data) = next_data(&mut ws);
+        match sub {
+            1 => scene = scene.or(Some((time, data))),
+            _ => tf = tf.or(Some((time, data))),
+        }
+    }
+    let (time, data) = scene.unwrap();
+    assert_eq!(time, 0);
+    assert_eq!(robot_entities(&data), 4);
+    let (time, data) = tf.unwrap();
+    assert_eq!(time, 0);
+    let tf = swarmlab_trace::scene::decode_transforms(&data).unwrap();
+    let first = swarmlab_trace::read::read_trace(&trace).unwrap().robots[0].clone();
+    assert_eq!(tf.transforms.len(), 4);
+    for (f, r) in tf.transforms.iter().zip(&first.robots) {
+        assert_eq!(f.child_frame_id, format!("robot_{}", r.id));
+        let at = f.translation.unwrap();
+        assert!((at.x - r.x as f64).abs() < 1e-3 && (at.y - r.y as f64).abs() < 1e-3);
+    }
+    let out = t.wait(replay, LIMIT);
+    assert!(out.status.success(), "{}", stderr(&out));
+}
+
+#[test]
 fn a_replay_serves_the_files_own_messages() {
     let mut t = setup("live-replay");
     let trace = t.path("run.mcap");
     let mut cmd = t.swarm_run();
     cmd.args([
-        "--robots", "4", "--agents", "1", "--steps", "300", "--quiet",
+        "--robots", "4", "--agents", "1", "--steps", "300", "--quiet", "--scene",
     ])
     .arg("--record")
     .arg(&trace);

@@ -76,7 +76,8 @@ const SAME: [&str; 12] = [
 fn a_recorded_multi_process_run_analyses_to_its_own_summary() {
     let mut t = setup("mp");
     let dir = t.dir.clone();
-    let run = run_json(&mut t, &dir, &["--agents", "4"], "mp");
+    // With the Foxglove scene drawn into the file (`--scene`; not the default).
+    let run = run_json(&mut t, &dir, &["--agents", "4", "--scene"], "mp");
     // Recorded by default, under runs/ of the working folder.
     let trace = dir.join(run["trace"].as_str().expect("the summary names its trace"));
     assert!(trace.starts_with(dir.join("runs")), "{}", trace.display());
@@ -107,14 +108,20 @@ fn a_recorded_multi_process_run_analyses_to_its_own_summary() {
     for fig in ["fig2-foraged.png", "fig5-red-robot-share.svg", "summary.md"] {
         assert!(dir.join("analysis").join(fig).is_file(), "{fig}");
     }
-    every_topic_decodes_from_its_descriptors(&trace, &run);
+    every_topic_decodes_from_its_descriptors(&trace, &run, true);
     // The same seed again: the same message data on every topic, byte for byte (only the
     // metadata's start time and the chunking may differ).
     let again = dir.join("again.mcap");
     run_json(
         &mut t,
         &dir,
-        &["--agents", "4", "--record", again.to_str().unwrap()],
+        &[
+            "--agents",
+            "4",
+            "--scene",
+            "--record",
+            again.to_str().unwrap(),
+        ],
         "mp2",
     );
     let (a, b) = (message_data(&trace), message_data(&again));
@@ -148,7 +155,8 @@ fn an_in_process_recording_carries_the_digest() {
         assert_eq!(a[key], run[key], "{key}");
     }
     assert_eq!(a["state_digest"], run["state_digest"]);
-    every_topic_decodes_from_its_descriptors(&trace, &run);
+    // Without --scene: the file holds no scene.
+    every_topic_decodes_from_its_descriptors(&trace, &run, false);
     info_and_export_describe_the_run(&mut t, &trace, &run);
     // --no-record writes nothing.
     let none = dir.join("none");
@@ -208,15 +216,19 @@ fn list(m: &DynamicMessage, name: &str) -> Vec<prost_reflect::Value> {
 
 /// Every topic of `trace` decodes from its embedded descriptors alone: `/robots` is one
 /// column per field with one element per robot (the last message holds the run's totals),
-/// `/pucks`, `/events`, `/scene` (one entity per robot at tick 0) and `/transforms` (one
-/// frame per robot) are there.
-fn every_topic_decodes_from_its_descriptors(trace: &Path, run: &Value) {
+/// `/pucks` and `/events` are there, and when `scene`, `/scene` (one entity per robot at
+/// tick 0) and `/transforms` (one frame per robot); without it, neither.
+fn every_topic_decodes_from_its_descriptors(trace: &Path, run: &Value, scene: bool) {
     let topics = decode_with_embedded_schemas(trace);
     let names: Vec<&str> = topics.keys().map(String::as_str).collect();
-    assert_eq!(
-        names,
-        ["/events", "/pucks", "/robots", "/scene", "/transforms"]
-    );
+    if scene {
+        assert_eq!(
+            names,
+            ["/events", "/pucks", "/robots", "/scene", "/transforms"]
+        );
+    } else {
+        assert_eq!(names, ["/events", "/pucks", "/robots"]);
+    }
     let robots = run["robots"].as_array().unwrap();
     let ticks = &topics["/robots"];
     assert_eq!(ticks.len(), 301, "one message per tick, 0..=300");
@@ -261,6 +273,9 @@ fn every_topic_decodes_from_its_descriptors(trace: &Path, run: &Value) {
         run["config"]["pucks"].as_u64().unwrap() as usize
     );
     assert!(!topics["/events"].is_empty());
+    if !scene {
+        return;
+    }
     let scene = &topics["/scene"][0];
     let ids: Vec<String> = list(scene, "entities")
         .iter()
@@ -320,8 +335,10 @@ fn info_and_export_describe_the_run(t: &mut Setup, trace: &Path, run: &Value) {
     assert_eq!(robots["messages"], 301);
     assert_eq!(robots["schema"], "swarmlab.Robots");
     assert_eq!(robots["message_encoding"], "protobuf");
-    let scene = topics.iter().find(|t| t["topic"] == "/scene").unwrap();
-    assert_eq!(scene["schema"], "foxglove.SceneUpdate");
+    assert!(
+        topics.iter().all(|t| t["topic"] != "/scene"),
+        "recorded without --scene"
+    );
     let bytes = std::fs::metadata(trace).unwrap().len();
     assert_eq!(info["bytes"], bytes);
     // The text form says the same.
@@ -332,7 +349,8 @@ fn info_and_export_describe_the_run(t: &mut Setup, trace: &Path, run: &Value) {
         text.contains("0..=300 (301 ticks, 3.00 s simulated)"),
         "{text}"
     );
-    assert!(text.contains("foxglove.FrameTransforms"), "{text}");
+    assert!(text.contains("swarmlab.Robots"), "{text}");
+    assert!(!text.contains("foxglove.FrameTransforms"), "{text}");
 
     let out = t.dir.join("tables");
     let mut cmd = t.swarm();

@@ -47,6 +47,8 @@ pub struct Launch {
     world_out: Option<JoinHandle<Vec<u8>>>,
     /// Flags added to every agent's command line (its network transport).
     agent_args: Vec<String>,
+    /// Recorders draw the Foxglove scene (`--scene`).
+    scene: bool,
 }
 
 /// Starts a child that dies with its parent (SIGTERM on the launcher's death), so a killed
@@ -199,6 +201,8 @@ pub fn check_prefix_free(run: &RunPrefix) -> Result<(), RunInUse> {
 pub struct Start<'a> {
     /// The trace, when the run is recorded (created empty by the caller).
     pub trace: Option<&'a Path>,
+    /// The recorder draws the Foxglove scene into the trace (`swarm record --scene`).
+    pub scene: bool,
     /// How long the set-up may take (each child's --connect-timeout too).
     pub connect_timeout: Duration,
     /// Set by a signal handler: the set-up is given up.
@@ -349,6 +353,7 @@ impl Launch {
             nonce,
             world_out,
             agent_args: start.agent_args.to_vec(),
+            scene: start.scene,
         };
         if let Some(path) = trace {
             launch.recorder = Some(launch.spawn_recorder(path, false)?);
@@ -387,6 +392,9 @@ impl Launch {
         ];
         if resume {
             args.push("--resume".into());
+        }
+        if self.scene {
+            args.push("--scene".into());
         }
         spawn("recorder".into(), &self.swarm_bin, &args, true)
     }

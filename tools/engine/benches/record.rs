@@ -96,15 +96,15 @@ fn encode(c: &mut Criterion) {
     group.throughput(Throughput::Elements(ticks.len() as u64));
     for (name, options) in [
         (
-            format!("{chunk} ticks at 20 robots, zstd included"),
-            RecorderOptions::default(),
-        ),
-        (
-            format!("{chunk} ticks at 20 robots, zstd included, no /scene or /transforms"),
+            format!("{chunk} ticks at 20 robots, zstd included, with /scene and /transforms"),
             RecorderOptions {
-                scene: false,
+                scene: true,
                 ..RecorderOptions::default()
             },
+        ),
+        (
+            format!("{chunk} ticks at 20 robots, zstd included (the default: no scene)"),
+            RecorderOptions::default(),
         ),
     ] {
         let mut writer = TraceWriter::new(Discard::default(), &meta, options).expect("writer");

@@ -8,7 +8,7 @@
 //! as far as it is intact, [`assemble`] lines the three per-tick streams up into ticks and [`lineup`] does it
 //! for their subscribers, and
 //! [`recorder`] attaches to a running world over iceoryx2 and writes its trace; [`live`]
-//! encodes the same messages for a live viewer.
+//! encodes the same messages for a live viewer, [`redraw`] the scene of a file without one.
 //! `docs/trace-format.md` documents the format.
 
 pub mod assemble;
@@ -21,6 +21,7 @@ pub mod numbers;
 pub mod proto;
 pub mod read;
 pub mod recorder;
+pub mod redraw;
 pub mod scene;
 pub mod schema;
 pub mod writer;

@@ -170,8 +170,12 @@ mod tests {
             resumed: false,
             started_utc: "2026-06-15T04:30:00Z".into(),
         };
-        let mut w =
-            TraceWriter::new(Cursor::new(Vec::new()), &meta, RecorderOptions::default()).unwrap();
+        // A file with the scene, which the live view always draws.
+        let options = RecorderOptions {
+            scene: true,
+            ..RecorderOptions::default()
+        };
+        let mut w = TraceWriter::new(Cursor::new(Vec::new()), &meta, options).unwrap();
         for (t, x) in data.iter().enumerate() {
             w.write_tick(&sample(t as u64, x)).unwrap();
         }

@@ -55,7 +55,7 @@ pub struct Recording<'a> {
     pub resume: bool,
     /// How long to wait for the world's services.
     pub connect_timeout: Duration,
-    /// Write the `/scene` (Foxglove) topic.
+    /// Write the Foxglove scene (`/scene`, `/transforms`); see [`RecorderOptions::scene`].
     pub scene: bool,
     /// `out` was created (empty) by the launcher for this recorder: write it as it is.
     pub claimed: bool,

@@ -351,6 +351,13 @@ pub fn decode_scene(data: &[u8]) -> Result<foxglove::messages::SceneUpdate, pros
     foxglove::messages::SceneUpdate::decode(data)
 }
 
+/// Decodes a `/transforms` message with the SDK's type (for tests and tools).
+pub fn decode_transforms(
+    data: &[u8],
+) -> Result<foxglove::messages::FrameTransforms, prost::DecodeError> {
+    foxglove::messages::FrameTransforms::decode(data)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

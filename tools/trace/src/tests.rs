@@ -179,6 +179,14 @@ fn sample_meta() -> TraceMeta {
 }
 
 /// A trace writer of the sample scenario into memory.
+/// The default options with the scene drawn into the file (`swarm record --scene`).
+fn with_scene() -> RecorderOptions {
+    RecorderOptions {
+        scene: true,
+        ..RecorderOptions::default()
+    }
+}
+
 fn memory_writer(options: RecorderOptions) -> TraceWriter<Cursor<Vec<u8>>> {
     TraceWriter::new(Cursor::new(Vec::new()), &sample_meta(), options).unwrap()
 }
@@ -261,7 +269,7 @@ fn list(m: &DynamicMessage, name: &str) -> Vec<Value> {
 fn every_message_type_round_trips() {
     let bytes = write_sample_trace(RecorderOptions {
         scene_every: 1,
-        ..RecorderOptions::default()
+        ..with_scene()
     });
     let topics = by_topic(&bytes);
     let robots = &topics["/robots"];
@@ -464,9 +472,9 @@ fn scene_ticks(options: RecorderOptions, from: u64, to: u64) -> (Vec<u64>, Vec<u
 fn the_scene_comes_at_multiples_of_its_rate_and_at_the_last_tick() {
     let five = || RecorderOptions {
         scene_every: 5,
-        ..RecorderOptions::default()
+        ..with_scene()
     };
-    let (scene, tf) = scene_ticks(RecorderOptions::default(), 0, 12);
+    let (scene, tf) = scene_ticks(with_scene(), 0, 12);
     assert_eq!(tf, [0, 10, 11], "every 10 ticks by default, and the last");
     assert_eq!(scene, [0, 10]);
     let (scene, tf) = scene_ticks(five(), 0, 12);
@@ -484,7 +492,7 @@ fn the_scene_comes_at_multiples_of_its_rate_and_at_the_last_tick() {
 fn the_scene_does_not_depend_on_when_chunks_close() {
     // The recorder closes a chunk on a wall-clock timer too: the messages must not change.
     let write = |flush_at: &[u64]| -> ByTopic {
-        let mut w = memory_writer(RecorderOptions::default());
+        let mut w = memory_writer(with_scene());
         for tick in 0..250 {
             let robots = [robot(0, Color::Red, 3, tick as f64 / 100.0)];
             w.write_tick(&TickSample {
@@ -505,13 +513,18 @@ fn the_scene_does_not_depend_on_when_chunks_close() {
 }
 
 #[test]
-fn the_scene_can_be_left_out() {
-    let bytes = write_sample_trace(RecorderOptions {
-        scene: false,
-        ..RecorderOptions::default()
-    });
+fn by_default_the_file_holds_no_scene_and_no_scene_channels() {
+    let bytes = write_sample_trace(RecorderOptions::default());
     let topics = by_topic(&bytes);
     assert!(!topics.contains_key("/scene") && !topics.contains_key("/transforms"));
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let mut channels: Vec<_> = summary.channels.values().map(|c| c.topic.clone()).collect();
+    channels.sort();
+    assert_eq!(channels, ["/events", "/pucks", "/robots"]);
+    assert!(summary
+        .schemas
+        .values()
+        .all(|s| !s.name.starts_with("foxglove.")));
 }
 
 #[test]

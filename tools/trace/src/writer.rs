@@ -48,7 +48,10 @@ pub struct RecorderOptions {
     /// a few thousand ticks per second a crash loses a tenth of a second of the run. A
     /// chunk starts zstd afresh: 300 ticks take 0.8 bytes per robot-tick less than 100).
     pub flush_ticks: u64,
-    /// Write the `/scene` topic.
+    /// Write the Foxglove scene, `/scene` and `/transforms`, into the file (default off: the
+    /// scene is a drawing of `/robots` and `/pucks`, and it costs 3.1 of the 18.7 bytes per
+    /// robot-tick of the paper's run, and a quarter of the recorder's CPU per tick; the live
+    /// view draws it always, and `swarm replay --live` draws it from a file without one).
     pub scene: bool,
     /// Write `/scene` and `/transforms` at every tick that is a multiple of this (default 10:
     /// 10 frames per simulated second; Foxglove interpolates a frame between two
@@ -68,7 +71,7 @@ impl Default for RecorderOptions {
     fn default() -> Self {
         RecorderOptions {
             flush_ticks: 3 * TICKS_PER_SECOND,
-            scene: true,
+            scene: false,
             scene_every: 10,
             keyframe_every: TICKS_PER_SECOND,
             compression_level: 1,
@@ -317,13 +320,20 @@ impl<W: Write + Seek> TraceWriter<W> {
             let id = mcap.add_schema(name, schema::SCHEMA_ENCODING, data)?;
             mcap.add_channel(id, topic, schema::MESSAGE_ENCODING, &none)
         };
-        let channels = [
-            channel(schema::ROBOTS, &ours, TOPICS[0])?,
-            channel(schema::PUCKS, &ours, TOPICS[1])?,
-            channel(schema::EVENTS, &ours, TOPICS[2])?,
-            channel(schema::SCENE, &schema::scene(), TOPICS[3])?,
-            channel(schema::TRANSFORMS, &schema::transforms(), TOPICS[4])?,
-        ];
+        let robots = channel(schema::ROBOTS, &ours, TOPICS[0])?;
+        let pucks = channel(schema::PUCKS, &ours, TOPICS[1])?;
+        let events = channel(schema::EVENTS, &ours, TOPICS[2])?;
+        // A file without the scene has no scene channels (and not their schemas, 12 kB):
+        // its topics are the ones it holds messages of.
+        let (scene, transforms) = if options.scene {
+            (
+                channel(schema::SCENE, &schema::scene(), TOPICS[3])?,
+                channel(schema::TRANSFORMS, &schema::transforms(), TOPICS[4])?,
+            )
+        } else {
+            (u16::MAX, u16::MAX)
+        };
+        let channels = [robots, pucks, events, scene, transforms];
         mcap.write_metadata(&Metadata {
             name: "scenario".into(),
             metadata: scenario_metadata(meta),

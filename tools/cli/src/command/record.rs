@@ -30,9 +30,11 @@ pub struct RecordArgs {
     /// Seconds to wait for the world's services to appear.
     #[arg(long, default_value_t = 60.0)]
     pub connect_timeout: f64,
-    /// Leave out the `/scene` (Foxglove) topic.
+    /// Draw the Foxglove scene (`/scene`, `/transforms`: robots, pucks and the arena for the
+    /// 3D panel) into the file: 18.7 instead of 15.6 bytes per robot-tick in the paper's
+    /// run. Without it, `swarm replay TRACE --live` draws the scene from the file's records.
     #[arg(long)]
-    pub no_scene: bool,
+    pub scene: bool,
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
@@ -128,7 +130,7 @@ pub fn run(args: &RecordArgs, stop: &AtomicBool) -> anyhow::Result<Recorded> {
             scenario_toml: args.scenario_toml.clone(),
             resume: args.resume,
             connect_timeout: Duration::from_secs_f64(args.connect_timeout),
-            scene: !args.no_scene,
+            scene: args.scene,
             claimed: args.claimed,
             nonce: args.run_nonce,
             started: &started,

@@ -40,11 +40,11 @@ pub fn run(args: &ReplayArgs, stop: &AtomicBool) -> anyhow::Result<replay::Repla
     let Some(addr) = args.live else {
         usage!("swarm replay serves a trace to a live viewer: give --live [ADDR]");
     };
-    let buf = replay::load(&args.trace)?;
+    let trace = replay::load(&args.trace)?;
     let mut info = HashMap::new();
     info.insert("trace".to_string(), args.trace.display().to_string());
     let server = LiveServer::start(addr, info)?;
-    let channels = replay::advertise(&server, &buf)?;
+    let channels = replay::advertise(&server, &trace.bytes)?;
     if !args.quiet {
         if let Some(w) = live::exposure_warning(&server.addr) {
             eprintln!("swarm replay: {w}");
@@ -63,7 +63,7 @@ pub fn run(args: &ReplayArgs, stop: &AtomicBool) -> anyhow::Result<replay::Repla
             ..replay::Replayed::default()
         });
     }
-    let done = replay::play(&server, &buf, &channels, args.realtime, stop);
+    let done = replay::play(&server, &trace, &channels, args.realtime, stop);
     server.stop();
     done
 }

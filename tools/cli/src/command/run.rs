@@ -45,6 +45,12 @@ pub struct RunArgs {
     /// Do not record a trace.
     #[arg(long)]
     pub no_record: bool,
+    /// Draw the Foxglove scene (`/scene`, `/transforms`: robots, pucks and the arena for
+    /// the 3D panel) into the trace: 18.7 instead of 15.6 bytes per robot-tick in the paper's
+    /// run. Without it, `swarm replay TRACE --live` draws the scene from the trace's records,
+    /// and `--live` always serves it.
+    #[arg(long, conflicts_with = "no_record")]
+    pub scene: bool,
     /// Seconds the set-up may take: the world's services, every agent and the recorder
     /// joining (given to each process as its --connect-timeout).
     #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
@@ -256,7 +262,8 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
                 None,
             ),
             Some((path, out)) => {
-                let summary = record_in_process(&mut engine, &config, out, &path, &stop, &bar)?;
+                let summary =
+                    record_in_process(&mut engine, &config, out, &path, args.scene, &stop, &bar)?;
                 (summary, Some(path))
             }
         }
@@ -278,6 +285,7 @@ pub fn run(args: &RunArgs, stop: Arc<AtomicBool>) -> anyhow::Result<Outcome> {
             security: args.remote.zenoh_security.as_deref(),
         };
         let watch = Watching {
+            scene: args.scene,
             world_args: args.watch.world_args(),
             live: live.as_mut(),
         };
@@ -372,6 +380,7 @@ fn record_in_process(
     config: &Config,
     out: std::io::BufWriter<std::fs::File>,
     path: &Path,
+    scene: bool,
     stop: &AtomicBool,
     bar: &ProgressBar,
 ) -> anyhow::Result<RunSummary> {
@@ -382,7 +391,11 @@ fn record_in_process(
         resumed: false,
         started_utc: file::now_utc(),
     };
-    let writer = TraceWriter::new(out, &meta, RecorderOptions::default())
+    let options = RecorderOptions {
+        scene,
+        ..RecorderOptions::default()
+    };
+    let writer = TraceWriter::new(out, &meta, options)
         .with_context(|| format!("starting the trace {}", path.display()))?;
     // Encoding and compression run on a thread of their own, off the stepping loop.
     let mut writer = OffThread::spawn(writer).context("starting the trace writer thread")?;
@@ -491,6 +504,7 @@ fn run_processes(
     };
     let started = crate::launch::Start {
         trace,
+        scene: watch.scene,
         connect_timeout,
         stop,
         agent_cmd: agents.cmd,
@@ -709,6 +723,8 @@ fn run_processes(
 
 /// What the run does for a person watching: the world-server's flags, and the live view.
 struct Watching<'a> {
+    /// The recorder draws the Foxglove scene into the trace (`--scene`).
+    scene: bool,
     world_args: Vec<String>,
     live: Option<&'a mut LiveRun>,
 }
