@@ -8,10 +8,11 @@
 //! scene never draws a puck again), so the difference to a plain run is what that kind
 //! costs on disk.
 //!
+//! `--scene` draws the Foxglove scene into the file (as `swarm record --scene`);
 //! `--flush-ticks N`, `--scene-every N` and `--level L` set the recorder options of those
 //! names (chunk length in ticks, ticks between scenes, zstd level).
 //!
-//! `cargo run --release -p swarmlab-engine --example trace_size -- [--no-scene] [--blank KIND]
+//! `cargo run --release -p swarmlab-engine --example trace_size -- [--scene] [--blank KIND]
 //! [--flush-ticks N] [--scene-every N] [--level L]`
 
 use std::io::Cursor;
@@ -41,7 +42,7 @@ fn cpu_seconds() -> f64 {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let scene = !args.iter().any(|a| a == "--no-scene");
+    let scene = args.iter().any(|a| a == "--scene");
     let blank = args
         .iter()
         .position(|a| a == "--blank")
