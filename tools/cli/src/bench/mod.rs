@@ -144,6 +144,8 @@ pub struct Plan {
     pub record: bool,
     /// Whether to measure idle CPU.
     pub idle: bool,
+    /// Whether to measure the in-process engine on the paper scenario (`inprocess`).
+    pub inprocess: bool,
     /// Alternating unrecorded / recorded pairs of the recording-cost rows (paper scenario in
     /// 20 agent processes and in-process); 0: none.
     pub recording_pairs: usize,
@@ -170,6 +172,7 @@ impl Plan {
             scale_agents: vec![2, 8],
             record: true,
             idle: true,
+            inprocess: true,
             recording_pairs: 5,
             zenoh: true,
             netns: false,
@@ -191,6 +194,21 @@ impl Plan {
         }
     }
 
+    /// Only what recording costs: `pairs` alternating unrecorded / recorded pairs of the
+    /// paper scenario in 20 agent processes and in-process (the `recording-cost` rows).
+    pub fn recording(pairs: usize) -> Plan {
+        Plan {
+            paper_agents: Vec::new(),
+            scale: Vec::new(),
+            idle: false,
+            inprocess: false,
+            recording_pairs: pairs,
+            zenoh: false,
+            python: None,
+            ..Plan::full()
+        }
+    }
+
     /// A reduced set that runs in under a minute.
     pub fn quick() -> Plan {
         Plan {
@@ -203,6 +221,7 @@ impl Plan {
             scale_agents: vec![2],
             record: true,
             idle: true,
+            inprocess: true,
             recording_pairs: 5,
             zenoh: false,
             netns: false,
@@ -301,11 +320,13 @@ pub fn run(plan: &Plan, stop: &AtomicBool, mut row: impl FnMut(&Row)) -> anyhow:
         }
     }
     // 2: in-process.
-    check_stop!();
-    push(
-        inprocess_row(&exe, PAPER, plan.inprocess_steps, plan.reps),
-        &mut rows,
-    );
+    if plan.inprocess {
+        check_stop!();
+        push(
+            inprocess_row(&exe, PAPER, plan.inprocess_steps, plan.reps),
+            &mut rows,
+        );
+    }
     // 3: floors.
     for transport in [
         floor::Transport::Iceoryx2,

@@ -33,6 +33,11 @@ pub struct BenchArgs {
     /// Zenoh, the floors, 10,000 robots in 2 agents over both.
     #[arg(long, conflicts_with = "quick")]
     pub transports: bool,
+    /// Only what recording costs: the `recording-cost` rows, alternating unrecorded /
+    /// recorded pairs of the paper scenario in 20 agent processes and in-process, as many
+    /// pairs as --reps but at least 5.
+    #[arg(long, conflicts_with_all = ["quick", "transports"])]
+    pub recording: bool,
     /// Also measure the runtime over Zenoh across a pair of network namespaces joined by a
     /// veth pair (world in one, agents in the other: `runtime-zenoh-netns`); needs root.
     #[arg(long)]
@@ -92,12 +97,14 @@ pub fn run(args: &BenchArgs, stop: &AtomicBool) -> anyhow::Result<Vec<Row>> {
         Plan::quick()
     } else if args.transports {
         Plan::transports()
+    } else if args.recording {
+        Plan::recording((args.reps as usize).max(5))
     } else {
         Plan::full()
     };
     plan.reps = args.reps as usize;
     plan.netns = args.netns;
-    if !args.transports {
+    if !(args.transports || args.recording) {
         plan.python = (!args.no_python).then(|| args.python.clone());
     }
     if !args.json {
