@@ -215,25 +215,25 @@ fn a_replay_of_a_file_without_the_scene_draws_it_from_the_records() {
         "foxglove.FrameTransforms"
     );
     subscribe(&mut ws, &channels, &["/scene", "/transforms"]);
-    // The first drawing is the first tick's keyframe: every robot; the transforms put
-    // each robot's frame where the file's `/robots` has it.
-    let (mut scene, mut tf) = (None, None);
-    while scene.is_none() || tf.is_none() {
+    // Playback starts with the first subscription, so the other may miss tick 0; a
+    // subscription is answered with a keyframe (the first tick's, or the next drawing's):
+    // every robot. The transforms put each robot's frame where the file's `/robots` has it
+    // at the same tick.
+    let (mut whole, mut tf) = (false, None);
+    while !whole || tf.is_none() {
         let (sub, time, data) = next_data(&mut ws);
         match sub {
-            1 => scene = scene.or(Some((time, data))),
+            1 => whole |= robot_entities(&data) == 4,
             _ => tf = tf.or(Some((time, data))),
         }
     }
-    let (time, data) = scene.unwrap();
-    assert_eq!(time, 0);
-    assert_eq!(robot_entities(&data), 4);
     let (time, data) = tf.unwrap();
-    assert_eq!(time, 0);
     let tf = swarmlab_trace::scene::decode_transforms(&data).unwrap();
-    let first = swarmlab_trace::read::read_trace(&trace).unwrap().robots[0].clone();
+    let tick = time / 10_000_000;
+    let file = swarmlab_trace::read::read_trace(&trace).unwrap();
+    let at_tick = file.robots.iter().find(|r| r.tick == tick).unwrap();
     assert_eq!(tf.transforms.len(), 4);
-    for (f, r) in tf.transforms.iter().zip(&first.robots) {
+    for (f, r) in tf.transforms.iter().zip(&at_tick.robots) {
         assert_eq!(f.child_frame_id, format!("robot_{}", r.id));
         let at = f.translation.unwrap();
         assert!((at.x - r.x as f64).abs() < 1e-3 && (at.y - r.y as f64).abs() < 1e-3);

@@ -153,6 +153,10 @@ pub fn play(
         let Ok(m) = m else { break };
         let (t0_wall, t0) = *start.get_or_insert((Instant::now(), m.log_time));
         if let Some(r) = redraw.as_mut() {
+            if server.take_subscribed() {
+                // A new viewer: the next drawing is whole.
+                r.restart();
+            }
             // The scene of the tick before this message's, before the wait for this one.
             r.before(m.log_time, drawn);
         }
@@ -171,9 +175,6 @@ pub fn play(
             std::thread::sleep(left.min(Duration::from_millis(50)));
         }
         if let Some(r) = redraw.as_mut() {
-            if server.take_subscribed() {
-                r.restart();
-            }
             r.read(&m.channel.topic, m.log_time, &m.data)?;
         }
         if let Some(ch) = channels.by_id.get(&m.channel.id) {
