@@ -1,13 +1,14 @@
 //! The cost of recording, measured as a ratio in one bench run: alternating unrecorded and
-//! recorded runs of the paper scenario (a shared machine slows both alike), the median of the
-//! pairs' ratios.
+//! recorded runs of the paper scenario (a shared machine slows both alike; every other pair
+//! starts with the recorded run), the median of the pairs' ratios.
 
 use super::{median, parse_json, scenario_args, tps_of, RecordFlags, Row, TempFile, PAPER};
 use std::process::Command;
 
-/// `pairs` alternating `--no-record` / `--record` runs of the paper scenario in `agents`
-/// agent processes (0: in-process); the row's rates are the recorded runs', its
-/// `recording_ratio` the median of recorded ÷ unrecorded over the pairs.
+/// `pairs` pairs of a `--no-record` and a `--record` run of the paper scenario in `agents`
+/// agent processes (0: in-process), unrecorded first in even pairs and recorded first in
+/// odd ones; the row's rates are the recorded runs', its `recording_ratio` the median of
+/// recorded ÷ unrecorded over the pairs.
 pub(super) fn recording_cost_row(
     exe: &std::path::Path,
     agents: u32,
@@ -23,12 +24,19 @@ pub(super) fn recording_cost_row(
     let result = (|| -> anyhow::Result<()> {
         let mut recorded = Vec::new();
         for i in 0..pairs {
-            let off = run_once(exe, agents, steps, None)?;
             let trace = TempFile(std::env::temp_dir().join(format!(
                 "swarmlab-bench-pair-{}-{agents}-{i}.mcap",
                 std::process::id()
             )));
-            let on = run_once(exe, agents, steps, Some(&trace.0))?;
+            // Every other pair runs the recorded run first, so a drift of the machine or
+            // a cost of running second falls on both sides alike.
+            let (off, on) = if i % 2 == 0 {
+                let off = run_once(exe, agents, steps, None)?;
+                (off, run_once(exe, agents, steps, Some(&trace.0))?)
+            } else {
+                let on = run_once(exe, agents, steps, Some(&trace.0))?;
+                (run_once(exe, agents, steps, None)?, on)
+            };
             if let Ok(m) = std::fs::metadata(&trace.0) {
                 let robot_ticks = f64::from(PAPER.0) * (steps + 1) as f64;
                 row.trace_bytes_per_robot_tick = Some(m.len() as f64 / robot_ticks);
