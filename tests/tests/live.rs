@@ -188,27 +188,54 @@ fn file_scenes(path: &Path) -> Vec<(u64, Vec<u8>)> {
         .collect()
 }
 
-#[test]
-fn a_replay_of_a_file_without_the_scene_draws_it_from_the_records() {
-    let mut t = setup("live-redraw");
+/// A replay being served: the trace, the `swarm replay` process and a client past the
+/// handshake, with the channels it was offered.
+struct Replaying {
+    trace: std::path::PathBuf,
+    process: usize,
+    ws: Ws,
+    channels: BTreeMap<String, Value>,
+}
+
+/// Records 300 ticks of 4 robots in 1 agent (with `record` flags added) to `run.mcap`, serves
+/// it with `swarm replay --live` at `realtime` and connects a client.
+fn record_and_replay(t: &mut swarmlab_tests::Setup, record: &[&str], realtime: &str) -> Replaying {
     let trace = t.path("run.mcap");
     let mut cmd = t.swarm_run();
     cmd.args([
         "--robots", "4", "--agents", "1", "--steps", "300", "--quiet",
     ])
+    .args(record)
     .arg("--record")
     .arg(&trace);
     let out = t.output(cmd, LIMIT);
     assert!(out.status.success(), "{}", stderr(&out));
-    assert!(file_scenes(&trace).is_empty(), "recorded without --scene");
     let port = free_port();
     let mut cmd = t.swarm();
     cmd.arg("replay")
         .arg(&trace)
-        .args(["--live", &port.to_string(), "--realtime", "4"]);
-    let replay = t.spawn(cmd);
+        .args(["--live", &port.to_string(), "--realtime", realtime]);
+    let process = t.spawn(cmd);
     let mut ws = connect(port);
     let channels = handshake(&mut ws);
+    Replaying {
+        trace,
+        process,
+        ws,
+        channels,
+    }
+}
+
+#[test]
+fn a_replay_of_a_file_without_the_scene_draws_it_from_the_records() {
+    let mut t = setup("live-redraw");
+    let Replaying {
+        trace,
+        process: replay,
+        mut ws,
+        channels,
+    } = record_and_replay(&mut t, &[], "4");
+    assert!(file_scenes(&trace).is_empty(), "recorded without --scene");
     assert_eq!(channels["/scene"]["schemaName"], "foxglove.SceneUpdate");
     assert_eq!(
         channels["/transforms"]["schemaName"],
@@ -245,23 +272,12 @@ fn a_replay_of_a_file_without_the_scene_draws_it_from_the_records() {
 #[test]
 fn a_replay_serves_the_files_own_messages() {
     let mut t = setup("live-replay");
-    let trace = t.path("run.mcap");
-    let mut cmd = t.swarm_run();
-    cmd.args([
-        "--robots", "4", "--agents", "1", "--steps", "300", "--quiet", "--scene",
-    ])
-    .arg("--record")
-    .arg(&trace);
-    let out = t.output(cmd, LIMIT);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let port = free_port();
-    let mut cmd = t.swarm();
-    cmd.arg("replay")
-        .arg(&trace)
-        .args(["--live", &port.to_string(), "--realtime", "2"]);
-    let replay = t.spawn(cmd);
-    let mut ws = connect(port);
-    let channels = handshake(&mut ws);
+    let Replaying {
+        trace,
+        process: replay,
+        mut ws,
+        channels,
+    } = record_and_replay(&mut t, &["--scene"], "2");
     subscribe(&mut ws, &channels, &["/scene"]);
     // Playback starts with the subscription: the first scene is the file's first, a
     // keyframe with every robot, byte for byte.

@@ -133,6 +133,28 @@ impl TickEncoder {
         Ok(())
     }
 
+    /// [`TickEncoder::encode_tick`] for an `emit` that cannot fail (the live view, a replay's
+    /// drawing).
+    pub fn encode_tick_to(
+        &mut self,
+        s: &TickSample<'_>,
+        wanted: [bool; 5],
+        mut emit: impl FnMut(usize, u64, &[u8]),
+    ) {
+        infallible(self.encode_tick(s, wanted, |slot, t, bytes| {
+            emit(slot, t, bytes);
+            Ok(())
+        }));
+    }
+
+    /// [`TickEncoder::encode_last`] for an `emit` that cannot fail.
+    pub fn encode_last_to(&mut self, mut emit: impl FnMut(usize, u64, &[u8])) {
+        infallible(self.encode_last(|slot, t, bytes| {
+            emit(slot, t, bytes);
+            Ok(())
+        }));
+    }
+
     /// Draws the last tick encoded if it had no scene yet (so the final state is always on
     /// screen), or the puck slots that changed since its scene.
     pub fn encode_last<E>(
@@ -185,5 +207,13 @@ impl TickEncoder {
         self.last_scene = Some(tick);
         self.scene_pucks_stale = false;
         Ok(())
+    }
+}
+
+/// The result of an encoding whose `emit` cannot fail.
+fn infallible(r: Result<(), std::convert::Infallible>) {
+    match r {
+        Ok(()) => {}
+        Err(e) => match e {},
     }
 }

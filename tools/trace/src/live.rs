@@ -61,15 +61,9 @@ impl LiveEncoder {
         &mut self,
         s: &TickSample<'_>,
         wanted: [bool; 5],
-        mut emit: impl FnMut(usize, u64, &[u8]),
+        emit: impl FnMut(usize, u64, &[u8]),
     ) {
-        let never = self.ticks.encode_tick(s, wanted, |slot, t, bytes| {
-            emit(slot, t, bytes);
-            Ok::<(), std::convert::Infallible>(())
-        });
-        if let Err(e) = never {
-            match e {}
-        }
+        self.ticks.encode_tick_to(s, wanted, emit);
     }
 }
 

@@ -130,17 +130,11 @@ impl SceneRedraw {
     /// ends (the last tick always drawn).
     pub fn finish(&mut self, mut emit: impl FnMut(usize, u64, &[u8])) {
         self.draw(&mut emit);
-        let never = self.ticks.encode_last(|slot, t, bytes| {
-            emit(slot, t, bytes);
-            Ok::<(), std::convert::Infallible>(())
-        });
-        if let Err(e) = never {
-            match e {}
-        }
+        self.ticks.encode_last_to(emit);
     }
 
     /// Draws the tick read so far (when its robots came).
-    fn draw(&mut self, mut emit: impl FnMut(usize, u64, &[u8])) {
+    fn draw(&mut self, emit: impl FnMut(usize, u64, &[u8])) {
         let Some(tick) = self.tick.take() else {
             return;
         };
@@ -154,13 +148,7 @@ impl SceneRedraw {
             pucks: self.pucks.as_deref(),
             events: None,
         };
-        let never = self.ticks.encode_tick(&sample, WANTED, |slot, t, bytes| {
-            emit(slot, t, bytes);
-            Ok::<(), std::convert::Infallible>(())
-        });
-        if let Err(e) = never {
-            match e {}
-        }
+        self.ticks.encode_tick_to(&sample, WANTED, emit);
     }
 }
 
