@@ -49,7 +49,7 @@ pub struct RecorderOptions {
     /// chunk starts zstd afresh: 300 ticks take 0.8 bytes per robot-tick less than 100).
     pub flush_ticks: u64,
     /// Write the Foxglove scene, `/scene` and `/transforms`, into the file (default off: the
-    /// scene is a drawing of `/robots` and `/pucks`, and it costs 3.1 of the 18.7 bytes per
+    /// scene is a drawing of `/robots` and `/pucks`, and it costs 3.2 of the 18.7 bytes per
     /// robot-tick of the paper's run, and a quarter of the recorder's CPU per tick; the live
     /// view draws it always, and `swarm replay --live` draws it from a file without one).
     pub scene: bool,

@@ -31,7 +31,7 @@ pub struct RecordArgs {
     #[arg(long, default_value_t = 60.0)]
     pub connect_timeout: f64,
     /// Draw the Foxglove scene (`/scene`, `/transforms`: robots, pucks and the arena for the
-    /// 3D panel) into the file: 18.7 instead of 15.6 bytes per robot-tick in the paper's
+    /// 3D panel) into the file: 18.7 instead of 15.5 bytes per robot-tick in the paper's
     /// run. Without it, `swarm replay TRACE --live` draws the scene from the file's records.
     #[arg(long)]
     pub scene: bool,

@@ -46,7 +46,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub no_record: bool,
     /// Draw the Foxglove scene (`/scene`, `/transforms`: robots, pucks and the arena for
-    /// the 3D panel) into the trace: 18.7 instead of 15.6 bytes per robot-tick in the paper's
+    /// the 3D panel) into the trace: 18.7 instead of 15.5 bytes per robot-tick in the paper's
     /// run. Without it, `swarm replay TRACE --live` draws the scene from the trace's records,
     /// and `--live` always serves it.
     #[arg(long, conflicts_with = "no_record")]
