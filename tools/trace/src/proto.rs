@@ -192,10 +192,9 @@ impl Robots {
         for_columns!(column_lengths, self)
     }
 
-    /// The rows of this message, one per robot; a column whose length differs from `id`'s
-    /// is an error naming it (a protobuf reader cannot tell an empty column from a missing
-    /// one, so both read as ragged).
-    pub fn rows(&self) -> Result<Vec<RobotJson>, RobotsError> {
+    /// The number of robots, when every column has one entry per robot; a column whose
+    /// length differs from `id`'s is an error naming it.
+    pub fn robots(&self) -> Result<usize, RobotsError> {
         let robots = self.id.len();
         for (column, len) in self.column_lengths() {
             if len != robots {
@@ -207,6 +206,14 @@ impl Robots {
                 });
             }
         }
+        Ok(robots)
+    }
+
+    /// The rows of this message, one per robot; a column whose length differs from `id`'s
+    /// is an error naming it (a protobuf reader cannot tell an empty column from a missing
+    /// one, so both read as ragged).
+    pub fn rows(&self) -> Result<Vec<RobotJson>, RobotsError> {
+        let robots = self.robots()?;
         Ok((0..robots)
             .map(|i| RobotJson {
                 id: self.id[i],
@@ -378,7 +385,8 @@ impl RobotsError {
     }
 }
 
-fn color_from(v: i32) -> WireColor {
+/// The wire colour of a `swarmlab.Color` value (anything but red reads as green).
+pub fn color_from(v: i32) -> WireColor {
     if v == Color::Red as i32 {
         WireColor::Red
     } else {

@@ -9,7 +9,7 @@ use crate::encode::{slot, TickEncoder};
 use crate::proto;
 use crate::writer::{RecorderOptions, TickSample, TICK_NS};
 use prost::Message;
-use swarmlab_services::{Color, PuckRecord, RobotRecord};
+use swarmlab_services::{PuckRecord, RobotRecord};
 
 /// A message the redraw could not read.
 #[derive(Debug, thiserror::Error)]
@@ -19,8 +19,8 @@ pub struct RedrawError {
     pub topic: &'static str,
     /// The tick of its log time.
     pub tick: u64,
-    /// The decoder's error.
-    pub source: prost::DecodeError,
+    /// The decoder's error, or the ragged column of a `/robots` message.
+    pub source: Box<dyn std::error::Error + Send + Sync>,
 }
 
 /// Draws the scene of a trace from its messages, tick by tick.
@@ -40,14 +40,6 @@ const WANTED: [bool; 5] = {
     w[slot::TRANSFORMS] = true;
     w
 };
-
-fn wire_color(c: i32) -> u8 {
-    if c == proto::Color::Red as i32 {
-        Color::Red.to_wire()
-    } else {
-        Color::Green.to_wire()
-    }
-}
 
 fn metres(k: i32) -> f64 {
     k as f64 / 1000.0
@@ -84,37 +76,35 @@ impl SceneRedraw {
     /// other topics are ignored.
     pub fn read(&mut self, topic: &str, log_time: u64, data: &[u8]) -> Result<(), RedrawError> {
         let tick = log_time / TICK_NS;
-        let bad = |topic, source| RedrawError {
+        let bad = |topic, source: Box<dyn std::error::Error + Send + Sync>| RedrawError {
             topic,
             tick,
             source,
         };
         match topic {
             "/robots" => {
-                let m = proto::Robots::decode(data).map_err(|e| bad("/robots", e))?;
+                let m = proto::Robots::decode(data).map_err(|e| bad("/robots", e.into()))?;
+                // A ragged message is refused, as the reader refuses it.
+                let n = m.robots().map_err(|e| bad("/robots", e.into()))?;
                 self.robots.clear();
-                let n = m.id.len();
-                let col = |v: &[i32], i: usize| v.get(i).copied().unwrap_or_default();
-                for i in 0..n {
-                    self.robots.push(RobotRecord {
-                        robot: m.id[i],
-                        x: metres(col(&m.x_mm, i)),
-                        y: metres(col(&m.y_mm, i)),
-                        heading: metres(col(&m.heading_mrad, i)),
-                        color: wire_color(col(&m.color, i)),
-                        online: u8::from(m.online.get(i).copied().unwrap_or(true)),
-                        ..RobotRecord::default()
-                    });
-                }
+                self.robots.extend((0..n).map(|i| RobotRecord {
+                    robot: m.id[i],
+                    x: metres(m.x_mm[i]),
+                    y: metres(m.y_mm[i]),
+                    heading: metres(m.heading_mrad[i]),
+                    color: proto::color_from(m.color[i]).to_wire(),
+                    online: u8::from(m.online[i]),
+                    ..RobotRecord::default()
+                }));
                 self.have_robots = true;
             }
             "/pucks" => {
-                let m = proto::Pucks::decode(data).map_err(|e| bad("/pucks", e))?;
+                let m = proto::Pucks::decode(data).map_err(|e| bad("/pucks", e.into()))?;
                 let pucks = self.pucks.get_or_insert_with(Vec::new);
                 pucks.clear();
                 pucks.extend(m.pucks.iter().map(|p| PuckRecord {
                     id: p.id,
-                    color: wire_color(p.color),
+                    color: proto::color_from(p.color).to_wire(),
                     pad: [0; 3],
                     x: metres(p.x_mm) as f32,
                     y: metres(p.y_mm) as f32,
@@ -158,7 +148,7 @@ mod tests {
     use crate::writer::{RunEnd, TraceMeta, TraceWriter};
     use crate::TOPICS;
     use std::io::Cursor;
-    use swarmlab_services::Scenario;
+    use swarmlab_services::{Color, Scenario};
 
     /// A made-up run of 3 robots and 2 pucks over `n` ticks, written with `options`.
     fn file(n: u64, options: RecorderOptions) -> Vec<u8> {

@@ -178,7 +178,6 @@ fn sample_meta() -> TraceMeta {
     }
 }
 
-/// A trace writer of the sample scenario into memory.
 /// The default options with the scene drawn into the file (`swarm record --scene`).
 fn with_scene() -> RecorderOptions {
     RecorderOptions {
@@ -187,6 +186,7 @@ fn with_scene() -> RecorderOptions {
     }
 }
 
+/// A trace writer of the sample scenario into memory.
 fn memory_writer(options: RecorderOptions) -> TraceWriter<Cursor<Vec<u8>>> {
     TraceWriter::new(Cursor::new(Vec::new()), &sample_meta(), options).unwrap()
 }

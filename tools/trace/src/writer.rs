@@ -323,8 +323,9 @@ impl<W: Write + Seek> TraceWriter<W> {
         let robots = channel(schema::ROBOTS, &ours, TOPICS[0])?;
         let pucks = channel(schema::PUCKS, &ours, TOPICS[1])?;
         let events = channel(schema::EVENTS, &ours, TOPICS[2])?;
-        // A file without the scene has no scene channels (and not their schemas, 12 kB):
-        // its topics are the ones it holds messages of.
+        // A file without the scene has no scene channels (and not their schemas, 6.5 kB of
+        // descriptors): its topics are the ones it holds messages of. Their slots are never
+        // written (`write_tick` does not want them).
         let (scene, transforms) = if options.scene {
             (
                 channel(schema::SCENE, &schema::scene(), TOPICS[3])?,
