@@ -669,8 +669,15 @@ fn a_stopped_recorder_finishes_its_file_and_a_resumed_one_continues() {
     // The world ends the run: the resumed recorder gets the final sample and exits 0.
     t.procs.signal(world, libc::SIGINT);
     assert!(t.procs.wait(b, LIMIT).status.success());
-    t.procs.wait(world, LIMIT);
+    let w = swarmlab_tests::stderr(&t.procs.wait(world, LIMIT));
     t.procs.wait(agent, LIMIT);
+    // The first recorder's last acknowledgement detached it: the world published nothing
+    // until the second attached.
+    assert!(
+        w.contains("the recorder finished its file; going on without it"),
+        "{w}"
+    );
+    assert_eq!(w.matches("recorder attached at tick").count(), 2, "{w}");
     let a1 = analyze(&mut t, &first);
     assert_eq!(a1["recording"]["ended"], "interrupted");
     assert_eq!(a1["recording"]["truncated"], false);

@@ -1,5 +1,6 @@
 //! What `/proc` says of a process: whether it lives, its children, peak memory, shared
-//! memory, CPU time and name. Linux only; a process that is gone reads as `None` or empty.
+//! memory, CPU time (in clock ticks, and to the nanosecond) and name. Linux only; a process
+//! that is gone reads as `None` or empty.
 
 /// Whether a process with this pid exists and is not a zombie.
 pub fn alive(pid: u32) -> bool {
@@ -96,6 +97,26 @@ pub fn cpu_seconds(pid: u32) -> Option<f64> {
     Some((utime + stime) as f64 / hz)
 }
 
+/// CPU time every thread of a live process has run so far, seconds, to the nanosecond
+/// (the scheduler's own account, `/proc/PID/task/TID/schedstat`; `stat`'s user and system
+/// times, [`cpu_seconds`], count in clock ticks of 10 ms). Threads that have ended are not
+/// counted.
+pub fn run_seconds(pid: u32) -> Option<f64> {
+    let mut ns = 0u64;
+    for task in std::fs::read_dir(format!("/proc/{pid}/task"))
+        .ok()?
+        .flatten()
+    {
+        let text = std::fs::read_to_string(task.path().join("schedstat")).unwrap_or_default();
+        ns += text
+            .split_whitespace()
+            .next()
+            .and_then(|v| v.parse::<u64>().ok())
+            .unwrap_or(0);
+    }
+    Some(ns as f64 / 1e9)
+}
+
 /// The command name of a live process.
 pub fn comm(pid: u32) -> Option<String> {
     std::fs::read_to_string(format!("/proc/{pid}/comm"))
@@ -128,6 +149,11 @@ mod tests {
         assert!(comm(me).is_some_and(|c| !c.is_empty()));
         assert!(peak_rss(me).is_some_and(|b| b > 0));
         assert!(cpu_seconds(me).is_some());
+        // Some work, so the scheduler has counted a run time.
+        let spent: u64 = (0..200_000u64).map(std::hint::black_box).sum();
+        assert!(spent > 0);
+        assert!(run_seconds(me).is_some_and(|s| s > 0.0));
+        assert!(run_seconds(u32::MAX).is_none());
         assert!(!alive(u32::MAX));
     }
 }

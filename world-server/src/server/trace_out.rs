@@ -36,6 +36,8 @@ pub(super) struct TracePorts {
     window: u64,
     /// Events the server adds to the next sample (agents joining, leaving, missing).
     pub(super) pending: Vec<TraceEvent>,
+    /// The final sample is out: the recorder's last acknowledgement ends the run's trace.
+    finishing: bool,
 }
 
 impl TracePorts {
@@ -74,6 +76,7 @@ impl TracePorts {
             recorder_next: None,
             window,
             pending: Vec::with_capacity(cfg.agents as usize * 2),
+            finishing: false,
         })
     }
 
@@ -86,6 +89,12 @@ impl TracePorts {
                     eprintln!("world-server: recorder attached at tick {}", ack.next_tick);
                 }
                 self.recorder_next = Some(ack.next_tick);
+            } else if ack.next_tick == u64::MAX && !self.finishing {
+                // A recorder stopped before the run's end has finished its file: the world
+                // goes on without it, publishing nothing, until another attaches.
+                if self.recorder_next.take().is_some() {
+                    eprintln!("world-server: the recorder finished its file; going on without it");
+                }
             } else if let Some(next) = self.recorder_next.as_mut() {
                 *next = (*next).max(ack.next_tick);
             }
@@ -155,6 +164,7 @@ impl TracePorts {
         if self.recorder_next.is_none() {
             return;
         }
+        self.finishing = true;
         self.streams.send_final(world);
         self.wake_recorder();
         let until = Instant::now() + RECORDER_FINISH_TIMEOUT;

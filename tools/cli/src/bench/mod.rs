@@ -7,6 +7,7 @@
 
 pub mod floor;
 mod floor_zenoh;
+mod inrun;
 pub mod netns;
 mod pairs;
 pub mod procs;
@@ -91,8 +92,25 @@ pub struct Row {
     /// `runtime-zenoh-netns`: the median over its repetitions of netns ÷ loopback, each
     /// repetition paired with the same run on the loopback just before it (`pair_ratios`).
     pub netns_ratio: Option<f64>,
+    /// `recording-cost-in-run`: CPU per tick of the run's processes in the phases without
+    /// a recorder (medians over the phases).
+    pub cpu_unrecorded: Option<CpuPerTick>,
+    /// `recording-cost-in-run`: the same in the phases with the recorder.
+    pub cpu_recorded: Option<CpuPerTick>,
     /// Why the row was not measured.
     pub skipped: Option<String>,
+}
+
+/// CPU time per tick of a run's processes, microseconds (the scheduler's account of every
+/// thread).
+#[derive(Debug, Clone, Copy, Serialize, Default, PartialEq)]
+pub struct CpuPerTick {
+    /// The world-server.
+    pub world: f64,
+    /// Every agent process together.
+    pub agents: f64,
+    /// The recorder (0 without one).
+    pub recorder: f64,
 }
 
 impl Row {
@@ -147,8 +165,11 @@ pub struct Plan {
     /// Whether to measure the in-process engine on the paper scenario (`inprocess`).
     pub inprocess: bool,
     /// Alternating unrecorded / recorded pairs of the recording-cost rows (paper scenario in
-    /// 20 agent processes and in-process); 0: none.
+    /// 20 agent processes and in-process, and the phases of one run in 20 agent processes);
+    /// 0: none.
     pub recording_pairs: usize,
+    /// How long each phase of the in-run recording-cost row lasts.
+    pub recording_phase: Duration,
     /// Whether to measure the runtime over Zenoh (`runtime-zenoh`) and its floor.
     pub zenoh: bool,
     /// Whether to measure the runtime over Zenoh across a pair of network namespaces
@@ -174,6 +195,7 @@ impl Plan {
             idle: true,
             inprocess: true,
             recording_pairs: 5,
+            recording_phase: Duration::from_secs(3),
             zenoh: true,
             netns: false,
             python: Some(python::DEFAULT_PYTHON.into()),
@@ -194,8 +216,10 @@ impl Plan {
         }
     }
 
-    /// Only what recording costs: `pairs` alternating unrecorded / recorded pairs of the
-    /// paper scenario in 20 agent processes and in-process (the `recording-cost` rows).
+    /// Only what recording costs: `pairs` alternating phases without and with a recorder in
+    /// one run of the paper scenario in 20 agent processes (`recording-cost-in-run`), and
+    /// `pairs` alternating unrecorded / recorded runs in 20 agent processes and in-process
+    /// (`recording-cost`).
     pub fn recording(pairs: usize) -> Plan {
         Plan {
             paper_agents: Vec::new(),
@@ -223,6 +247,7 @@ impl Plan {
             idle: true,
             inprocess: true,
             recording_pairs: 5,
+            recording_phase: Duration::from_secs(1),
             zenoh: false,
             netns: false,
             python: Some(python::DEFAULT_PYTHON.into()),
@@ -297,7 +322,18 @@ pub fn run(plan: &Plan, stop: &AtomicBool, mut row: impl FnMut(&Row)) -> anyhow:
             |r| push(r, &mut rows),
         );
     }
-    // 1a: what recording costs, as alternating pairs: 20 agent processes, then in-process.
+    // 1a: what recording costs, as alternating pairs: phases of one run in 20 agent
+    // processes; separate runs in 20 agent processes, then in-process.
+    if plan.record && plan.recording_pairs > 0 {
+        check_stop!();
+        let r = inrun::recording_cost_in_run_row(
+            &exe,
+            plan.recording_pairs,
+            plan.recording_phase,
+            stop,
+        );
+        push(r, &mut rows);
+    }
     if plan.record {
         for (k, steps) in [(20, plan.paper_steps), (0, plan.inprocess_steps)] {
             if plan.recording_pairs == 0 {

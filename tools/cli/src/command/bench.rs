@@ -33,9 +33,10 @@ pub struct BenchArgs {
     /// Zenoh, the floors, 10,000 robots in 2 agents over both.
     #[arg(long, conflicts_with = "quick")]
     pub transports: bool,
-    /// Only what recording costs: the `recording-cost` rows, alternating unrecorded /
-    /// recorded pairs of the paper scenario in 20 agent processes and in-process, as many
-    /// pairs as --reps but at least 5.
+    /// Only what recording costs: the paper scenario in 20 agent processes as one run with a
+    /// recorder attached and stopped in turn (`recording-cost-in-run`), then alternating
+    /// unrecorded / recorded runs in 20 agent processes and in-process (`recording-cost`),
+    /// as many pairs as --reps but at least 5.
     #[arg(long, conflicts_with_all = ["quick", "transports"])]
     pub recording: bool,
     /// Also measure the runtime over Zenoh across a pair of network namespaces joined by a
@@ -305,13 +306,25 @@ pub fn render(rows: &[Row]) -> String {
             }
         } else if let Some(ratio) = r.recording_ratio {
             let pairs: Vec<String> = r.pair_ratios.iter().map(|x| format!("{x:.2}")).collect();
+            let of = if r.kind == "recording-cost-in-run" {
+                "phase pairs of one run"
+            } else {
+                "pairs of runs"
+            };
             note = format!(
-                "recorded ÷ unrecorded {ratio:.2} (cost {:.0} %), median of {} alternating pairs: {}",
+                "recorded ÷ unrecorded {ratio:.2} (cost {:.0} %), median of {} alternating {of}: {}",
                 // Rounded first, and + 0.0 so a cost that rounds to nothing prints as 0, not -0.
                 ((1.0 - ratio) * 100.0).round() + 0.0,
                 r.pair_ratios.len(),
                 pairs.join(", ")
             );
+            if let (Some(off), Some(on)) = (r.cpu_unrecorded, r.cpu_recorded) {
+                let _ = write!(
+                    note,
+                    "; CPU µs per tick without → with the recorder: world {:.0} → {:.0}, agents {:.0} → {:.0}, recorder {:.1}",
+                    off.world, on.world, off.agents, on.agents, on.recorder
+                );
+            }
         } else if r.kind == "runtime-zenoh" {
             let of = |kind: &str| {
                 rows.iter()
@@ -339,6 +352,13 @@ pub fn render(rows: &[Row]) -> String {
                 r.pair_ratios.len(),
                 pairs.join(", ")
             );
+            if let (Some(off), Some(on)) = (r.cpu_unrecorded, r.cpu_recorded) {
+                let _ = write!(
+                    note,
+                    "; CPU µs per tick without → with the recorder: world {:.0} → {:.0}, agents {:.0} → {:.0}, recorder {:.1}",
+                    off.world, on.world, off.agents, on.agents, on.recorder
+                );
+            }
         } else if r.kind == "runtime" {
             if let (Some(t), Some(f)) = (r.ticks_per_second, floor_of(r.robots, r.agents)) {
                 note = format!("{:.2} × floor-iceoryx2", t / f);
