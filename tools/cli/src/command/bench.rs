@@ -352,13 +352,6 @@ pub fn render(rows: &[Row]) -> String {
                 r.pair_ratios.len(),
                 pairs.join(", ")
             );
-            if let (Some(off), Some(on)) = (r.cpu_unrecorded, r.cpu_recorded) {
-                let _ = write!(
-                    note,
-                    "; CPU µs per tick without → with the recorder: world {:.0} → {:.0}, agents {:.0} → {:.0}, recorder {:.1}",
-                    off.world, on.world, off.agents, on.agents, on.recorder
-                );
-            }
         } else if r.kind == "runtime" {
             if let (Some(t), Some(f)) = (r.ticks_per_second, floor_of(r.robots, r.agents)) {
                 note = format!("{:.2} × floor-iceoryx2", t / f);
@@ -433,6 +426,38 @@ mod tests {
         };
         let text = render(&[rt, ip]);
         assert!(text.contains("40.00 × in-process"), "{text}");
+    }
+
+    #[test]
+    fn the_recording_rows_say_how_they_were_paired_and_what_the_cpu_did() {
+        let cpu = |world, agents, recorder| bench::CpuPerTick {
+            world,
+            agents,
+            recorder,
+        };
+        let in_run = Row {
+            kind: "recording-cost-in-run".into(),
+            pair_ratios: vec![0.9, 0.95, 0.92],
+            recording_ratio: Some(0.92),
+            cpu_unrecorded: Some(cpu(150.0, 310.0, 0.0)),
+            cpu_recorded: Some(cpu(162.4, 325.0, 9.84)),
+            ..Row::default()
+        };
+        let runs = Row {
+            kind: "recording-cost".into(),
+            pair_ratios: vec![1.0, 0.9],
+            recording_ratio: Some(0.95),
+            ..Row::default()
+        };
+        let text = render(&[in_run, runs]);
+        assert!(
+            text.contains("0.92 (cost 8 %), median of 3 alternating phase pairs of one run: 0.90, 0.95, 0.92; CPU µs per tick without → with the recorder: world 150 → 162, agents 310 → 325, recorder 9.8"),
+            "{text}"
+        );
+        assert!(
+            text.contains("0.95 (cost 5 %), median of 2 alternating pairs of runs: 1.00, 0.90\n"),
+            "{text}"
+        );
     }
 
     #[test]
