@@ -145,15 +145,19 @@ impl Drop for Running<'_> {
 impl Running<'_> {
     /// An error saying what went wrong, with the end of the run's messages.
     fn failed(&mut self, what: &str) -> anyhow::Error {
-        let text = std::fs::read_to_string(self.log).unwrap_or_default();
-        let tail: Vec<&str> = text.lines().rev().take(5).collect();
         let status = match self.proc.poll() {
             Some(s) => format!("it exited with {s}"),
             None => "it is still running".into(),
         };
-        let tail: Vec<&str> = tail.into_iter().rev().collect();
-        anyhow::anyhow!("the run: {what} ({status}): {}", tail.join(" / "))
+        anyhow::anyhow!("the run: {what} ({status}): {}", last_lines(self.log, 5))
     }
+}
+
+/// The last `n` lines of a log file, joined on one line.
+fn last_lines(path: &Path, n: usize) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let lines: Vec<&str> = text.lines().collect();
+    lines[lines.len().saturating_sub(n)..].join(" / ")
 }
 
 /// The world's tick as its status tells it, and when it changed.
@@ -212,10 +216,7 @@ fn timed_phase(
 ) -> anyhow::Result<Phase> {
     let trace = TempFile(std::env::temp_dir().join(format!("{run}-phase.mcap")));
     let log = TempFile(std::env::temp_dir().join(format!("{run}-recorder.log")));
-    let said = || {
-        let text = std::fs::read_to_string(&log.0).unwrap_or_default();
-        text.lines().last().unwrap_or("").to_string()
-    };
+    let said = || last_lines(&log.0, 1);
     let mut recorder = None;
     if recorded {
         let mut cmd = Command::new(exe);
