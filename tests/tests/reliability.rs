@@ -275,9 +275,12 @@ fn a_recorder_killed_mid_run_is_restarted_with_a_continuation_and_the_run_exits_
     .arg("--record")
     .arg(&trace);
     let i = t.spawn(cmd);
+    // The cut file must hold ticks: a tick is on disk once its chunk closes (every 300
+    // ticks), and the world runs at most a trace window ahead of what the recorder wrote.
+    let on_disk = 2 * 300 + swarmlab_services::trace::trace_window(2);
     assert!(
-        t.wait_for_tick(32, Duration::from_secs(30)),
-        "the run never started"
+        t.wait_for_tick(on_disk, Duration::from_secs(60)),
+        "the run never got to tick {on_disk}"
     );
     kill_recorder(&mut t, None);
     let out = t.procs.wait(i, Duration::from_secs(300));
