@@ -155,28 +155,19 @@ fn an_agent_lost_and_not_restarted_exits_3_after_the_whole_run() {
 fn an_agent_out_of_restarts_is_named_with_its_tick() {
     let mut t = setup("norestart");
     let log = t.dir.join("stderr.txt");
-    // The launcher's standard error goes to a file, read while it runs.
-    let mut cmd = std::process::Command::new("sh");
-    cmd.current_dir(&t.dir)
-        .arg("-c")
-        .arg(r#"exec "$0" "$@" 2>"$LOG""#)
-        .arg(&swarmlab_tests::bins().swarm)
-        .args([
-            "run",
-            "--json",
-            "--robots",
-            "2",
-            "--agents",
-            "2",
-            "--steps",
-            "100000000",
-            "--no-record",
-            "--restart",
-            "on-failure",
-            "--run-prefix",
-        ])
-        .arg(&t.prefix)
-        .env("LOG", &log);
+    let mut cmd = swarm_run_logged(&t, &log);
+    cmd.args([
+        "--json",
+        "--robots",
+        "2",
+        "--agents",
+        "2",
+        "--steps",
+        "100000000",
+        "--no-record",
+        "--restart",
+        "on-failure",
+    ]);
     let i = t.spawn(cmd);
     let launcher = t.procs.pids()[i];
     assert!(
@@ -198,18 +189,8 @@ fn an_agent_out_of_restarts_is_named_with_its_tick() {
         unsafe { libc::kill(pid as i32, libc::SIGKILL) };
         last = Some(pid);
     }
-    let until = std::time::Instant::now() + Duration::from_secs(60);
-    let said = loop {
-        let text = std::fs::read_to_string(&log).unwrap_or_default();
-        if text.contains("no restart left") || std::time::Instant::now() > until {
-            break text;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    assert!(
-        said.contains("robot-agent 1 crashed at tick") && said.contains("no restart left"),
-        "{said}"
-    );
+    let said = wait_for_log(&log, "no restart left");
+    assert!(said.contains("robot-agent 1 crashed at tick"), "{said}");
     t.procs.signal(i, libc::SIGINT);
     let out = t.procs.wait(i, Duration::from_secs(30));
     assert_eq!(out.status.code(), Some(130));
@@ -225,6 +206,35 @@ fn an_agent_out_of_restarts_is_named_with_its_tick() {
     assert_eq!(exhausted[0]["agent"], 1);
     let tick = exhausted[0]["tick"].as_u64().unwrap();
     assert!(said.contains(&format!("crashed at tick {tick} ")), "{said}");
+}
+
+/// `swarm run` for the test's prefix, its standard error going to `log` (to be read while it
+/// runs).
+fn swarm_run_logged(t: &swarmlab_tests::Setup, log: &std::path::Path) -> std::process::Command {
+    let mut cmd = std::process::Command::new("sh");
+    cmd.current_dir(&t.dir)
+        .arg("-c")
+        .arg(r#"exec "$0" "$@" 2>"$LOG""#)
+        .arg(&swarmlab_tests::bins().swarm)
+        .args(["run", "--run-prefix", &t.prefix])
+        .env("LOG", log);
+    cmd
+}
+
+/// Waits until `log` holds `line`, up to a minute; the log then (it must hold the line).
+fn wait_for_log(log: &std::path::Path, line: &str) -> String {
+    let until = std::time::Instant::now() + Duration::from_secs(60);
+    loop {
+        let text = std::fs::read_to_string(log).unwrap_or_default();
+        if text.contains(line) {
+            return text;
+        }
+        assert!(
+            std::time::Instant::now() < until,
+            "no {line:?} in the log: {text}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }
 
 /// Kills the recorder of run `prefix` with `swarm kill`, trying again while none runs (a
@@ -307,7 +317,8 @@ fn a_recorder_killed_mid_run_is_restarted_with_a_continuation_and_the_run_exits_
 fn recorders_that_keep_dying_are_restarted_three_times_then_the_run_goes_on_unrecorded() {
     let mut t = setup("recorderbudget");
     let trace = t.dir.join("t.mcap");
-    let mut cmd = t.swarm_run();
+    let log = t.dir.join("stderr.txt");
+    let mut cmd = swarm_run_logged(&t, &log);
     cmd.args([
         "--json",
         "--robots",
@@ -335,14 +346,13 @@ fn recorders_that_keep_dying_are_restarted_three_times_then_the_run_goes_on_unre
         "the world goes on"
     );
     // The world sees its recorder go at once; `swarm run` notices the death when it next
-    // looks at its children (every 50 ms). A stop before that is a stop with a recorder that
-    // died, not a recorder out of restarts: give it ten looks first.
-    std::thread::sleep(Duration::from_millis(500));
+    // looks at its children. A stop before that is a stop with a recorder that died, not a
+    // recorder out of restarts: wait until it says so.
+    wait_for_log(&log, "no recorder restart left");
     t.procs.signal(i, libc::SIGINT);
     let out = t.procs.wait(i, Duration::from_secs(60));
-    assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
-    let err = stderr(&out);
-    assert!(err.contains("no recorder restart left"), "{err}");
+    let err = std::fs::read_to_string(&log).unwrap_or_default();
+    assert_eq!(out.status.code(), Some(130), "{err}");
     let s = json(&out);
     assert_eq!(s["trace_continuations"].as_array().unwrap().len(), 3, "{s}");
 }
