@@ -18,12 +18,17 @@ fn main() {
     let stamp = commit.unwrap_or_else(|| "unknown".to_string());
     println!("cargo:rustc-env=SWARMLAB_COMMIT={stamp}");
     // Run again when HEAD moves: a checkout changes HEAD, a commit the branch's ref (loose,
-    // or packed). `--git-path` finds them in a linked work tree too.
+    // or packed). `--git-path` finds them in a linked work tree too. Only files that are
+    // there are watched: cargo takes a missing one as changed, and would run this and
+    // rebuild the crate at every build. (Packing refs deletes the loose ref, which is
+    // watched, so the change is still seen.)
     let mut watch = vec!["HEAD".to_string(), "packed-refs".to_string()];
     watch.extend(git(&["symbolic-ref", "-q", "HEAD"]));
     for name in watch {
         if let Some(path) = git(&["rev-parse", "--git-path", &name]) {
-            println!("cargo:rerun-if-changed={path}");
+            if std::path::Path::new(&path).exists() {
+                println!("cargo:rerun-if-changed={path}");
+            }
         }
     }
     println!("cargo:rerun-if-changed=build.rs");
