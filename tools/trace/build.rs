@@ -4,6 +4,7 @@
 //! committed are not noted), or `unknown` when git or the repository is not there (a build
 //! from a source archive).
 
+use std::path::Path;
 use std::process::Command;
 
 fn git(args: &[&str]) -> Option<String> {
@@ -18,17 +19,27 @@ fn main() {
     let stamp = commit.unwrap_or_else(|| "unknown".to_string());
     println!("cargo:rustc-env=SWARMLAB_COMMIT={stamp}");
     // Run again when HEAD moves: a checkout changes HEAD, a commit the branch's ref (loose,
-    // or packed). `--git-path` finds them in a linked work tree too. Only files that are
+    // or packed). `--git-path` finds them in a linked work tree too. Only paths that are
     // there are watched: cargo takes a missing one as changed, and would run this and
-    // rebuild the crate at every build. (Packing refs deletes the loose ref, which is
-    // watched, so the change is still seen.)
-    let mut watch = vec!["HEAD".to_string(), "packed-refs".to_string()];
-    watch.extend(git(&["symbolic-ref", "-q", "HEAD"]));
-    for name in watch {
-        if let Some(path) = git(&["rev-parse", "--git-path", &name]) {
-            if std::path::Path::new(&path).exists() {
-                println!("cargo:rerun-if-changed={path}");
+    // rebuild the crate at every build. A branch whose ref is only packed gets its loose
+    // ref at the next commit, so then its folder is watched (cargo sees a new file in it);
+    // packing refs deletes the loose ref, so a missing `packed-refs` needs no watch.
+    let watch = |path: &Path| println!("cargo:rerun-if-changed={}", path.display());
+    for name in ["HEAD", "packed-refs"] {
+        if let Some(path) = git(&["rev-parse", "--git-path", name]) {
+            let path = Path::new(&path);
+            if path.exists() {
+                watch(path);
             }
+        }
+    }
+    let branch = git(&["symbolic-ref", "-q", "HEAD"]);
+    if let Some(path) = branch.and_then(|b| git(&["rev-parse", "--git-path", &b])) {
+        let path = Path::new(&path);
+        match path.parent() {
+            _ if path.exists() => watch(path),
+            Some(folder) if folder.is_dir() => watch(folder),
+            _ => {}
         }
     }
     println!("cargo:rerun-if-changed=build.rs");
