@@ -22,8 +22,9 @@ fn main() {
     // or packed). `--git-path` finds them in a linked work tree too. Only paths that are
     // there are watched: cargo takes a missing one as changed, and would run this and
     // rebuild the crate at every build. A branch whose ref is only packed gets its loose
-    // ref at the next commit, so then its folder is watched (cargo sees a new file in it);
-    // packing refs deletes the loose ref, so a missing `packed-refs` needs no watch.
+    // ref at the next commit, so then the nearest folder of it that is there is watched
+    // (cargo sees a new file under it; a branch `a/b` may have no `a/` either); packing
+    // refs deletes the loose ref, so a missing `packed-refs` needs no watch.
     let watch = |path: &Path| println!("cargo:rerun-if-changed={}", path.display());
     for name in ["HEAD", "packed-refs"] {
         if let Some(path) = git(&["rev-parse", "--git-path", name]) {
@@ -35,11 +36,8 @@ fn main() {
     }
     let branch = git(&["symbolic-ref", "-q", "HEAD"]);
     if let Some(path) = branch.and_then(|b| git(&["rev-parse", "--git-path", &b])) {
-        let path = Path::new(&path);
-        match path.parent() {
-            _ if path.exists() => watch(path),
-            Some(folder) if folder.is_dir() => watch(folder),
-            _ => {}
+        if let Some(there) = Path::new(&path).ancestors().find(|p| p.exists()) {
+            watch(there);
         }
     }
     println!("cargo:rerun-if-changed=build.rs");
