@@ -7,8 +7,8 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;
 use std::time::Duration;
+use swarmlab_protocol::{Color, Model, PuckSighting, RobotCommand, RobotFrame, RobotSighting};
 use swarmlab_robot_agent::Controller;
-use swarmlab_services::{Color, Model, PuckSighting, RobotCommand, RobotFrame, RobotSighting};
 
 /// A fixed cycle of frames; values come from a small integer hash, not a clock.
 fn frames(n: u64) -> Vec<RobotFrame> {

@@ -2,9 +2,9 @@
 //! when none of its own is in view, on the robot-agent library's lockstep, resume and
 //! shutdown. `my_agent --run PREFIX --agent K` drives block K of a run, as `robot-agent` does.
 use std::process::ExitCode;
+use swarmlab_protocol::{Behaviour as B, Color, RobotCommand, RobotFrame};
 use swarmlab_robot_agent::grasp::{closest_of, plan, Reach};
 use swarmlab_robot_agent::{cli, Brain, RobotStart};
-use swarmlab_services::{Behaviour as B, Color, RobotCommand, RobotFrame};
 
 struct Greedy(Color);
 

@@ -14,18 +14,18 @@ use iceoryx2::service::port_factory::publish_subscribe;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use swarmlab_services::color::initial_color;
-use swarmlab_services::command::COMMAND_HELLO;
-use swarmlab_services::frame::{FRAME_FINAL, FRAME_SPIN};
-use swarmlab_services::info::PROTOCOL_VERSION;
-use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
-use swarmlab_services::layout;
-use swarmlab_services::models::AdaptiveParams;
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::spin::{Spin, SpinMode};
-use swarmlab_services::state::{RESUME_REFUSED, RESUME_VALID};
-use swarmlab_services::watch::PeerWatch;
-use swarmlab_services::{
+use swarmlab_ipc::spin::{Spin, SpinMode};
+use swarmlab_ipc::watch::PeerWatch;
+use swarmlab_ipc::{self as ipc, Ipc, IpcError, Side};
+use swarmlab_protocol::color::initial_color;
+use swarmlab_protocol::command::COMMAND_HELLO;
+use swarmlab_protocol::frame::{FRAME_FINAL, FRAME_SPIN};
+use swarmlab_protocol::info::PROTOCOL_VERSION;
+use swarmlab_protocol::layout;
+use swarmlab_protocol::models::AdaptiveParams;
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::state::{RESUME_REFUSED, RESUME_VALID};
+use swarmlab_protocol::{
     Color, CommandHeader, ControllerState, FrameHeader, Model, Readings, ResumeHeader,
     RobotCommand, RobotFrame, RunInfo,
 };
@@ -73,7 +73,7 @@ pub struct RemoteJoin {
     /// The world's Zenoh endpoint, `tcp/HOST:PORT`.
     pub connect: String,
     /// User/password authentication, from a security file.
-    pub security: Option<swarmlab_services::remote::Security>,
+    pub security: Option<swarmlab_remote::Security>,
 }
 
 /// How an agent's run ended, when it ended well.
@@ -151,7 +151,7 @@ pub enum AgentError {
     },
     /// The network link failed or the world refused this agent.
     #[error(transparent)]
-    Remote(#[from] swarmlab_services::remote::RemoteError),
+    Remote(#[from] swarmlab_remote::RemoteError),
     /// The world refused this agent's run (it serves another).
     #[error("the world at {endpoint} refused run '{run}': {why}")]
     WrongRun {
@@ -168,7 +168,7 @@ pub enum AgentError {
         /// The key expression.
         key: String,
         /// What is wrong.
-        why: swarmlab_services::wire::WireError,
+        why: swarmlab_remote::wire::WireError,
     },
     /// The world-server process died, or (over the network) its link did.
     #[error("the world-server of run '{run}' is gone: {how} (last frame answered: {})", last_frame(.last_tick))]

@@ -4,8 +4,8 @@
 use rand::Rng;
 use rand_distr::StandardNormal;
 use std::f64::consts::{FRAC_PI_4, PI};
-use swarmlab_services::seed::SimRng;
-use swarmlab_services::RobotFrame;
+use swarmlab_protocol::seed::SimRng;
+use swarmlab_protocol::RobotFrame;
 
 /// Sensors on the robot's right half (sensor 0 is the rightmost).
 pub const RIGHT_SENSORS: std::ops::RangeInclusive<usize> = 0..=3;
@@ -58,7 +58,7 @@ pub fn turn(obstacle: Obstacle, rng: &mut SimRng) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use swarmlab_services::seed::robot_stream;
+    use swarmlab_protocol::seed::robot_stream;
 
     fn frame_hitting(sensors: &[usize]) -> RobotFrame {
         let mut f = RobotFrame {

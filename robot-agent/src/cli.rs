@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use swarmlab_services::names::RunPrefix;
+use swarmlab_protocol::names::RunPrefix;
 
 /// Drives a block of a swarmlab run's robots: reads their sensor frames each tick, decides
 /// colour and motion, publishes their commands.
@@ -61,7 +61,7 @@ pub fn main_with<B: Brain>(
     };
     let select = match (&args.robots, args.agent) {
         (_, Some(k)) => BlockSelect::Agent(k),
-        (Some(r), None) => match swarmlab_services::layout::parse_range(r) {
+        (Some(r), None) => match swarmlab_protocol::layout::parse_range(r) {
             Ok((a, b)) => BlockSelect::Robots(a, b),
             Err(e) => {
                 eprintln!("{name}: --robots: {e}");
@@ -77,13 +77,13 @@ pub fn main_with<B: Brain>(
     let remote = match &args.zenoh_connect {
         None => None,
         Some(connect) => {
-            if let Err(e) = swarmlab_services::remote::endpoint_host(connect) {
+            if let Err(e) = swarmlab_remote::endpoint_host(connect) {
                 eprintln!("{name}: --zenoh-connect: {e}");
                 return ExitCode::from(2);
             }
             let security = match &args.zenoh_security {
                 None => None,
-                Some(path) => match swarmlab_services::remote::Security::from_file(path) {
+                Some(path) => match swarmlab_remote::Security::from_file(path) {
                     Ok(s) => Some(s),
                     Err(e) => {
                         eprintln!("{name}: --zenoh-security: {e}");
@@ -102,7 +102,7 @@ pub fn main_with<B: Brain>(
         let stop = stop.clone();
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
     }
-    swarmlab_services::ipc::watch_stop(stop.clone());
+    swarmlab_ipc::watch_stop(stop.clone());
     let opts = AgentOptions {
         name,
         run,

@@ -7,11 +7,11 @@ use crate::models::{AnyModel, ModelSetup, Shot};
 use crate::{avoidance, grasp, wander};
 use rand::Rng;
 use std::f64::consts::{PI, TAU};
-use swarmlab_services::consts::SHOT_DISTANCE;
-use swarmlab_services::models::AdaptiveParams;
-use swarmlab_services::readings::Thresholds;
-use swarmlab_services::seed::{robot_stream, SimRng};
-use swarmlab_services::{
+use swarmlab_protocol::consts::SHOT_DISTANCE;
+use swarmlab_protocol::models::AdaptiveParams;
+use swarmlab_protocol::readings::Thresholds;
+use swarmlab_protocol::seed::{robot_stream, SimRng};
+use swarmlab_protocol::{
     Behaviour, Color, Config, ControllerState, Model, ModelReport, PuckId, Readings, RobotCommand,
     RobotFrame,
 };
@@ -72,7 +72,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 impl Controller {
     /// The controller of robot `robot` in a run seeded `seed`, using `model` with task queues
     /// of `queue_len` (clamped to 1..=[`MAX_QUEUE_LEN`]) under the default readings. `initial`
-    /// is `swarmlab_services::color::initial_color(robot, robots)`.
+    /// is `swarmlab_protocol::color::initial_color(robot, robots)`.
     pub fn new(robot: u32, seed: u64, model: Model, queue_len: u32, initial: Color) -> Controller {
         Controller::with_readings(robot, seed, model, queue_len, &Readings::default(), initial)
     }
@@ -87,7 +87,7 @@ impl Controller {
             config.queue_len,
             &config.readings,
             config.adaptive,
-            swarmlab_services::color::initial_color(robot, config.robots),
+            swarmlab_protocol::color::initial_color(robot, config.robots),
         )
     }
 

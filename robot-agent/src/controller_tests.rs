@@ -5,7 +5,7 @@ use super::*;
 
 mod resume_tests {
     use super::*;
-    use swarmlab_services::PuckSighting;
+    use swarmlab_protocol::PuckSighting;
 
     /// A varied frame sequence: pucks of both colours at changing distances, a robot in
     /// view and obstacles now and then, odometry growing so shots happen.
@@ -33,7 +33,7 @@ mod resume_tests {
                 f.n_pucks = k as u8;
                 // Now and then another robot in view, of either colour.
                 if t % 4 == 0 {
-                    f.robots[0] = swarmlab_services::RobotSighting {
+                    f.robots[0] = swarmlab_protocol::RobotSighting {
                         id: 9,
                         distance: 2.0,
                         bearing: 0.3,
@@ -52,7 +52,7 @@ mod resume_tests {
 
     /// The default readings and one with every key off its default.
     fn readings() -> [Readings; 2] {
-        use swarmlab_services::readings::{QueueFill, RatioOwn, RatioRule, ShotPush};
+        use swarmlab_protocol::readings::{QueueFill, RatioOwn, RatioRule, ShotPush};
         [
             Readings::default(),
             Readings {
@@ -89,7 +89,7 @@ mod resume_tests {
     fn every_reading_changes_what_it_should_and_nothing_else() {
         // Off-default readings against the defaults, key by key, on the same frames: a
         // model's commands change only through a key that matters to it.
-        use swarmlab_services::readings::KEYS;
+        use swarmlab_protocol::readings::KEYS;
         let fs = frames(300);
         let off = readings()[1];
         for &model in Model::ALL {
@@ -158,7 +158,7 @@ mod tests {
     use crate::wander::WANDER_TURN_SD;
     use rand_distr::StandardNormal;
     use std::f64::consts::FRAC_PI_4;
-    use swarmlab_services::{PuckSighting, RobotSighting};
+    use swarmlab_protocol::{PuckSighting, RobotSighting};
 
     const R: Color = Color::Red;
     const G: Color = Color::Green;
@@ -537,7 +537,7 @@ mod tests {
     fn ratio_switch_frequency_over_fresh_controllers() {
         // Under the probabilistic rule with the own colour pushed: p_red = 3/4 (R G R R),
         // r_red = 1/4 (R G G seen + own G): switch with probability 1/2.
-        use swarmlab_services::readings::{RatioOwn, RatioRule};
+        use swarmlab_protocol::readings::{RatioOwn, RatioRule};
         let reading = Readings {
             ratio_own: RatioOwn::Queue,
             ratio_rule: RatioRule::Probabilistic,

@@ -1,8 +1,8 @@
 //! Grasping and approaching: picking the closest visible puck of the robot's colour, grasping
 //! it when within reach, heading for it otherwise.
 
-use swarmlab_services::consts::{GRASP_DISTANCE, MAX_SPEED};
-use swarmlab_services::{Color, PuckId, PuckSighting};
+use swarmlab_protocol::consts::{GRASP_DISTANCE, MAX_SPEED};
+use swarmlab_protocol::{Color, PuckId, PuckSighting};
 
 /// How far short of a puck's centre the approach aims, in metres: the speed is the distance
 /// minus this, so the robot stops inside grasp range instead of driving over the puck.

@@ -3,8 +3,8 @@
 //! combined into one deterministic [`Controller`] per robot.
 //!
 //! Nothing here does I/O, reads a clock or allocates per tick: a [`Controller`] turns one
-//! [`swarmlab_services::RobotFrame`] into one [`swarmlab_services::RobotCommand`], drawing every random number
-//! from the robot's own seeded stream ([`swarmlab_services::seed::robot_stream`]).
+//! [`swarmlab_protocol::RobotFrame`] into one [`swarmlab_protocol::RobotCommand`], drawing every random number
+//! from the robot's own seeded stream ([`swarmlab_protocol::seed::robot_stream`]).
 
 pub mod agent;
 pub mod avoidance;

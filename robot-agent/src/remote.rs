@@ -2,7 +2,7 @@
 //! listening with `--zenoh-listen`, or one connected to the same Zenoh router (the agent is
 //! a Zenoh client of whichever it connects to), with the same hello, resume, frames and
 //! commands as over shared memory, as the same bytes behind a checked envelope
-//! ([`swarmlab_services::wire`]). The agent asks the world for the run information,
+//! ([`swarmlab_remote::wire`]). The agent asks the world for the run information,
 //! refuses to claim a block whose liveliness token another agent holds, declares its own
 //! token (the world sees it go when this process dies or its link is cut), and watches the
 //! world's.
@@ -14,16 +14,16 @@ use crate::agent::{
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use swarmlab_services::command::COMMAND_HELLO;
-use swarmlab_services::ipc;
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::remote::{self, RemoteError, Role};
-use swarmlab_services::spin::Spin;
-use swarmlab_services::wire::{self, Expect, Kind};
-use swarmlab_services::{
+use swarmlab_ipc as ipc;
+use swarmlab_ipc::spin::Spin;
+use swarmlab_protocol::command::COMMAND_HELLO;
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::{
     layout, CommandHeader, ControllerState, FrameHeader, ResumeHeader, RobotCommand, RobotFrame,
     RunInfo,
 };
+use swarmlab_remote::wire::{self, Expect, Kind};
+use swarmlab_remote::{self as remote, RemoteError, Role};
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::qos::CongestionControl;
 use zenoh::sample::{Sample, SampleKind};

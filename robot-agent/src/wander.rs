@@ -4,8 +4,8 @@
 use rand::Rng;
 use rand_distr::StandardNormal;
 use std::f64::consts::PI;
-use swarmlab_services::consts::MAX_SPEED;
-use swarmlab_services::seed::SimRng;
+use swarmlab_protocol::consts::MAX_SPEED;
+use swarmlab_protocol::seed::SimRng;
 
 /// Standard deviation of a wandering turn: 15°, in radians.
 pub const WANDER_TURN_SD: f64 = PI / 12.0;
@@ -22,7 +22,7 @@ pub fn turn(rng: &mut SimRng) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use swarmlab_services::seed::robot_stream;
+    use swarmlab_protocol::seed::robot_stream;
 
     #[test]
     fn turn_is_one_scaled_normal_draw() {

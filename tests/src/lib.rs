@@ -70,7 +70,7 @@ pub fn bins() -> &'static Bins {
 
 /// A fresh run prefix for one test.
 pub fn prefix(test: &str) -> String {
-    swarmlab_services::names::RunPrefix::unique(&format!("t-{test}")).to_string()
+    swarmlab_protocol::names::RunPrefix::unique(&format!("t-{test}")).to_string()
 }
 
 /// One test's world: a unique run prefix, a private scratch folder (removed on drop) and the
@@ -190,8 +190,8 @@ impl Setup {
     /// command publisher), up to `timeout`; whether one did.
     pub fn wait_for_agent(&self, k: u32, timeout: Duration) -> bool {
         use iceoryx2::service::port_factory::PortFactory;
-        use swarmlab_services::ipc::{self, Side};
-        use swarmlab_services::names::RunPrefix;
+        use swarmlab_ipc::{self as ipc, Side};
+        use swarmlab_protocol::names::RunPrefix;
         let Ok(run) = RunPrefix::new(&self.prefix) else {
             return false;
         };
@@ -261,7 +261,7 @@ pub fn wait_for_agents_online(prefix: &str, n: u32, timeout: Duration) -> bool {
 fn wait_for_status(
     prefix: &str,
     timeout: Duration,
-    done: impl Fn(&swarmlab_services::WorldStatus) -> bool,
+    done: impl Fn(&swarmlab_protocol::WorldStatus) -> bool,
 ) -> bool {
     let until = Instant::now() + timeout;
     while Instant::now() < until {
@@ -274,9 +274,9 @@ fn wait_for_status(
 }
 
 /// The status the world of run `prefix` last published, if a world of that prefix is up.
-pub fn world_status(prefix: &str) -> Option<swarmlab_services::WorldStatus> {
-    use swarmlab_services::ipc::{self, Side};
-    use swarmlab_services::names::RunPrefix;
+pub fn world_status(prefix: &str) -> Option<swarmlab_protocol::WorldStatus> {
+    use swarmlab_ipc::{self as ipc, Side};
+    use swarmlab_protocol::names::RunPrefix;
     let run = RunPrefix::new(prefix).ok()?;
     let node = ipc::node(&run.node("test-probe")).ok()?;
     let sub = ipc::status_service(&node, &run, Side::Open)

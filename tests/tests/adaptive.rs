@@ -171,8 +171,8 @@ fn a_killed_adaptive_agent_resumes_with_the_thresholds_it_had_learned() {
                 } else {
                     assert_eq!(r.shots, b.shots + 1, "robot {i} resumed its shot count");
                     let (j, o) = match b.color {
-                        swarmlab_services::Color::Red => (0, 1),
-                        swarmlab_services::Color::Green => (1, 0),
+                        swarmlab_protocol::Color::Red => (0, 1),
+                        swarmlab_protocol::Color::Green => (1, 0),
                     };
                     let mut want = tb;
                     want[j] = (want[j] - xi).clamp(lo, hi);

@@ -4,11 +4,11 @@
 
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
-use swarmlab_services::command::COMMAND_HELLO;
-use swarmlab_services::frame::FRAME_FINAL;
-use swarmlab_services::ipc::{self, Side};
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::{CommandHeader, RobotCommand};
+use swarmlab_ipc::{self as ipc, Side};
+use swarmlab_protocol::command::COMMAND_HELLO;
+use swarmlab_protocol::frame::FRAME_FINAL;
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::{CommandHeader, RobotCommand};
 use swarmlab_tests::{alive, json, setup, stderr, Setup};
 
 /// Starts the test's world with `args`, printing its summary as JSON.

@@ -5,8 +5,8 @@
 //! --release --test fuzz_commands` runs it long.
 
 use proptest::prelude::*;
-use swarmlab_services::consts::ROBOT_RADIUS;
-use swarmlab_services::{Config, ModelReport, RobotCommand, Scenario};
+use swarmlab_protocol::consts::ROBOT_RADIUS;
+use swarmlab_protocol::{Config, ModelReport, RobotCommand, Scenario};
 use swarmlab_world_server::{World, WorldEvent};
 
 fn config() -> Config {
@@ -71,7 +71,7 @@ proptest! {
     ) {
         let cfg = config();
         let mut world = World::new(&cfg).unwrap();
-        let mut frame = swarmlab_services::RobotFrame::default();
+        let mut frame = swarmlab_protocol::RobotFrame::default();
         for round in rounds {
             let tick = world.tick();
             let mut cmds = round;

@@ -45,14 +45,14 @@ fn a_local_iceoryx2_config_does_not_move_the_runs_files() {
 #[test]
 fn the_run_uses_the_users_private_folder_and_prefix() {
     use std::os::unix::fs::MetadataExt;
-    let cfg = swarmlab_services::ipc::config().unwrap();
-    let uid = swarmlab_services::ipc::uid();
+    let cfg = swarmlab_ipc::config().unwrap();
+    let uid = swarmlab_ipc::uid();
     assert_eq!(
         cfg.global.prefix.to_string(),
         format!("swarmlab_{uid}_"),
         "the file prefix carries the uid"
     );
-    let root = swarmlab_services::ipc::private_root();
+    let root = swarmlab_ipc::private_root();
     assert!(cfg
         .global
         .root_path()
@@ -68,7 +68,7 @@ fn the_run_uses_the_users_private_folder_and_prefix() {
 
 /// This user's shared-memory segments of iceoryx2 domain `domain`.
 fn segments_of(domain: &str) -> Vec<std::path::PathBuf> {
-    let prefix = format!("swarmlab_{}_{domain}_", swarmlab_services::ipc::uid());
+    let prefix = format!("swarmlab_{}_{domain}_", swarmlab_ipc::uid());
     std::fs::read_dir("/dev/shm")
         .unwrap()
         .flatten()
@@ -85,7 +85,7 @@ fn a_truncated_management_segment_is_refused_with_its_name_not_spun_on() {
     let mut t = setup("damaged-mgmt");
     let run = |t: &mut swarmlab_tests::Setup| {
         let mut cmd = t.swarm();
-        cmd.env(swarmlab_services::ipc::DOMAIN_ENV, &domain)
+        cmd.env(swarmlab_ipc::DOMAIN_ENV, &domain)
             .args([
                 "run",
                 "--steps",
@@ -130,7 +130,7 @@ fn a_truncated_management_segment_is_refused_with_its_name_not_spun_on() {
     for p in segments_of(&domain) {
         let _ = std::fs::remove_file(p);
     }
-    let root = swarmlab_services::ipc::private_root();
+    let root = swarmlab_ipc::private_root();
     let _ = std::fs::remove_dir_all(root.join(format!("iceoryx2-{domain}")));
     let _ = std::fs::remove_file(root.join(format!("iceoryx2-{domain}.toml")));
 }

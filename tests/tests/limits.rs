@@ -10,7 +10,7 @@ fn sixty_agents_run_with_a_soft_descriptor_limit_of_256() {
     // 60 agent processes need far more than 256 descriptors in the world-server: the run
     // works only if the soft limit is raised to the hard one.
     let mut t = setup("many-agents");
-    let hard = swarmlab_services::ipc::fd_limits().1.max(4096);
+    let hard = swarmlab_ipc::fd_limits().1.max(4096);
     let mut cmd = t.swarm_with_fd_limit(256, hard);
     cmd.args([
         "run",

@@ -464,11 +464,11 @@ fn message_data(trace: &Path) -> Vec<(String, u64, u32, Vec<u8>)> {
 /// A trace of a two-robot scenario whose `/robots` messages are `messages` (tick,
 /// protobuf bytes).
 fn handmade_trace(path: &Path, messages: &[(u64, Vec<u8>)]) {
-    let config = swarmlab_services::Scenario {
+    let config = swarmlab_protocol::Scenario {
         robots: Some(2),
         pucks: Some(2),
         steps: Some(2),
-        ..swarmlab_services::Scenario::default()
+        ..swarmlab_protocol::Scenario::default()
     }
     .validate()
     .unwrap();

@@ -287,7 +287,7 @@ fn a_recorder_killed_mid_run_is_restarted_with_a_continuation_and_the_run_exits_
     let i = t.spawn(cmd);
     // The cut file must hold ticks: a tick is on disk once its chunk closes (every 300
     // ticks), and the world runs at most a trace window ahead of what the recorder wrote.
-    let on_disk = 2 * 300 + swarmlab_services::trace::trace_window(2);
+    let on_disk = 2 * 300 + swarmlab_protocol::trace::trace_window(2);
     assert!(
         t.wait_for_tick(on_disk, Duration::from_secs(60)),
         "the run never got to tick {on_disk}"

@@ -2,7 +2,7 @@
 //! go (a trace, a test's vector, nowhere).
 
 use crate::geometry::Vec2;
-use swarmlab_services::{Color, PuckId, Rejection, RobotId};
+use swarmlab_protocol::{Color, PuckId, Rejection, RobotId};
 
 /// Something that happened during a step.
 #[derive(Debug, Clone, PartialEq)]

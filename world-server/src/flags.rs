@@ -2,7 +2,7 @@
 //! `swarm bench`): clap's side of the scenario, which the protocol crate keeps free of.
 
 use std::path::PathBuf;
-use swarmlab_services::{Config, Scenario, ScenarioError};
+use swarmlab_protocol::{Config, Scenario, ScenarioError};
 
 /// The scenario flags every command shares (`swarm run`, `world-server`, ...). Each set
 /// flag overrides the scenario file.
@@ -96,7 +96,7 @@ impl ScenarioFlags {
             agents: self.agents,
             model: self.model.clone(),
             queue_len: self.queue_len,
-            seed: self.seed.map(swarmlab_services::RawSeed::from),
+            seed: self.seed.map(swarmlab_protocol::RawSeed::from),
             schedule: self.schedule.clone(),
             deadline_ms: self.deadline_ms,
             arena_radius: self.arena_radius,

@@ -17,5 +17,5 @@ mod world_tests;
 
 pub use events::{EventSink, NoEvents, WorldEvent};
 pub use summary::summarise;
-pub use swarmlab_services::Rejection;
+pub use swarmlab_protocol::Rejection;
 pub use world::{Puck, Robot, World, WorldError};

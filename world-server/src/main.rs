@@ -7,8 +7,8 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::remote;
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_remote as remote;
 use swarmlab_world_server::flags::ScenarioFlags;
 use swarmlab_world_server::server::remote::{RemoteOptions, Topology};
 use swarmlab_world_server::server::{serve, ServerError, ServerOptions, Watch};
@@ -129,7 +129,7 @@ fn main() -> ExitCode {
         let stop = stop.clone();
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
     }
-    swarmlab_services::ipc::watch_stop(stop.clone());
+    swarmlab_ipc::watch_stop(stop.clone());
     let opts = ServerOptions {
         run,
         config,

@@ -7,10 +7,10 @@ use crate::grid::Aabb;
 use crate::world::{fast_wrap, World, QUERY_MARGIN};
 use std::f64::consts::PI;
 use std::sync::LazyLock;
-use swarmlab_services::consts::{
+use swarmlab_protocol::consts::{
     ir_bearing, CAMERA_FOV, CAMERA_RANGE, IR_RANGE, IR_SENSORS, ROBOT_RADIUS,
 };
-use swarmlab_services::{PuckSighting, RobotFrame, RobotSighting};
+use swarmlab_protocol::{PuckSighting, RobotFrame, RobotSighting};
 
 /// Half the angle one IR sensor covers (its sector of the front 180°).
 const IR_HALF_SECTOR: f64 = PI / (2.0 * IR_SENSORS as f64);

@@ -1,10 +1,10 @@
 //! The world's run summary: its robots' counters and the phase shares it folded while
-//! stepping, through the protocol's one fold ([`swarmlab_services::summary`]), so every
+//! stepping, through the protocol's one fold ([`swarmlab_protocol::summary`]), so every
 //! engine and the trace analysis report the same way.
 
 use crate::world::World;
-use swarmlab_services::summary::{fold, rejections_by_name, Agents, RobotTally};
-use swarmlab_services::RunSummary;
+use swarmlab_protocol::summary::{fold, rejections_by_name, Agents, RobotTally};
+use swarmlab_protocol::RunSummary;
 
 /// Summarises `world` as it stands: `engine` is `multi-process` or `in-process`,
 /// `processes` the agent processes that ran (0 in-process).

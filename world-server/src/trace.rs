@@ -5,8 +5,8 @@
 use crate::events::WorldEvent;
 use crate::world::{Puck, Robot, World};
 use std::mem::MaybeUninit;
-use swarmlab_services::trace::TRACE_FINAL;
-use swarmlab_services::{PuckRecord, RobotRecord, TraceEvent, TraceEventKind, TraceHeader};
+use swarmlab_protocol::trace::TRACE_FINAL;
+use swarmlab_protocol::{PuckRecord, RobotRecord, TraceEvent, TraceEventKind, TraceHeader};
 
 /// Writes robot `id`'s record.
 pub fn write_robot(id: u32, r: &Robot, out: &mut RobotRecord) {

@@ -6,9 +6,9 @@ use crate::geometry::Vec2;
 use crate::world::{Puck, Robot, World};
 use rand::{Rng, SeedableRng};
 use std::f64::consts::PI;
-use swarmlab_services::consts::{PUCK_WALL_MARGIN, ROBOT_RADIUS};
-use swarmlab_services::Rejection;
-use swarmlab_services::{Color, Config, PuckId, RobotCommand, RobotFrame, Scenario};
+use swarmlab_protocol::consts::{PUCK_WALL_MARGIN, ROBOT_RADIUS};
+use swarmlab_protocol::Rejection;
+use swarmlab_protocol::{Color, Config, PuckId, RobotCommand, RobotFrame, Scenario};
 
 fn config() -> Config {
     Config::default()

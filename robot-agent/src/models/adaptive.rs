@@ -8,9 +8,9 @@
 //! restarted agent resumes them.
 
 use super::{Estimate, History1, ModelSetup, Shot, TaskModel};
-use swarmlab_services::models::AdaptiveParams;
-use swarmlab_services::seed::SimRng;
-use swarmlab_services::{Color, ControllerState};
+use swarmlab_protocol::models::AdaptiveParams;
+use swarmlab_protocol::seed::SimRng;
+use swarmlab_protocol::{Color, ControllerState};
 
 /// History1's queue and estimate, and the learning parameters.
 #[derive(Debug, Clone)]
@@ -65,9 +65,9 @@ impl TaskModel for Adaptive {
 mod tests {
     use super::super::fixtures::pucks;
     use super::*;
-    use swarmlab_services::seed::robot_stream;
-    use swarmlab_services::Color::{Green as G, Red as R};
-    use swarmlab_services::Readings;
+    use swarmlab_protocol::seed::robot_stream;
+    use swarmlab_protocol::Color::{Green as G, Red as R};
+    use swarmlab_protocol::Readings;
 
     fn close(a: [f64; 2], b: [f64; 2]) -> bool {
         (a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12

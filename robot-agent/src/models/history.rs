@@ -4,9 +4,9 @@
 
 use super::queue::{ColorQueue, CountRing};
 use super::{respond, Estimate, ModelSetup, Shot, TaskModel};
-use swarmlab_services::readings::{QueueFill, ShotPush};
-use swarmlab_services::seed::SimRng;
-use swarmlab_services::{Color, ControllerState};
+use swarmlab_protocol::readings::{QueueFill, ShotPush};
+use swarmlab_protocol::seed::SimRng;
+use swarmlab_protocol::{Color, ControllerState};
 
 /// Eq. (2): `S_j = count_j / N` over a queue of the last N puck colours seen. The divisor is
 /// the capacity N even while the queue is still filling, as the equation is written
@@ -239,8 +239,8 @@ impl TaskModel for NoQueue {
 mod tests {
     use super::super::fixtures::pucks;
     use super::*;
-    use swarmlab_services::seed::robot_stream;
-    use swarmlab_services::Color::{Green as G, Red as R};
+    use swarmlab_protocol::seed::robot_stream;
+    use swarmlab_protocol::Color::{Green as G, Red as R};
 
     fn close(a: [f64; 2], b: [f64; 2]) -> bool {
         (a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12

@@ -1,7 +1,7 @@
 //! Task-allocation models: what one camera shot does to a robot's colour — the paper's
 //! response-threshold models (eq. 1–3: History1, History2, NoQueue) and the ratio model it
 //! compares with. This is the extension point: each model is a [`TaskModel`] in a file of its
-//! own, and one line in the model registry (`swarmlab_services::for_each_model!`) gives it a
+//! own, and one line in the model registry (`swarmlab_protocol::for_each_model!`) gives it a
 //! name, a wire byte and a variant of [`AnyModel`], the static dispatch generated here (see
 //! `docs/extending.md`).
 
@@ -10,10 +10,10 @@ pub mod history;
 pub mod queue;
 pub mod ratio;
 
-use swarmlab_services::models::AdaptiveParams;
-use swarmlab_services::seed::SimRng;
-use swarmlab_services::state::ControllerState;
-use swarmlab_services::{Color, Model, PuckSighting, Readings, RobotFrame, RobotSighting};
+use swarmlab_protocol::models::AdaptiveParams;
+use swarmlab_protocol::seed::SimRng;
+use swarmlab_protocol::state::ControllerState;
+use swarmlab_protocol::{Color, Model, PuckSighting, Readings, RobotFrame, RobotSighting};
 
 pub use adaptive::Adaptive;
 pub use history::{History1, History2, NoQueue};
@@ -88,7 +88,7 @@ pub trait TaskModel {
     fn estimate(&self) -> Estimate;
 
     /// Writes the model's own state (queues, counts) into `out`; `false` when it does not
-    /// fit (a queue longer than [`swarmlab_services::state::RESUME_QUEUE_MAX`]): such a
+    /// fit (a queue longer than [`swarmlab_protocol::state::RESUME_QUEUE_MAX`]): such a
     /// robot starts fresh when its agent is restarted. The estimate, the thresholds, the
     /// colour and the random stream are written by the controller, not here.
     fn export(&self, out: &mut ControllerState) -> bool;
@@ -187,7 +187,7 @@ macro_rules! define_any_model {
     };
 }
 
-swarmlab_services::for_each_model!(define_any_model);
+swarmlab_protocol::for_each_model!(define_any_model);
 
 impl AnyModel {
     /// Model `model` with task queue length `queue_len` under the run's `readings` and the
@@ -207,7 +207,7 @@ impl AnyModel {
 /// Sightings for model tests.
 #[cfg(test)]
 pub(crate) mod fixtures {
-    use swarmlab_services::{Color, PuckSighting, RobotSighting};
+    use swarmlab_protocol::{Color, PuckSighting, RobotSighting};
 
     /// Puck sightings of these colours, closest first (distances 1, 2, 3, ... m).
     pub fn pucks(colors: &[Color]) -> Vec<PuckSighting> {

@@ -1,9 +1,9 @@
 //! The task queue: a fixed-capacity ring of observed colours with running counts, and the
 //! ring of per-shot count vectors that History2 (eq. 3) averages. Both allocate once.
 
-use swarmlab_services::readings::ShotPush;
-use swarmlab_services::state::{QueueState, RESUME_QUEUE_MAX};
-use swarmlab_services::{Color, PuckSighting, RobotSighting};
+use swarmlab_protocol::readings::ShotPush;
+use swarmlab_protocol::state::{QueueState, RESUME_QUEUE_MAX};
+use swarmlab_protocol::{Color, PuckSighting, RobotSighting};
 
 /// A fixed-capacity ring of colours; pushing into a full queue evicts the oldest entry.
 #[derive(Debug, Clone)]
@@ -254,7 +254,7 @@ impl CountRing {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use swarmlab_services::Color::{Green as G, Red as R};
+    use swarmlab_protocol::Color::{Green as G, Red as R};
 
     fn sighting(color: Color, distance: f32) -> PuckSighting {
         PuckSighting {

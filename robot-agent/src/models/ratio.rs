@@ -24,9 +24,9 @@
 use super::queue::ColorQueue;
 use super::{Estimate, ModelSetup, Shot, TaskModel};
 use rand::Rng;
-use swarmlab_services::readings::{RatioOwn, RatioRule, ShotPush};
-use swarmlab_services::seed::SimRng;
-use swarmlab_services::{Color, ControllerState};
+use swarmlab_protocol::readings::{RatioOwn, RatioRule, ShotPush};
+use swarmlab_protocol::seed::SimRng;
+use swarmlab_protocol::{Color, ControllerState};
 
 /// The ratio model's two queues, its readings and its last estimate.
 #[derive(Debug, Clone)]
@@ -157,8 +157,8 @@ impl TaskModel for Ratio {
 mod tests {
     use super::super::fixtures::{pucks, robots};
     use super::*;
-    use swarmlab_services::seed::robot_stream;
-    use swarmlab_services::Color::{Green as G, Red as R};
+    use swarmlab_protocol::seed::robot_stream;
+    use swarmlab_protocol::Color::{Green as G, Red as R};
 
     fn shoot(
         m: &mut Ratio,

@@ -25,8 +25,8 @@
 
 use crate::run::Series;
 use serde::Serialize;
-use swarmlab_services::consts::{CAMERA_FOV, CAMERA_MAX_PUCKS, CAMERA_RANGE, PUCK_WALL_MARGIN};
-use swarmlab_services::{Color, Config, Model};
+use swarmlab_protocol::consts::{CAMERA_FOV, CAMERA_MAX_PUCKS, CAMERA_RANGE, PUCK_WALL_MARGIN};
+use swarmlab_protocol::{Color, Config, Model};
 use swarmlab_trace::messages::{PuckJson, RobotJson};
 use swarmlab_trace::read::Trace;
 
@@ -245,7 +245,7 @@ pub fn measure(trace: &Trace, config: &Config, series: &Series) -> Encounters {
         let t = before.tick;
         let phase = config.schedule.phase_of(t);
         share_sum[phase] +=
-            swarmlab_services::summary::red_share(before.robots.iter().map(|r| r.color));
+            swarmlab_protocol::summary::red_share(before.robots.iter().map(|r| r.color));
         states[phase] += 1;
         while puck_at + 1 < trace.pucks.len() && trace.pucks[puck_at + 1].tick <= t {
             puck_at += 1;
@@ -354,7 +354,7 @@ pub fn measure(trace: &Trace, config: &Config, series: &Series) -> Encounters {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use swarmlab_services::Behaviour;
+    use swarmlab_protocol::Behaviour;
     use swarmlab_trace::messages::{PucksIn, RobotsIn};
 
     fn puck(id: u32, color: Color, x: f32, y: f32) -> PuckJson {
@@ -427,14 +427,14 @@ mod tests {
     /// and 2, robot 1 (green, facing +y) at tick 0 only; a red puck at (3, 0) and a green
     /// one at (0, 3); at tick 2 the red puck has moved out of view.
     fn tiny(model: Model) -> (Trace, Config) {
-        let config = swarmlab_services::Scenario {
+        let config = swarmlab_protocol::Scenario {
             model: Some(model.name().into()),
             robots: Some(2),
             pucks: Some(2),
             steps: Some(3),
             agents: Some(1),
             schedule: Some("0:0.5".into()),
-            ..swarmlab_services::Scenario::default()
+            ..swarmlab_protocol::Scenario::default()
         }
         .validate()
         .unwrap();

@@ -16,7 +16,7 @@ pub use swarmlab_trace::read::{read_trace, read_trace_bytes, ReadError, Trace};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use swarmlab_services::RunSummary;
+use swarmlab_protocol::RunSummary;
 
 /// Why a trace could not be analysed.
 #[derive(Debug, thiserror::Error)]
@@ -267,7 +267,7 @@ pub struct ModelSummary {
     pub red_share_error_per_phase: Vec<MeanCi>,
     /// Robot-ticks spent wandering.
     pub wandering: MeanCi,
-    /// The swarm's energy (see `swarmlab_services::energy`).
+    /// The swarm's energy (see `swarmlab_protocol::energy`).
     pub energy: MeanCi,
     /// Pucks foraged per unit of energy.
     pub pucks_per_energy: MeanCi,
@@ -281,11 +281,11 @@ pub struct ModelSummary {
     pub encounters: Vec<ModelEncounters>,
 }
 
-/// Groups runs by model, in the order of `swarmlab_services::Model::ALL`.
+/// Groups runs by model, in the order of `swarmlab_protocol::Model::ALL`.
 pub fn by_model(runs: &[RunAnalysis]) -> Vec<ModelSummary> {
     let mut groups: BTreeMap<usize, Vec<&RunAnalysis>> = BTreeMap::new();
     for r in runs {
-        let order = swarmlab_services::Model::ALL
+        let order = swarmlab_protocol::Model::ALL
             .iter()
             .position(|m| *m == r.config.model)
             .unwrap_or(0);

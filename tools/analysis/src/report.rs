@@ -7,7 +7,7 @@ use crate::run::RunAnalysis;
 use crate::{phase_reached, AnalyzeError, MeanCi, ModelSummary};
 use std::fmt::Write;
 use std::path::Path;
-use swarmlab_services::RunSummary;
+use swarmlab_protocol::RunSummary;
 
 /// The JSON of `summary.json`.
 pub fn summary_json(runs: &[RunAnalysis], models: &[ModelSummary]) -> serde_json::Value {

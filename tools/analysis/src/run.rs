@@ -8,8 +8,8 @@ use crate::AnalyzeError;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use swarmlab_services::summary::{fold, red_share, Agents, PhaseShares, RobotTally};
-use swarmlab_services::{Behaviour, Color, RunSummary};
+use swarmlab_protocol::summary::{fold, red_share, Agents, PhaseShares, RobotTally};
+use swarmlab_protocol::{Behaviour, Color, RunSummary};
 use swarmlab_trace::messages::{EventJson, PuckJson, RobotJson};
 use swarmlab_trace::read::{Gap, Trace};
 

@@ -6,8 +6,8 @@
 
 use crate::run::RunAnalysis;
 use crate::MeanCi;
-use swarmlab_services::energy::{EnergyCoefficients, EnergyCounts};
-use swarmlab_services::Model;
+use swarmlab_protocol::energy::{EnergyCoefficients, EnergyCounts};
+use swarmlab_protocol::Model;
 
 /// The switching costs swept by default: from free to the cost of a 100 m detour.
 pub const DEFAULT_COSTS: [f64; 9] = [0.0, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0];

@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use swarmlab_analysis::{analyse, by_model, plot, report, RunAnalysis, Trace};
-use swarmlab_services::{Behaviour, Color, Model, Scenario};
+use swarmlab_protocol::{Behaviour, Color, Model, Scenario};
 use swarmlab_trace::messages::{PuckJson, PucksIn, RobotJson, RobotsIn};
 
 /// A run of `model` that stops at tick 45 of 60: phases start at 0 (30 % red), 30 (80 %)

@@ -14,10 +14,10 @@ use std::process::{Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
+use swarmlab_ipc::{self as ipc, Ipc, Side};
 use swarmlab_proc::{find_binary, Options, Proc};
-use swarmlab_services::ipc::{self, Ipc, Side};
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::Config;
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::Config;
 
 /// The processes of one run.
 pub struct Launch {
@@ -410,7 +410,7 @@ impl Launch {
     }
 
     fn spawn_agent(&self, k: usize) -> anyhow::Result<Proc> {
-        let block = swarmlab_services::layout::block(self.robots, self.blocks, k as u32);
+        let block = swarmlab_protocol::layout::block(self.robots, self.blocks, k as u32);
         let robots = format!("{}-{}", block.start, block.end - 1);
         let contract = AgentCmd::contract(&self.run, k, &robots, &self.connect);
         let cmd = &self.agent_cmd;
@@ -558,7 +558,7 @@ mod tests {
     #[test]
     fn the_world_gets_every_field_of_the_scenario() {
         // Every field off its default, readings included: the flags must give it back whole.
-        let config = swarmlab_services::Scenario::from_toml(
+        let config = swarmlab_protocol::Scenario::from_toml(
             "robots = 6\npucks = 11\nsteps = 77\nagents = 3\nmodel = \"ratio\"\nqueue_len = 5\n\
              seed = \"18446744073709551615\"\nschedule = \"0:0.2,40:0.9\"\ndeadline_ms = 50\n\
              arena_radius = 7.5\nratio_own = \"queue\"\nratio_rule = \"probabilistic\"\n\

@@ -1,8 +1,7 @@
 //! The `swarm` command's library: one module per verb in [`command`], the launcher
-//! ([`launch`]), what a run needs of the machine ([`limits`]), the live view ([`live`]) and the supervisor ([`supervise`]), and the benchmarks ([`bench`]). The
+//! ([`launch`]), what a run needs of the machine ([`limits`]), the live view ([`live`]) and the supervisor ([`supervise`]). The
 //! binary in `main.rs` only parses flags and dispatches to `command`.
 
-pub mod bench;
 pub mod command;
 pub mod launch;
 pub mod limits;

@@ -6,9 +6,9 @@
 //!
 //! iceoryx2 itself has no machine-wide limit on nodes or services: each service's limits
 //! (nodes, publishers, subscribers, notifiers) are set from the run's agent count where the
-//! service is built (`swarmlab_services::ipc`).
+//! service is built (`swarmlab_ipc`).
 
-use swarmlab_services::Config;
+use swarmlab_protocol::Config;
 
 /// File descriptors the world-server holds for each agent block (measured: the descriptors
 /// in `/proc/<world>/fd` grow by this much per block; see BENCHMARKS.md).
@@ -100,8 +100,8 @@ fn free_bytes(path: &str) -> Option<u64> {
 /// the free space of `/dev/shm`. Takes no measurable time.
 pub fn check(config: &Config) -> Result<Needs, LimitError> {
     let n = needs(config);
-    swarmlab_services::ipc::raise_fd_limit();
-    let (_, hard) = swarmlab_services::ipc::fd_limits();
+    swarmlab_ipc::raise_fd_limit();
+    let (_, hard) = swarmlab_ipc::fd_limits();
     check_against(config, n, hard, free_bytes("/dev/shm"))?;
     Ok(n)
 }
@@ -140,7 +140,7 @@ mod tests {
     use super::*;
 
     fn config(agents: u32) -> Config {
-        swarmlab_services::Scenario::from_toml(&format!("robots = {agents}\nagents = {agents}\n"))
+        swarmlab_protocol::Scenario::from_toml(&format!("robots = {agents}\nagents = {agents}\n"))
             .unwrap()
             .validate()
             .unwrap()

@@ -36,10 +36,10 @@ enum Verb {
     /// A Zenoh router that worlds and remote agents connect to (instead of peer to peer).
     ZenohRouter(command::zenoh_router::RouterArgs),
     /// Measure ticks per second and memory: runtime, in-process engine, IPC floors, scale.
-    Bench(command::bench::BenchArgs),
+    Bench(swarmlab_bench::command::BenchArgs),
     /// One measurement process of `swarm bench` (started by it).
     #[command(hide = true)]
-    BenchProbe(command::bench::ProbeArgs),
+    BenchProbe(swarmlab_bench::command::ProbeArgs),
 }
 
 fn main() -> ExitCode {
@@ -49,7 +49,7 @@ fn main() -> ExitCode {
         let stop = stop.clone();
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
     }
-    swarmlab_services::ipc::watch_stop(stop.clone());
+    swarmlab_ipc::watch_stop(stop.clone());
     match cli.command {
         Verb::Record(args) => record(&args, stop),
         Verb::Replay(args) => match command::replay::run(&args, &stop) {
@@ -126,7 +126,7 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
-        Verb::Bench(args) => match command::bench::run(&args, &stop) {
+        Verb::Bench(args) => match swarmlab_bench::command::run(&args, &stop) {
             Ok(_) if stop.load(Ordering::Relaxed) => ExitCode::from(command::EXIT_INTERRUPTED),
             Ok(_) => ExitCode::SUCCESS,
             Err(e) => {
@@ -134,7 +134,7 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
-        Verb::BenchProbe(args) => match command::bench::probe(&args) {
+        Verb::BenchProbe(args) => match swarmlab_bench::command::probe(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("swarm bench-probe: {e:#}");

@@ -8,7 +8,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
-use swarmlab_services::summary::FaultLog;
+use swarmlab_protocol::summary::FaultLog;
 
 /// The log's action for an agent that crashed once more with no restart left.
 pub const EXHAUSTED: &str = "restarts-exhausted";

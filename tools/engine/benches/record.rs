@@ -12,7 +12,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::io::{Seek, SeekFrom, Write};
 use swarmlab_engine::Engine;
-use swarmlab_services::{PuckRecord, RobotRecord, Scenario, TraceEvent};
+use swarmlab_protocol::{PuckRecord, RobotRecord, Scenario, TraceEvent};
 use swarmlab_trace::{RecorderOptions, TickSample, TraceMeta, TraceWriter};
 use swarmlab_world_server::trace::append_tick;
 

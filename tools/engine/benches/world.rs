@@ -7,8 +7,8 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
+use swarmlab_protocol::{Config, RobotCommand, RobotFrame, Scenario};
 use swarmlab_robot_agent::Controller;
-use swarmlab_services::{Config, RobotCommand, RobotFrame, Scenario};
 use swarmlab_world_server::{NoEvents, World};
 
 fn scenario(robots: u32) -> Config {

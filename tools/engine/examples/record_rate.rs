@@ -10,7 +10,7 @@
 use std::io::BufWriter;
 use swarmlab_engine::offthread::OffThread;
 use swarmlab_engine::Engine;
-use swarmlab_services::{Config, Scenario};
+use swarmlab_protocol::{Config, Scenario};
 use swarmlab_trace::{RecorderOptions, RunEnd, TraceMeta, TraceWriter};
 
 fn flag(args: &[String], name: &str, default: u64) -> u64 {

@@ -17,7 +17,7 @@
 
 use std::io::Cursor;
 use swarmlab_engine::Engine;
-use swarmlab_services::{PuckRecord, RobotRecord, Scenario, TraceEvent};
+use swarmlab_protocol::{PuckRecord, RobotRecord, Scenario, TraceEvent};
 use swarmlab_trace::{RecorderOptions, RunEnd, TickSample, TraceMeta, TraceWriter};
 use swarmlab_world_server::trace::append_tick;
 

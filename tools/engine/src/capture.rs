@@ -3,7 +3,7 @@
 //! `swarmlab_world_server::trace`), so both engines record the same trace. Buffers are allocated once.
 
 use std::io::{Seek, Write};
-use swarmlab_services::{PuckRecord, RobotRecord, TraceEvent};
+use swarmlab_protocol::{PuckRecord, RobotRecord, TraceEvent};
 use swarmlab_trace::{RecordError, TickSample, TraceWriter};
 use swarmlab_world_server::{World, WorldEvent};
 

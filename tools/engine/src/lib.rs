@@ -8,9 +8,9 @@ pub mod offthread;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
+use swarmlab_protocol::RunSummary;
+use swarmlab_protocol::{Config, RobotCommand, RobotFrame};
 use swarmlab_robot_agent::controller::Controller;
-use swarmlab_services::RunSummary;
-use swarmlab_services::{Config, RobotCommand, RobotFrame};
 use swarmlab_world_server::{summarise, EventSink, World, WorldError, WorldEvent};
 
 /// The engine's state: a world and one controller per robot, with frame and command

@@ -11,7 +11,7 @@
 use std::io::{Seek, Write};
 use std::sync::mpsc::{channel, sync_channel, Receiver, Sender, SyncSender};
 use std::thread::JoinHandle;
-use swarmlab_services::{PuckRecord, RobotRecord, TraceEvent};
+use swarmlab_protocol::{PuckRecord, RobotRecord, TraceEvent};
 use swarmlab_trace::{RecordError, RunEnd, TickSample, TraceStats, TraceWriter};
 use swarmlab_world_server::{World, WorldEvent};
 
@@ -177,10 +177,10 @@ mod tests {
     use crate::capture::Capture;
     use crate::Engine;
     use std::io::Cursor;
-    use swarmlab_services::Scenario;
+    use swarmlab_protocol::Scenario;
     use swarmlab_trace::{RecorderOptions, TraceMeta};
 
-    fn meta(config: &swarmlab_services::Config) -> TraceMeta {
+    fn meta(config: &swarmlab_protocol::Config) -> TraceMeta {
         TraceMeta {
             config: config.clone(),
             scenario_source: "test".into(),

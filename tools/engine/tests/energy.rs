@@ -9,7 +9,7 @@ use std::path::Path;
 use swarmlab_analysis::{analyse, read_trace_bytes};
 use swarmlab_engine::capture::Capture;
 use swarmlab_engine::Engine;
-use swarmlab_services::Scenario;
+use swarmlab_protocol::Scenario;
 use swarmlab_trace::messages::EventJson;
 use swarmlab_trace::{RecorderOptions, RunEnd, TraceMeta, TraceWriter};
 

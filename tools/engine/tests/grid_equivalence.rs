@@ -6,9 +6,9 @@
 
 use rand::{Rng, SeedableRng};
 use std::f64::consts::PI;
+use swarmlab_protocol::consts::{CAMERA_FOV, CAMERA_RANGE, ROBOT_RADIUS};
+use swarmlab_protocol::{Color, Config, PuckId, RobotCommand, RobotFrame, Scenario};
 use swarmlab_robot_agent::Controller;
-use swarmlab_services::consts::{CAMERA_FOV, CAMERA_RANGE, ROBOT_RADIUS};
-use swarmlab_services::{Color, Config, PuckId, RobotCommand, RobotFrame, Scenario};
 use swarmlab_world_server::geometry::Vec2;
 use swarmlab_world_server::{Puck, Robot, World, WorldEvent};
 

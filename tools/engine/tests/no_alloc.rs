@@ -4,8 +4,8 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+use swarmlab_protocol::{RobotCommand, RobotFrame, Scenario};
 use swarmlab_robot_agent::Controller;
-use swarmlab_services::{RobotCommand, RobotFrame, Scenario};
 use swarmlab_world_server::{NoEvents, World};
 
 struct Counting;

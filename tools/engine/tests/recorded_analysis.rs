@@ -7,7 +7,7 @@ use std::path::Path;
 use swarmlab_analysis::{analyse, read_trace, read_trace_bytes, AnalyzeError, ReadError};
 use swarmlab_engine::capture::Capture;
 use swarmlab_engine::Engine;
-use swarmlab_services::{
+use swarmlab_protocol::{
     Behaviour, Color, Config, Rejection, RobotRecord, Scenario, TraceEvent, TraceEventKind,
 };
 use swarmlab_trace::{RecorderOptions, RunEnd, TickSample, TraceMeta, TraceWriter};
@@ -199,7 +199,7 @@ fn a_sequence_gap_is_reported() {
 }
 
 /// A real 400-tick run of the in-process engine, recorded, chunks closed every 100 ticks.
-fn recorded_run() -> (Vec<u8>, swarmlab_services::RunSummary) {
+fn recorded_run() -> (Vec<u8>, swarmlab_protocol::RunSummary) {
     let config = Scenario {
         steps: Some(400),
         schedule: Some("0:0.3,200:0.8".into()),

@@ -10,7 +10,7 @@ use crate::proto;
 use crate::scene::SceneEncoder;
 use crate::writer::{PuckCache, RecorderOptions, TickSample, TICK_NS};
 use prost::Message;
-use swarmlab_services::RobotRecord;
+use swarmlab_protocol::RobotRecord;
 
 /// Index of a topic in [`crate::TOPICS`] (`/robots`, `/pucks`, `/events`, `/scene`,
 /// `/transforms`), as [`TickEncoder::encode_tick`] names them.

@@ -5,7 +5,7 @@ use std::fs::{File, OpenOptions};
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
-use swarmlab_services::Config;
+use swarmlab_protocol::Config;
 
 /// The civil UTC date and time of a Unix time: year, month, day, hour, minute, second.
 fn civil(unix_secs: u64) -> (i64, i64, i64, u64, u64, u64) {

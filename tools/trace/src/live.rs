@@ -8,7 +8,7 @@
 pub use crate::encode::slot;
 use crate::encode::TickEncoder;
 use crate::writer::{RecorderOptions, TickSample};
-use swarmlab_services::Config;
+use swarmlab_protocol::Config;
 
 /// The schema name, schema encoding and schema data of each topic, in
 /// [`crate::TOPICS`] order: the same as a trace file's channels.
@@ -73,7 +73,7 @@ mod tests {
     use crate::writer::{RunEnd, TraceMeta, TraceWriter, TICK_NS};
     use crate::TOPICS;
     use std::io::Cursor;
-    use swarmlab_services::{Color, PuckRecord, RobotRecord, Scenario, TraceEvent, TraceEventKind};
+    use swarmlab_protocol::{Color, PuckRecord, RobotRecord, Scenario, TraceEvent, TraceEventKind};
 
     fn config() -> Config {
         Scenario {

@@ -6,7 +6,7 @@ use crate::numbers::quantize;
 pub use crate::proto::RobotsError;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
-use swarmlab_services::{
+use swarmlab_protocol::{
     Behaviour, Color, PuckRecord, Rejection, RobotRecord, TraceEvent, TraceEventKind,
 };
 

@@ -13,7 +13,7 @@
 use crate::messages::{color_of, rejection_name, EventJson, PuckJson, RobotJson};
 use crate::numbers::round_i32;
 use std::borrow::Cow;
-use swarmlab_services::{
+use swarmlab_protocol::{
     Behaviour as WireBehaviour, Color as WireColor, PuckRecord, RobotRecord, TraceEvent,
     TraceEventKind,
 };

@@ -13,7 +13,7 @@ use mcap::records::Record;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use swarmlab_services::{Config, Scenario};
+use swarmlab_protocol::{Config, Scenario};
 
 /// Why a trace could not be read.
 #[derive(Debug, thiserror::Error)]
@@ -146,7 +146,7 @@ impl Trace {
         // that time, not under today's default.
         Scenario::from_toml(toml)
             .map_err(|m| ReadError::BadScenario(self.path.clone(), m))?
-            .with_unset_readings(&swarmlab_services::readings::BEFORE_KEYS)
+            .with_unset_readings(&swarmlab_protocol::readings::BEFORE_KEYS)
             .validate()
             .map_err(|e| ReadError::BadScenario(self.path.clone(), e.to_string()))
     }

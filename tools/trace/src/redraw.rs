@@ -9,7 +9,7 @@ use crate::encode::{slot, TickEncoder};
 use crate::proto;
 use crate::writer::{RecorderOptions, TickSample, TICK_NS};
 use prost::Message;
-use swarmlab_services::{PuckRecord, RobotRecord};
+use swarmlab_protocol::{PuckRecord, RobotRecord};
 
 /// A message the redraw could not read.
 #[derive(Debug, thiserror::Error)]
@@ -148,7 +148,7 @@ mod tests {
     use crate::writer::{RunEnd, TraceMeta, TraceWriter};
     use crate::TOPICS;
     use std::io::Cursor;
-    use swarmlab_services::{Color, Scenario};
+    use swarmlab_protocol::{Color, Scenario};
 
     /// A made-up run of 3 robots and 2 pucks over `n` ticks, written with `options`.
     fn file(n: u64, options: RecorderOptions) -> Vec<u8> {

@@ -17,7 +17,7 @@ use foxglove::messages::{
     TextPrimitive, Timestamp, Vector3,
 };
 use prost::Message;
-use swarmlab_services::{Color, PuckRecord, RobotRecord};
+use swarmlab_protocol::{Color, PuckRecord, RobotRecord};
 
 /// The fixed frame: the arena, origin at its centre, z up.
 pub const FRAME_ID: &str = "arena";
@@ -113,7 +113,7 @@ fn puck_entity(slot: usize) -> SceneEntity {
 /// A robot's entity in its own frame, coloured for `color` and `online`.
 fn robot_entity(id: u32) -> SceneEntity {
     let frame = robot_frame(id);
-    let diameter = 2.0 * swarmlab_services::consts::ROBOT_RADIUS;
+    let diameter = 2.0 * swarmlab_protocol::consts::ROBOT_RADIUS;
     SceneEntity {
         frame_id: frame.clone(),
         id: frame,

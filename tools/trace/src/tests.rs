@@ -10,7 +10,7 @@ use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::Path;
-use swarmlab_services::{
+use swarmlab_protocol::{
     Color, Config, ModelReport, PuckRecord, Rejection, RobotRecord, Scenario, TraceEvent,
     TraceEventKind,
 };
@@ -712,12 +712,12 @@ fn a_trace_from_before_the_readings_reads_as_it_was_recorded() {
     let mut trace = crate::read::Trace::default();
     trace.scenario.insert("scenario_toml".into(), old.into());
     let c = trace.config().unwrap();
-    assert_eq!(c.readings, swarmlab_services::readings::BEFORE_KEYS);
-    assert_ne!(c.readings, swarmlab_services::Readings::default());
+    assert_eq!(c.readings, swarmlab_protocol::readings::BEFORE_KEYS);
+    assert_ne!(c.readings, swarmlab_protocol::Readings::default());
     // A trace that names its readings keeps them.
     let mut now = crate::read::Trace::default();
     let mut cfg = c.clone();
-    cfg.readings = swarmlab_services::Readings::default();
+    cfg.readings = swarmlab_protocol::Readings::default();
     now.scenario.insert("scenario_toml".into(), cfg.to_toml());
     assert_eq!(now.config().unwrap().readings, cfg.readings);
 }

@@ -11,7 +11,7 @@ use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
-use swarmlab_services::{Config, PuckRecord, RobotRecord, TraceEvent};
+use swarmlab_protocol::{Config, PuckRecord, RobotRecord, TraceEvent};
 
 /// Simulated time of one tick: 10 ms, so 100 ticks are one simulated second and the
 /// paper's 3000-step run plays in 30 s.
@@ -278,7 +278,7 @@ pub fn scenario_metadata(meta: &TraceMeta) -> BTreeMap<String, String> {
     put("schedule", c.schedule.to_flag());
     put("deadline_ms", c.deadline_ms.to_string());
     put("arena_radius", c.arena_radius.to_string());
-    for key in swarmlab_services::readings::KEYS {
+    for key in swarmlab_protocol::readings::KEYS {
         put(key, c.readings.get(key).unwrap_or_default().to_string());
     }
     put("scenario_toml", c.to_toml());
@@ -288,7 +288,7 @@ pub fn scenario_metadata(meta: &TraceMeta) -> BTreeMap<String, String> {
     put("swarmlab_version", env!("CARGO_PKG_VERSION").to_string());
     put(
         "protocol_version",
-        swarmlab_services::info::PROTOCOL_VERSION.to_string(),
+        swarmlab_protocol::info::PROTOCOL_VERSION.to_string(),
     );
     put("tick_ns", TICK_NS.to_string());
     put("trace_format", TRACE_FORMAT.to_string());

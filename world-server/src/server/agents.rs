@@ -16,13 +16,13 @@ use iceoryx2::service::port_factory::publish_subscribe;
 use std::ops::Range;
 use std::sync::atomic::Ordering;
 use std::time::Instant;
-use swarmlab_services::command::COMMAND_HELLO;
-use swarmlab_services::frame::{FRAME_FINAL, FRAME_SPIN};
-use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::state::{RESUME_REFUSED, RESUME_VALID};
-use swarmlab_services::watch::PeerWatch;
-use swarmlab_services::{
+use swarmlab_ipc::watch::PeerWatch;
+use swarmlab_ipc::{self as ipc, Ipc, IpcError, Side};
+use swarmlab_protocol::command::COMMAND_HELLO;
+use swarmlab_protocol::frame::{FRAME_FINAL, FRAME_SPIN};
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::state::{RESUME_REFUSED, RESUME_VALID};
+use swarmlab_protocol::{
     CommandHeader, Config, ControllerState, FrameHeader, ResumeHeader, RobotCommand, RobotFrame,
     RobotId, TraceEvent, TraceEventKind,
 };
@@ -77,7 +77,7 @@ impl AgentPorts {
         cfg: &Config,
         k: u32,
     ) -> Result<AgentPorts, IpcError> {
-        let block = swarmlab_services::layout::block(cfg.robots, cfg.agents, k);
+        let block = swarmlab_protocol::layout::block(cfg.robots, cfg.agents, k);
         let frame_service = ipc::frame_service(node, run, k, Side::Create)?;
         let frames = frame_service
             .publisher_builder()

@@ -11,10 +11,10 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::Node;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-use swarmlab_services::ipc::{Ipc, IpcError, Side};
-use swarmlab_services::live;
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::{Config, TraceEvent};
+use swarmlab_ipc::live;
+use swarmlab_ipc::{Ipc, IpcError, Side};
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::{Config, TraceEvent};
 
 /// Simulated ticks per simulated second: a tick is 10 ms of simulated time (the trace's
 /// `tick_ns`).

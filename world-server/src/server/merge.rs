@@ -4,7 +4,7 @@
 
 use crate::world::World;
 use std::ops::Range;
-use swarmlab_services::RobotCommand;
+use swarmlab_protocol::RobotCommand;
 
 /// Copies block `block`'s commands for `tick` out of the agent's sample into `commands`. A
 /// well-formed command (its own robot and tick) is copied whole, with the controller state;
@@ -74,7 +74,7 @@ fn set_motion(slot: &mut RobotCommand, cmd: &RobotCommand) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use swarmlab_services::{Behaviour, Config, PuckId};
+    use swarmlab_protocol::{Behaviour, Config, PuckId};
 
     fn with_state(tick: u64, robot: u32, marker: u32) -> RobotCommand {
         let mut c = RobotCommand::null(tick, robot, 0);

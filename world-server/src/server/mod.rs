@@ -26,13 +26,13 @@ use run_ports::RunPorts;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use swarmlab_services::command::COMMAND_HELLO;
-use swarmlab_services::frame::FRAME_SPIN;
-use swarmlab_services::ipc::{self, Ipc, IpcError};
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::spin::{Spin, SpinMode};
-use swarmlab_services::RunSummary;
-use swarmlab_services::{Config, RobotCommand, RunState, TraceEventKind};
+use swarmlab_ipc::spin::{Spin, SpinMode};
+use swarmlab_ipc::{self as ipc, Ipc, IpcError};
+use swarmlab_protocol::command::COMMAND_HELLO;
+use swarmlab_protocol::frame::FRAME_SPIN;
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::RunSummary;
+use swarmlab_protocol::{Config, RobotCommand, RunState, TraceEventKind};
 use trace_out::TracePorts;
 
 pub use live_out::{parse_realtime, Watch, SIM_TICKS_PER_SECOND};
@@ -106,7 +106,7 @@ pub enum ServerError {
     StoppedBeforeStart,
     /// The network transport of remote agents could not be set up.
     #[error("remote agents: {0}")]
-    Remote(#[from] swarmlab_services::remote::RemoteError),
+    Remote(#[from] swarmlab_remote::RemoteError),
     /// The scenario does not fit the scenario service.
     #[error("the scenario's TOML form is longer than 4096 bytes")]
     ScenarioTooLong,

@@ -14,13 +14,13 @@ use std::collections::VecDeque;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
-use swarmlab_services::ipc::{self, IpcError, IpcThreadSafe, Side};
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::remote::{self, RemoteError, Role, Security};
-use swarmlab_services::state::RESUME_REFUSED;
-use swarmlab_services::wire::{self, Expect, Kind};
-use swarmlab_services::{CommandHeader, ControllerState, ResumeHeader, RobotCommand, RobotFrame};
-use swarmlab_services::{FrameHeader, RunInfo};
+use swarmlab_ipc::{self as ipc, IpcError, IpcThreadSafe, Side};
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::state::RESUME_REFUSED;
+use swarmlab_protocol::{CommandHeader, ControllerState, ResumeHeader, RobotCommand, RobotFrame};
+use swarmlab_protocol::{FrameHeader, RunInfo};
+use swarmlab_remote::wire::{self, Expect, Kind};
+use swarmlab_remote::{self as remote, RemoteError, Role, Security};
 use zenoh::bytes::ZBytes;
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
@@ -451,7 +451,7 @@ impl RemoteLink {
             self.states.extend(commands.iter().map(|c| c.state));
         }
         let mut flags = if valid {
-            swarmlab_services::state::RESUME_VALID
+            swarmlab_protocol::state::RESUME_VALID
         } else {
             0
         };

@@ -9,11 +9,11 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::Node;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
-use swarmlab_services::info::PROTOCOL_VERSION;
-use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::trace::ScenarioText;
-use swarmlab_services::{Config, RunInfo, RunState, WorldStatus};
+use swarmlab_ipc::{self as ipc, Ipc, IpcError, Side};
+use swarmlab_protocol::info::PROTOCOL_VERSION;
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::trace::ScenarioText;
+use swarmlab_protocol::{Config, RunInfo, RunState, WorldStatus};
 
 /// The run's own ports: the info, scenario and status publishers every participant reads,
 /// and the listener the world's wake-ups arrive on. The services are held for as long as

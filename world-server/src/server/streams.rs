@@ -10,8 +10,8 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::LoanError;
 use iceoryx2::prelude::AllocationStrategy;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
-use swarmlab_services::ipc::{Ipc, IpcError};
-use swarmlab_services::{Config, PuckRecord, RobotRecord, TraceEvent, TraceHeader};
+use swarmlab_ipc::{Ipc, IpcError};
+use swarmlab_protocol::{Config, PuckRecord, RobotRecord, TraceEvent, TraceHeader};
 
 /// The three publishers and the samples' sequence number.
 pub(super) struct TickStreams {

@@ -13,10 +13,10 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::Node;
 use iceoryx2::service::port_factory::publish_subscribe;
 use std::time::{Duration, Instant};
-use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::trace::ACK_HELLO;
-use swarmlab_services::{Config, RecorderAck, TraceEvent};
+use swarmlab_ipc::{self as ipc, Ipc, IpcError, Side};
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::trace::ACK_HELLO;
+use swarmlab_protocol::{Config, RecorderAck, TraceEvent};
 
 /// How long the world waits at the end for the recorder to finish its file.
 const RECORDER_FINISH_TIMEOUT: Duration = Duration::from_secs(30);
@@ -64,7 +64,7 @@ impl TracePorts {
             .default_event_id(ipc::EVENT_TRACE)
             .create()
             .map_err(|e| IpcError::new("cannot create notifier on", &run.trace_wake(), e))?;
-        let window = swarmlab_services::trace::trace_window(cfg.robots);
+        let window = swarmlab_protocol::trace::trace_window(cfg.robots);
         Ok(TracePorts {
             streams,
             acks,

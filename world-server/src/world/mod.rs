@@ -22,11 +22,11 @@ use crate::geometry::{point_in_disc, unit, wrap_angle, Vec2};
 use crate::grid::{Aabb, Entry, Grid, IdIndex, PlacementGrid};
 use rand::Rng;
 use std::f64::consts::PI;
-use swarmlab_services::color::initial_color;
-use swarmlab_services::consts::{GRASP_DISTANCE, MAX_SPEED, ROBOT_RADIUS};
-use swarmlab_services::seed::{world_stream, SimRng};
-use swarmlab_services::summary::{red_share, PhaseShares};
-use swarmlab_services::{
+use swarmlab_protocol::color::initial_color;
+use swarmlab_protocol::consts::{GRASP_DISTANCE, MAX_SPEED, ROBOT_RADIUS};
+use swarmlab_protocol::seed::{world_stream, SimRng};
+use swarmlab_protocol::summary::{red_share, PhaseShares};
+use swarmlab_protocol::{
     Behaviour, Color, Config, ModelReport, PuckId, Rejection, RobotCommand, RobotId, Schedule,
 };
 

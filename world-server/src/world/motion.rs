@@ -5,7 +5,7 @@ use super::{RobotEntry, World};
 use crate::geometry::{travel_to_disc, travel_to_wall, unit, wrap_angle};
 use crate::grid::Aabb;
 use std::f64::consts::PI;
-use swarmlab_services::consts::{MAX_SPEED, ROBOT_RADIUS};
+use swarmlab_protocol::consts::{MAX_SPEED, ROBOT_RADIUS};
 
 /// Travel is cut this much short of a contact, so rounding never makes discs overlap.
 const CONTACT_SLACK: f64 = 1e-9;

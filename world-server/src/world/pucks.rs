@@ -4,8 +4,8 @@ use super::{Puck, World};
 use crate::events::{EventSink, WorldEvent};
 use crate::geometry::point_in_disc;
 use rand::Rng;
-use swarmlab_services::consts::PUCK_WALL_MARGIN;
-use swarmlab_services::{Color, PuckId};
+use swarmlab_protocol::consts::PUCK_WALL_MARGIN;
+use swarmlab_protocol::{Color, PuckId};
 
 impl World {
     /// The slot of the puck with id `id`.

@@ -6,7 +6,7 @@ use crate::run::{RunAnalysis, Snapshot};
 use crate::AnalyzeError;
 use plotters::coord::Shift;
 use std::path::{Path, PathBuf};
-use swarmlab_services::Color as Colour;
+use swarmlab_protocol::Color as Colour;
 
 /// Fig. 1: the arena at one tick of one run.
 pub(crate) fn draw_snapshot<DB: DrawingBackend>(
@@ -66,10 +66,10 @@ pub(crate) fn draw_snapshot<DB: DrawingBackend>(
             .collect()
     };
     stroke(&chart, &circle(r), BLACK, 2, LineStyle::Solid)?;
-    let margin_r = (r - swarmlab_services::consts::PUCK_WALL_MARGIN).max(0.0);
+    let margin_r = (r - swarmlab_protocol::consts::PUCK_WALL_MARGIN).max(0.0);
     stroke(&chart, &circle(margin_r), GREY, 1, LineStyle::Dotted)?;
     let px_per_m = pw / (2.0 * hx);
-    let rr = (swarmlab_services::consts::ROBOT_RADIUS * px_per_m)
+    let rr = (swarmlab_protocol::consts::ROBOT_RADIUS * px_per_m)
         .round()
         .max(4.0) as i32;
     let area = chart.plotting_area();
@@ -85,7 +85,7 @@ pub(crate) fn draw_snapshot<DB: DrawingBackend>(
             .draw(&Circle::new(at(x, y), 3, colour(col).filled()))
             .map_err(e)?;
     }
-    let mark = swarmlab_services::consts::ROBOT_RADIUS * 3.0;
+    let mark = swarmlab_protocol::consts::ROBOT_RADIUS * 3.0;
     for &(x, y, h, col) in &snap.robots {
         let p = at(x, y);
         pixels
@@ -126,7 +126,7 @@ pub(crate) fn draw_snapshot<DB: DrawingBackend>(
         "black tick: heading".to_string(),
         format!(
             "robots drawn to scale ({:.2} m)",
-            2.0 * swarmlab_services::consts::ROBOT_RADIUS
+            2.0 * swarmlab_protocol::consts::ROBOT_RADIUS
         ),
         format!(
             "puck share now: {:.0} % red",

@@ -7,11 +7,11 @@ use crate::encounter::paper_theory;
 use crate::run::RunAnalysis;
 use crate::{AnalyzeError, Band, BandKind};
 use std::path::{Path, PathBuf};
-use swarmlab_services::Config;
+use swarmlab_protocol::Config;
 
 /// Runs grouped by model, in `Model::ALL` order.
 pub(crate) fn groups(runs: &[RunAnalysis]) -> Vec<(&'static str, Vec<&RunAnalysis>)> {
-    swarmlab_services::Model::ALL
+    swarmlab_protocol::Model::ALL
         .iter()
         .map(|m| {
             (
@@ -286,7 +286,7 @@ pub fn paper_figures(runs: &[RunAnalysis], dir: &Path) -> Result<Vec<PathBuf>, A
         let bars =
             |label: &str,
              color: RGBColor,
-             f: &dyn Fn(&swarmlab_services::summary::RobotSummary) -> u32| {
+             f: &dyn Fn(&swarmlab_protocol::summary::RobotSummary) -> u32| {
                 (
                     label.to_string(),
                     color,

@@ -62,7 +62,7 @@ pub(crate) fn sweep_render(
 ) -> Result<Vec<PathBuf>, AnalyzeError> {
     let mut wander = Vec::new();
     let mut changes = Vec::new();
-    for &m in swarmlab_services::Model::ALL {
+    for &m in swarmlab_protocol::Model::ALL {
         let pts: Vec<&SweepSeries> = series.iter().filter(|p| p.0 == m.name()).collect();
         if pts.is_empty() {
             continue;
@@ -118,7 +118,7 @@ pub fn switch_cost_figure(
 ) -> Result<Vec<PathBuf>, AnalyzeError> {
     let points = crate::switch_cost::switch_cost_points(runs, costs);
     let mut curves = Vec::new();
-    for &m in swarmlab_services::Model::ALL {
+    for &m in swarmlab_protocol::Model::ALL {
         let pts: Vec<_> = points.iter().filter(|p| p.model == m.name()).collect();
         if pts.is_empty() {
             continue;

@@ -34,10 +34,10 @@ fn dashes_cover_the_pattern() {
 
 #[test]
 fn an_unreached_phase_is_not_drawn() {
-    let c = swarmlab_services::Scenario {
+    let c = swarmlab_protocol::Scenario {
         steps: Some(3000),
         schedule: Some("0:0.3,1000:0.8,2000:0.5".into()),
-        ..swarmlab_services::Scenario::default()
+        ..swarmlab_protocol::Scenario::default()
     }
     .validate()
     .unwrap();

@@ -4,9 +4,9 @@
 
 use anyhow::{bail, Context};
 use std::time::{Duration, Instant};
-use swarmlab_services::ipc::{self, Side};
-use swarmlab_services::layout;
-use swarmlab_services::names::RunPrefix;
+use swarmlab_ipc::{self as ipc, Side};
+use swarmlab_protocol::layout;
+use swarmlab_protocol::names::RunPrefix;
 
 /// Flags of `swarm kill`.
 #[derive(Debug, Clone, clap::Args)]

@@ -2,7 +2,6 @@
 
 pub mod ablation;
 pub mod analyze;
-pub mod bench;
 pub mod experiment;
 pub mod export;
 pub mod export_parquet;

@@ -1,13 +1,13 @@
 //! `swarm record`: the recorder verb. Its flags, the CPU priority and the messages; the
-//! recording itself is [`swarmlab_trace::recorder`].
+//! recording itself is [`swarmlab_recorder`].
 
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
-use swarmlab_services::names::RunPrefix;
-use swarmlab_trace::recorder::{record, Recorded, Recording};
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_recorder::{record, Recorded, Recording};
 
-pub use swarmlab_trace::recorder::Ending;
+pub use swarmlab_recorder::Ending;
 
 /// Flags of `swarm record`.
 #[derive(Debug, Clone, clap::Args)]
@@ -60,7 +60,7 @@ fn parse_nonce(s: &str) -> Result<u64, String> {
 /// The I/O error at the root of `e`, when it is a full file system (or quota): the trace's
 /// path and the system's message.
 pub fn disk_full(e: &anyhow::Error) -> Option<(PathBuf, String)> {
-    use swarmlab_trace::recorder::RecorderError;
+    use swarmlab_recorder::RecorderError;
     let path = match e.downcast_ref::<RecorderError>()? {
         RecorderError::Write { path, .. } | RecorderError::Io { path, .. } => path.clone(),
         _ => return None,

@@ -14,10 +14,10 @@ use std::time::Duration;
 use swarmlab_analysis::report;
 use swarmlab_engine::offthread::OffThread;
 use swarmlab_engine::Engine;
-use swarmlab_services::ipc::{self, Side};
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::RunSummary;
-use swarmlab_services::{Config, RunState};
+use swarmlab_ipc::{self as ipc, Side};
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::RunSummary;
+use swarmlab_protocol::{Config, RunState};
 use swarmlab_trace::{file, RecorderOptions, RunEnd, TraceMeta, TraceWriter};
 use swarmlab_world_server::flags::ScenarioFlags;
 

@@ -1,8 +1,8 @@
 //! `swarm run`'s agents from outside: how they are started (`--agent-cmd`, `--external-agent`)
 //! and what to tell a user who left blocks to external agents.
 
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::Config;
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::Config;
 
 /// How a run's agents are started: by `--agent-cmd` or robot-agent, and which blocks are
 /// left to external agents.
@@ -24,7 +24,7 @@ pub fn external_hint(run: &RunPrefix, config: &Config, external: &[u32]) -> Stri
     external
         .iter()
         .map(|&k| {
-            let b = swarmlab_services::layout::block(config.robots, config.agents, k);
+            let b = swarmlab_protocol::layout::block(config.robots, config.agents, k);
             format!(
                 "block {k} (robots {}-{}): `robot-agent --run {run} --agent {k}` or \
                  `python3 examples/python/wander.py --run {run} --agent {k}`",

@@ -8,8 +8,8 @@ use std::collections::HashMap;
 use std::net::SocketAddr;
 use std::sync::Arc;
 use std::time::Duration;
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::Config;
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::Config;
 
 /// The flags.
 #[derive(Debug, Clone, Default, clap::Args)]

@@ -4,9 +4,9 @@
 //! connects to instead, and security.
 
 use std::path::PathBuf;
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::remote;
-use swarmlab_services::Config;
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::Config;
+use swarmlab_remote as remote;
 
 /// The network flags of `swarm run`.
 #[derive(Debug, Clone, Default, clap::Args)]
@@ -168,7 +168,7 @@ pub fn remote_hint(
     blocks
         .iter()
         .map(|&k| {
-            let b = swarmlab_services::layout::block(config.robots, config.agents, k);
+            let b = swarmlab_protocol::layout::block(config.robots, config.agents, k);
             format!(
                 "block {k} (robots {}-{}): `robot-agent --zenoh-connect {connect}{sec} --run {run} --agent {k}`",
                 b.start,

@@ -1,7 +1,7 @@
 //! Tests of `swarm run`'s report: which faults a run ends with unresolved.
 
 use super::*;
-use swarmlab_services::summary::FaultLog;
+use swarmlab_protocol::summary::FaultLog;
 
 fn report() -> RunReport {
     let engine = Engine::new(&Config::default()).unwrap();

@@ -11,8 +11,8 @@ use anyhow::Context;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
-use swarmlab_services::ipc;
-use swarmlab_services::remote::{self, Role, Security};
+use swarmlab_ipc as ipc;
+use swarmlab_remote::{self as remote, Role, Security};
 
 /// `swarm zenoh-router` flags.
 #[derive(Debug, clap::Args)]

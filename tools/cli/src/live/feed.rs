@@ -1,5 +1,5 @@
 //! The feed of `swarm run --live`: a thread that subscribes to the world's lossy `live/*`
-//! services, lines the three streams up into ticks ([`swarmlab_trace::lineup`], as the recorder does), encodes
+//! services, lines the three streams up into ticks ([`swarmlab_recorder::lineup`], as the recorder does), encodes
 //! them as a trace file would ([`LiveEncoder`]) and logs them on the live server's
 //! channels. It never acknowledges anything, so the world never waits on it; a tick the
 //! world overwrote before the feed read it is counted as dropped.
@@ -10,11 +10,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
-use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
-use swarmlab_services::live;
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::{Config, RobotRecord, TraceHeader};
-use swarmlab_trace::lineup::{Round, TickLineUp};
+use swarmlab_ipc::live;
+use swarmlab_ipc::{self as ipc, Ipc, IpcError, Side};
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::{Config, RobotRecord, TraceHeader};
+use swarmlab_recorder::lineup::{Round, TickLineUp};
 use swarmlab_trace::live::{schemas, LiveEncoder};
 use swarmlab_trace::{schema, TOPICS};
 
@@ -144,8 +144,7 @@ fn pump(
     let mut world_gone = false;
     let mut last_liveness = Instant::now();
     // The world's process, watched without listing every node of the system.
-    let world =
-        swarmlab_services::watch::PeerWatch::of_publisher_or_ask(&node, &ports.robots_service);
+    let world = swarmlab_ipc::watch::PeerWatch::of_publisher_or_ask(&node, &ports.robots_service);
     let mut lineup = ports.lineup;
     loop {
         if !channels.iter().any(|c| c.has_sinks()) {

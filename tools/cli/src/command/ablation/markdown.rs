@@ -3,7 +3,7 @@
 use super::*;
 use std::fmt::Write as _;
 use swarmlab_analysis::report::pct_ci as pct;
-use swarmlab_services::{Model, Readings};
+use swarmlab_protocol::{Model, Readings};
 
 /// The paper's task changes relative to the ratio model (red, green).
 pub(crate) const PAPER: [(&str, &str); 2] = [

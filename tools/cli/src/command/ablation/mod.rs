@@ -8,8 +8,8 @@
 //! model reads ([`Readings::normalized_for`]): the ratio-model keys do not touch History1,
 //! so its runs are done once and shared by every ratio-model variant.
 
-use swarmlab_services::readings::KEYS;
-use swarmlab_services::Readings;
+use swarmlab_protocol::readings::KEYS;
+use swarmlab_protocol::Readings;
 
 mod markdown;
 mod stats;

@@ -4,7 +4,7 @@
 use serde::Serialize;
 use std::collections::BTreeMap;
 use swarmlab_analysis::{MeanCi, RunAnalysis};
-use swarmlab_services::{Model, Readings};
+use swarmlab_protocol::{Model, Readings};
 
 /// Resamples of the bootstrap over seeds.
 pub const BOOTSTRAP_RESAMPLES: usize = 4000;

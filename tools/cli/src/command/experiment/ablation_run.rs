@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 use swarmlab_analysis::RunAnalysis;
-use swarmlab_services::Model;
+use swarmlab_protocol::Model;
 
 /// `--ablation`: the protocol for every variant; runs a variant's key does not touch are
 /// done once and shared.

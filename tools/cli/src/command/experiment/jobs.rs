@@ -10,8 +10,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 use swarmlab_analysis::RunAnalysis;
 use swarmlab_proc::{Options, Proc};
-use swarmlab_services::readings::KEYS;
-use swarmlab_services::{Model, Readings};
+use swarmlab_protocol::readings::KEYS;
+use swarmlab_protocol::{Model, Readings};
 
 /// One run to do.
 #[derive(Debug, Clone)]

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 use swarmlab_analysis::{self as analysis, plot, report, MeanCi, RunAnalysis};
-use swarmlab_services::Model;
+use swarmlab_protocol::Model;
 use swarmlab_trace::file::utc_stamp;
 
 mod ablation_run;

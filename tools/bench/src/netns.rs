@@ -18,7 +18,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 use swarmlab_proc::netns::Pair;
 use swarmlab_proc::Children;
-use swarmlab_services::names::RunPrefix;
+use swarmlab_protocol::names::RunPrefix;
 
 /// The kind of the rows.
 pub const KIND: &str = "runtime-zenoh-netns";

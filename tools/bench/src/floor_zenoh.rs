@@ -8,12 +8,12 @@
 use super::floor::{Agents, WARMUP_TICKS};
 use anyhow::{bail, Context};
 use std::time::{Duration, Instant};
-use swarmlab_services::command::COMMAND_HELLO;
-use swarmlab_services::frame::FRAME_FINAL;
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::remote::{self, Role};
-use swarmlab_services::wire;
-use swarmlab_services::{CommandHeader, FrameHeader, RobotCommand, RobotFrame};
+use swarmlab_protocol::command::COMMAND_HELLO;
+use swarmlab_protocol::frame::FRAME_FINAL;
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::{CommandHeader, FrameHeader, RobotCommand, RobotFrame};
+use swarmlab_remote::wire;
+use swarmlab_remote::{self as remote, Role};
 use zenoh::qos::CongestionControl;
 use zenoh::Wait;
 
@@ -61,7 +61,7 @@ pub fn lead(agents: &mut Agents) -> anyhow::Result<f64> {
     let mut pubs = Vec::new();
     let mut lens = Vec::new();
     for k in 0..shape.agents {
-        lens.push(swarmlab_services::layout::block(shape.robots, shape.agents, k).len());
+        lens.push(swarmlab_protocol::layout::block(shape.robots, shape.agents, k).len());
         pubs.push(
             session
                 .declare_publisher(run.agent_frame(k))
@@ -166,7 +166,7 @@ pub fn agent(run: &RunPrefix, robots: u32, agents: u32, k: u32) -> anyhow::Resul
         .express(true)
         .wait()
         .map_err(zerr("publisher"))?;
-    let len = swarmlab_services::layout::block(robots, agents, k).len();
+    let len = swarmlab_protocol::layout::block(robots, agents, k).len();
     let hello = CommandHeader {
         tick: 0,
         agent: k,

@@ -2,7 +2,8 @@
 //! command; the world keeps the latest copy, and hands it back to a restarted agent so the
 //! robot resumes exactly where it left off (queue, thresholds, colour, random stream).
 
-use iceoryx2::prelude::ZeroCopySend;
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 /// Longest task queue whose state fits a [`ControllerState`]; longer queues are not resumable.
 pub const RESUME_QUEUE_MAX: usize = 64;

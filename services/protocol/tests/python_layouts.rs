@@ -6,10 +6,10 @@
 //! field to change.
 
 use std::mem::{align_of, offset_of, size_of};
-use swarmlab_services::command::{CommandHeader, ModelReport, RobotCommand};
-use swarmlab_services::frame::{FrameHeader, PuckSighting, RobotFrame, RobotSighting};
-use swarmlab_services::info::{RunInfo, PROTOCOL_VERSION};
-use swarmlab_services::state::{ControllerState, QueueState, ResumeHeader};
+use swarmlab_protocol::command::{CommandHeader, ModelReport, RobotCommand};
+use swarmlab_protocol::frame::{FrameHeader, PuckSighting, RobotFrame, RobotSighting};
+use swarmlab_protocol::info::{RunInfo, PROTOCOL_VERSION};
+use swarmlab_protocol::state::{ControllerState, QueueState, ResumeHeader};
 
 macro_rules! layout {
     ($out:expr, $t:ident { $($f:ident),* $(,)? }) => {{
@@ -146,8 +146,8 @@ fn layouts() -> String {
 
 #[test]
 fn the_python_package_has_the_rust_layouts() {
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../python/tests/rust_layouts.json");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../python/tests/rust_layouts.json");
     let want = layouts();
     if std::env::var_os("SWARMLAB_BLESS").is_some() {
         std::fs::write(&path, &want).expect("writing rust_layouts.json");

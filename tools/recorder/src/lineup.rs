@@ -1,16 +1,16 @@
 //! The world's three per-tick trace streams (`/robots`, `/pucks`, `/events`) as subscribers,
 //! lined up into whole ticks: [`TickLineUp`] holds at most one sample of each stream, takes
 //! the next ones as they come and hands each whole tick to its caller, following the
-//! [`crate::assemble`] plan. The recorder (`trace/*`, paced by its acknowledgements) and the
+//! `swarmlab_trace::assemble` plan. The recorder (`trace/*`, paced by its acknowledgements) and the
 //! live feed (`live/*`, lossy rings) both read the world this way.
 
-use crate::assemble::{Action, Assembler, Head};
-use crate::TickSample;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::sample::Sample;
-use swarmlab_services::ipc::Ipc;
-use swarmlab_services::trace::TRACE_FINAL;
-use swarmlab_services::{PuckRecord, RobotRecord, TraceEvent, TraceHeader};
+use swarmlab_ipc::Ipc;
+use swarmlab_protocol::trace::TRACE_FINAL;
+use swarmlab_protocol::{PuckRecord, RobotRecord, TraceEvent, TraceHeader};
+use swarmlab_trace::assemble::{Action, Assembler, Head};
+use swarmlab_trace::TickSample;
 
 /// A subscriber to one of the world's trace streams.
 pub type StreamSub<T> = Subscriber<Ipc, [T], TraceHeader>;

@@ -5,11 +5,11 @@
 //! slow or absent viewer never slows the lockstep; a subscriber counts what it lost from the
 //! gaps in the samples' sequence numbers.
 
-use crate::ipc::{stream_service, stream_wake_service, Ipc, IpcError, Side, StreamLimits};
-use crate::names::RunPrefix;
-use crate::trace::{PuckRecord, RobotRecord, TraceEvent, TraceHeader};
+use crate::{stream_service, stream_wake_service, Ipc, IpcError, Side, StreamLimits};
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::trace::{PuckRecord, RobotRecord, TraceEvent, TraceHeader};
 
 /// Event id the world notifies when live samples are waiting.
 pub const EVENT_LIVE: iceoryx2::port::event_id::EventId = iceoryx2::port::event_id::EventId::new(0);

@@ -5,29 +5,34 @@
 //!
 //! The loop waits on the world's `trace/wake` event (with a timeout that bounds a lost
 //! wake-up), drains the three trace subscribers, lines their samples up into ticks
-//! ([`crate::assemble`]), writes them and acknowledges how far it has written. The world
+//! (`swarmlab_trace::assemble`, through [`lineup`]), writes them and acknowledges how far it has written. The world
 //! wakes the recorder every half window and whenever it waits on it.
+//!
+//! This crate is the process side of the trace: what it encodes and how it writes a file is
+//! `swarmlab_trace`'s, which has no transport of its own.
 
-use crate::lineup::{Round, TickLineUp};
-use crate::{file, RecordError, RecorderOptions, RunEnd, TraceMeta, TraceWriter};
+pub mod lineup;
+
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::Node;
+use lineup::{Round, TickLineUp};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::readings::Readings;
-use swarmlab_services::trace::ACK_HELLO;
-use swarmlab_services::watch::PeerWatch;
-use swarmlab_services::{
+use swarmlab_ipc::watch::PeerWatch;
+use swarmlab_ipc::{self as ipc, Ipc, IpcError, Side};
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::readings::Readings;
+use swarmlab_protocol::trace::ACK_HELLO;
+use swarmlab_protocol::{
     Config, Model, RecorderAck, RobotRecord, RunInfo, Scenario, TraceHeader, WorldStatus,
 };
+use swarmlab_trace::{file, RecordError, RecorderOptions, RunEnd, TraceMeta, TraceWriter};
 
 /// Longest wait for the world's wake-up after a round that found nothing (the world wakes
 /// the recorder every few ticks; the timeout bounds a lost wake-up and paces the hello and
@@ -573,7 +578,7 @@ fn open_ports(
         acks,
         wake,
         samples,
-        window: swarmlab_services::trace::trace_window(config.robots),
+        window: swarmlab_protocol::trace::trace_window(config.robots),
     })
 }
 

@@ -15,10 +15,10 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+use swarmlab_ipc::{self as ipc, Ipc, Side};
 use swarmlab_proc::{procfs, Options, Proc};
-use swarmlab_services::ipc::{self, Ipc, Side};
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::WorldStatus;
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::WorldStatus;
 
 /// Agent processes of the run.
 const AGENTS: u32 = 20;

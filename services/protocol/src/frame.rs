@@ -2,13 +2,14 @@
 //! process. Written in place into the loaned sample by the world.
 
 use crate::consts::{CAMERA_MAX_PUCKS, CAMERA_MAX_ROBOTS, IR_SENSORS};
-use iceoryx2::prelude::ZeroCopySend;
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 /// `flags` bit: the run is over; the agent answers nothing and exits.
 pub const FRAME_FINAL: u32 = 1;
 /// `flags` bit: the world spins while it waits this tick (its lockstep, recorder included,
 /// fits the cores), so the agent may spin too while it waits for the next frame; without
-/// it the agent blocks at once (see `swarmlab_services::spin`).
+/// it the agent blocks at once (see `swarmlab_ipc::spin`).
 pub const FRAME_SPIN: u32 = 2;
 
 /// Header of one agent's frame sample.

@@ -3,10 +3,10 @@
 //! `swarm bench-probe` runs one measurement in a process of its own (the in-process engine,
 //! a floor's leader or one of its agents).
 
-use crate::bench::{self, floor, Plan, Row};
+use crate::{self as bench, floor, Plan, Row};
 use std::fmt::Write as _;
 use std::sync::atomic::AtomicBool;
-use swarmlab_services::names::RunPrefix;
+use swarmlab_protocol::names::RunPrefix;
 use swarmlab_world_server::flags::ScenarioFlags;
 
 /// Flags of `swarm bench`.
@@ -182,7 +182,7 @@ pub fn probe(args: &ProbeArgs) -> anyhow::Result<()> {
                 }
                 floor::Transport::Uds => floor::agent_uds(&run, *robots, *agents, *agent)?,
                 floor::Transport::Zenoh => {
-                    crate::bench::floor_zenoh_agent(&run, *robots, *agents, *agent)?
+                    crate::floor_zenoh_agent(&run, *robots, *agents, *agent)?
                 }
             }
         }
@@ -195,10 +195,10 @@ pub fn payload_line() -> String {
     use std::mem::size_of;
     format!(
         "per robot and tick: frame {} B, command {} B, trace robot record {} B (+ {} B per puck)",
-        size_of::<swarmlab_services::RobotFrame>(),
-        size_of::<swarmlab_services::RobotCommand>(),
-        size_of::<swarmlab_services::RobotRecord>(),
-        size_of::<swarmlab_services::PuckRecord>(),
+        size_of::<swarmlab_protocol::RobotFrame>(),
+        size_of::<swarmlab_protocol::RobotCommand>(),
+        size_of::<swarmlab_protocol::RobotRecord>(),
+        size_of::<swarmlab_protocol::PuckRecord>(),
     )
 }
 

@@ -1,16 +1,16 @@
 //! The swarmlab protocol: the contract between the world-server, the robot-agents and the
-//! recorder.
+//! recorder, with no transport and no I/O.
 //!
 //! Everything that crosses a process boundary is defined here: the fixed-size `#[repr(C)]`
-//! message types written in place into iceoryx2 samples ([`frame`], [`command`], [`info`]),
-//! the service names built from a run prefix ([`names`]), how robots are split over agent
-//! processes ([`layout`]), the scenario every process agrees on ([`scenario`]), the seeded
-//! random streams ([`seed`]), the spin-then-block policy of waits ([`spin`]), what the world
-//! publishes for the recorder ([`trace`]), the iceoryx2 set-up both sides share ([`ipc`]),
-//! why a command is refused ([`rejection`]) and the run summary with the one fold that
-//! computes it, for the world and the analysis alike ([`summary`]); over the network, the
-//! same bytes behind a checked envelope ([`wire`]) and the Zenoh set-up of remote agents
-//! ([`remote`]).
+//! message types written in place into shared-memory samples ([`frame`], [`command`],
+//! [`info`], [`state`]), the service names built from a run prefix ([`names`]), how robots
+//! are split over agent processes ([`layout`]), the scenario every process agrees on
+//! ([`scenario`]), the task-allocation models and their readings ([`models`], [`readings`]),
+//! the seeded random streams ([`seed`]), what the world publishes for the recorder
+//! ([`trace`]), why a command is refused ([`rejection`]) and the run summary with the one fold
+//! that computes it, for the world and the analysis alike ([`summary`]). The transports that
+//! carry these bytes are crates of their own: `swarmlab-ipc` (iceoryx2 shared memory) and
+//! `swarmlab-remote` (Zenoh, to other machines).
 #![warn(missing_docs)]
 
 pub mod color;
@@ -19,22 +19,16 @@ pub mod energy;
 pub mod frame;
 pub mod ids;
 pub mod info;
-pub mod ipc;
 pub mod layout;
-pub mod live;
 pub mod models;
 pub mod names;
 pub mod readings;
 pub mod rejection;
-pub mod remote;
 pub mod scenario;
 pub mod seed;
-pub mod spin;
 pub mod state;
 pub mod summary;
 pub mod trace;
-pub mod watch;
-pub mod wire;
 
 pub use color::Color;
 pub use command::{Behaviour, CommandHeader, ModelReport, RobotCommand};

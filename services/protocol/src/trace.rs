@@ -4,7 +4,8 @@
 //! (`k = 0` is the initial state); its events happened in the step that led to it.
 
 use crate::command::ModelReport;
-use iceoryx2::prelude::ZeroCopySend;
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 /// `TraceHeader::flags` bit: the run is over; this sample holds no records.
 pub const TRACE_FINAL: u32 = 1;

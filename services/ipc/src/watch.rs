@@ -9,7 +9,7 @@
 //! does with it (a killed, not yet reaped process already reads as ended). Asking costs one
 //! `poll` with no wait.
 
-use crate::ipc::{publisher_alive, Ipc};
+use crate::{publisher_alive, Ipc};
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe;
 use std::fmt::Debug;

@@ -2,7 +2,8 @@
 //! process, plus the model internals the recorder keeps to explain a colour switch.
 
 use crate::state::ControllerState;
-use iceoryx2::prelude::ZeroCopySend;
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
 /// `CommandHeader::flags` bit: not commands but an agent's hello after it connected.

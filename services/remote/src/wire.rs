@@ -6,10 +6,10 @@
 //! protocol version, nonce, block and kind, and every value is copied out into an aligned
 //! value before it is read (a network buffer has no alignment).
 
-use crate::command::{CommandHeader, ModelReport, RobotCommand};
-use crate::frame::{FrameHeader, PuckSighting, RobotFrame, RobotSighting};
-use crate::info::{RunInfo, PROTOCOL_VERSION};
-use crate::state::{ControllerState, QueueState, ResumeHeader};
+use swarmlab_protocol::command::{CommandHeader, ModelReport, RobotCommand};
+use swarmlab_protocol::frame::{FrameHeader, PuckSighting, RobotFrame, RobotSighting};
+use swarmlab_protocol::info::{RunInfo, PROTOCOL_VERSION};
+use swarmlab_protocol::state::{ControllerState, QueueState, ResumeHeader};
 
 /// The first four bytes of every network message.
 pub const WIRE_MAGIC: u32 = u32::from_le_bytes(*b"SWZ1");
@@ -270,11 +270,12 @@ pub fn layout_has_no_padding() -> bool {
         + 8
         + 4
         + 4
-        + 4 * crate::consts::IR_SENSORS
-        + puck * crate::consts::CAMERA_MAX_PUCKS
-        + puck * crate::consts::CAMERA_MAX_ROBOTS;
+        + 4 * swarmlab_protocol::consts::IR_SENSORS
+        + puck * swarmlab_protocol::consts::CAMERA_MAX_PUCKS
+        + puck * swarmlab_protocol::consts::CAMERA_MAX_ROBOTS;
     let queue = s::<QueueState>();
-    let state = 16 + 16 + 8 + 32 + 4 + 4 + 2 * queue + 2 * crate::state::RESUME_QUEUE_MAX + 8;
+    let state =
+        16 + 16 + 8 + 32 + 4 + 4 + 2 * queue + 2 * swarmlab_protocol::state::RESUME_QUEUE_MAX + 8;
     let report = s::<ModelReport>();
     s::<PuckSighting>() == puck
         && s::<RobotSighting>() == puck

@@ -2,7 +2,7 @@
 //! world's place) publishes one tick of frames to each of K agent processes, each answers
 //! with its block's commands, and the leader waits for all K before the next tick.
 //!
-//! - `iceoryx2`: the runtime's own services (`swarmlab_services::ipc`, the same payload types, slice
+//! - `iceoryx2`: the runtime's own services (`swarmlab_ipc`, the same payload types, slice
 //!   lengths and limits, a unique run prefix), written in place into loaned samples, woken
 //!   by the same events and waited for the same way: `Listener::timed_wait` with a short
 //!   slice, then a drain of every pending subscriber.
@@ -18,12 +18,12 @@ use std::io::{Read, Write};
 use std::os::unix::net::{UnixListener, UnixStream};
 use std::process::Command;
 use std::time::{Duration, Instant};
+use swarmlab_ipc::{self as ipc, Ipc, IpcError, Side};
 use swarmlab_proc::Children;
-use swarmlab_services::command::COMMAND_HELLO;
-use swarmlab_services::frame::FRAME_FINAL;
-use swarmlab_services::ipc::{self, Ipc, IpcError, Side};
-use swarmlab_services::names::RunPrefix;
-use swarmlab_services::{CommandHeader, FrameHeader, RobotCommand, RobotFrame};
+use swarmlab_protocol::command::COMMAND_HELLO;
+use swarmlab_protocol::frame::FRAME_FINAL;
+use swarmlab_protocol::names::RunPrefix;
+use swarmlab_protocol::{CommandHeader, FrameHeader, RobotCommand, RobotFrame};
 
 /// Longest single wait, as in the runtime: a lost wake-up costs at most this.
 const WAIT_SLICE: Duration = Duration::from_millis(20);
@@ -192,7 +192,7 @@ fn lead_iceoryx2(agents: &mut Agents) -> anyhow::Result<f64> {
     }
     let mut ports = Vec::with_capacity(k_all);
     for k in 0..shape.agents {
-        let len = swarmlab_services::layout::block(shape.robots, shape.agents, k).len();
+        let len = swarmlab_protocol::layout::block(shape.robots, shape.agents, k).len();
         let frames = ipc::frame_service(&node, run, k, Side::Create)?
             .publisher_builder()
             .initial_max_slice_len(len)
@@ -335,7 +335,7 @@ fn lead_iceoryx2(agents: &mut Agents) -> anyhow::Result<f64> {
 /// One agent of an iceoryx2 floor: answers every frame slice with a command slice.
 pub fn agent_iceoryx2(run: &RunPrefix, robots: u32, agents: u32, k: u32) -> anyhow::Result<()> {
     let node = ipc::node(&run.node(&format!("floor-agent-{k}")))?;
-    let len = swarmlab_services::layout::block(robots, agents, k).len();
+    let len = swarmlab_protocol::layout::block(robots, agents, k).len();
     let commands = ipc::command_service(&node, run, k, Side::Open)?
         .publisher_builder()
         .initial_max_slice_len(len)
@@ -446,7 +446,7 @@ fn lead_uds(agents: &mut Agents) -> anyhow::Result<f64> {
     }
     let mut streams: Vec<UnixStream> = streams.into_iter().flatten().collect();
     let lens: Vec<usize> = (0..shape.agents)
-        .map(|k| swarmlab_services::layout::block(shape.robots, shape.agents, k).len())
+        .map(|k| swarmlab_protocol::layout::block(shape.robots, shape.agents, k).len())
         .collect();
     // The payloads' sizes are what matters here, not their contents.
     let max = lens.iter().copied().max().unwrap_or(0);
@@ -485,7 +485,7 @@ pub fn agent_uds(run: &RunPrefix, robots: u32, agents: u32, k: u32) -> anyhow::R
         UnixStream::connect(&path).with_context(|| format!("connecting {}", path.display()))?;
     s.write_all(&k.to_le_bytes())?;
     s.set_read_timeout(Some(Duration::from_secs(30)))?;
-    let len = swarmlab_services::layout::block(robots, agents, k).len();
+    let len = swarmlab_protocol::layout::block(robots, agents, k).len();
     let mut frames = vec![0u8; len * FRAME_BYTES];
     let commands = vec![0u8; len * COMMAND_BYTES];
     loop {

@@ -2,7 +2,8 @@
 //! with history, so an agent that connects late still learns the scenario; `status` is
 //! published as the run goes, for progress bars.
 
-use iceoryx2::prelude::ZeroCopySend;
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 /// Version of this protocol; an agent refuses a world with another. 2: frames carry
 /// `FRAME_SPIN`, the world wakes the recorder on `trace/wake`. 3: `RunInfo` carries the

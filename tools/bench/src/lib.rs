@@ -5,6 +5,7 @@
 //! `swarm bench-probe` processes for the in-process engine and the IPC floors ([`floor`]).
 //! Each is repeated (at least 3 times) and reported as median, min and max.
 
+pub mod command;
 pub mod floor;
 mod floor_zenoh;
 mod inrun;
@@ -722,7 +723,7 @@ fn idle_row(exe: &std::path::Path, flags: &RecordFlags) -> Row {
 
 /// The in-process engine on one scenario in this process: ticks per second of the loop and
 /// this process's peak memory, as one JSON line.
-pub fn probe_inprocess(config: &swarmlab_services::Config) -> anyhow::Result<serde_json::Value> {
+pub fn probe_inprocess(config: &swarmlab_protocol::Config) -> anyhow::Result<serde_json::Value> {
     let mut engine = swarmlab_engine::Engine::new(config)?;
     let summary = engine.run(&mut swarmlab_world_server::NoEvents, None, |_| {});
     Ok(serde_json::json!({
@@ -735,7 +736,7 @@ pub fn probe_inprocess(config: &swarmlab_services::Config) -> anyhow::Result<ser
 
 /// One agent of a Zenoh floor (`swarm bench-probe floor-agent --transport zenoh`).
 pub fn floor_zenoh_agent(
-    run: &swarmlab_services::names::RunPrefix,
+    run: &swarmlab_protocol::names::RunPrefix,
     robots: u32,
     agents: u32,
     k: u32,

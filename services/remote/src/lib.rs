@@ -3,7 +3,7 @@
 //! a router: a Zenoh router (`swarm zenoh-router`, or a stock `zenohd`) listens, and the
 //! world and the agents connect to it as its clients. Either way there is no scouting and
 //! no gossip: only the endpoints given are ever reached. Every key expression is a service
-//! name of [`crate::names`], so it carries the run prefix. What a link may do is decided
+//! name of [`swarmlab_protocol::names`], so it carries the run prefix. What a link may do is decided
 //! here: a listen address off the loopback needs an explicit permission, and a security
 //! file turns on Zenoh's user/password authentication on both sides (the listening side
 //! checks, the connecting side presents).
@@ -18,6 +18,10 @@
 //!
 //! The world accepts exactly that user and password (a connection without them, or with
 //! others, is refused by Zenoh while the link is established); an agent presents them.
+
+#![warn(missing_docs)]
+
+pub mod wire;
 
 use std::net::IpAddr;
 use std::path::{Path, PathBuf};
