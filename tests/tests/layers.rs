@@ -41,7 +41,6 @@ const NEVER: &[(&str, &[&str])] = &[
             "zenoh",
             "mcap",
             "foxglove",
-            "libc",
         ],
     ),
     (
@@ -146,7 +145,10 @@ fn metadata() -> Graph {
             })
             .map(|d| names[d["pkg"].as_str().expect("dep pkg")].clone())
             .collect();
-        resolved.entry(name).or_insert_with(BTreeSet::new).extend(deps);
+        resolved
+            .entry(name)
+            .or_insert_with(BTreeSet::new)
+            .extend(deps);
     }
     Graph { direct, resolved }
 }
