@@ -1,4 +1,4 @@
-"""The iceoryx2 set-up of a swarmlab process, as `services/src/ipc.rs` does it: the same
+"""The iceoryx2 set-up of a swarmlab process, as `services/ipc/src/` does it: the same
 configuration (per-user root path and file prefix, never read from a file), the same
 service names from the run prefix, and every service opened with the limits the world
 created it with."""
@@ -12,7 +12,7 @@ import iceoryx2 as iox2
 from . import layout as L
 
 #: Environment variable naming a separate iceoryx2 domain of this user (as `SWARMLAB_IPC_DOMAIN`
-#: in services/src/ipc.rs).
+#: in services/ipc/src/).
 DOMAIN_ENV = "SWARMLAB_IPC_DOMAIN"
 #: Observers a service admits beyond the run's own processes (`OBSERVERS` in ipc.rs).
 OBSERVERS = 8
@@ -113,7 +113,7 @@ def node(name, cfg):
 
 
 class Names:
-    """Service and node names of one run (services/src/names.rs)."""
+    """Service and node names of one run (services/protocol/src/names.rs)."""
 
     def __init__(self, run):
         ok = 0 < len(run) <= 48 and all(c.isascii() and (c.isalnum() or c in "-_") for c in run)

@@ -1,5 +1,5 @@
 """The ctypes mirrors and numpy dtypes against the Rust layouts (rust_layouts.json, written
-from the Rust types by services/tests/python_layouts.rs)."""
+from the Rust types by services/protocol/tests/python_layouts.rs)."""
 
 import ctypes
 import json
