@@ -337,3 +337,31 @@ fn swarm_kill_finds_and_kills_one_agent_of_a_running_run() {
         "the run is over: nothing to kill"
     );
 }
+
+#[test]
+fn a_chaos_runs_text_summary_counts_its_kills_and_restarts() {
+    let mut t = setup("chaos-text");
+    let mut cmd = t.swarm_run();
+    cmd.args(["--steps", "400", "--agents", "2", "--no-record"])
+        .args(["--chaos-kill-every", "100", "--chaos-restart-after", "20"]);
+    let out = t.output(cmd, Duration::from_secs(120));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("Faults: "))
+        .unwrap_or_else(|| panic!("no Faults line in the summary:\n{text}"));
+    assert!(
+        line.starts_with("Faults: 3 agent processes killed, "),
+        "kills at ticks 100, 200 and 300: {line}"
+    );
+    assert!(line.contains(" restart"), "{line}");
+
+    // A run without faults keeps its summary as it was: no such line.
+    let mut clean = t.swarm_run();
+    clean.args(["--steps", "50", "--agents", "2", "--no-record"]);
+    let out = t.output(clean, Duration::from_secs(60));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("State digest: "), "{text}");
+    assert!(!text.contains("Faults: "), "{text}");
+}

@@ -238,6 +238,19 @@ pub fn render_summary(s: &RunSummary, format: Format, out: &mut String) {
             .map_or("unknown".into(), |t| format!("{t:.0}")),
         s.state_digest.as_deref().unwrap_or("none (the run did not end normally)"),
     );
+    let f = &s.faults;
+    if f.kills + f.agents_lost + f.restarts > 0 {
+        let _ = writeln!(
+            out,
+            "Faults: {} agent process{} killed, {} block{} found dead, {} restart{} (the log in --json's `faults`).",
+            f.kills,
+            if f.kills == 1 { "" } else { "es" },
+            f.agents_lost,
+            if f.agents_lost == 1 { "" } else { "s" },
+            f.restarts,
+            if f.restarts == 1 { "" } else { "s" },
+        );
+    }
 }
 
 /// One trace's analysis as Markdown: its summary, then what the trace says of itself.
