@@ -5,8 +5,56 @@
 use crate::events::WorldEvent;
 use crate::world::{Puck, Robot, World};
 use std::mem::MaybeUninit;
-use swarmlab_protocol::trace::TRACE_FINAL;
+use swarmlab_protocol::trace::{StreamRecord, TRACE_FINAL};
 use swarmlab_protocol::{PuckRecord, RobotRecord, TraceEvent, TraceEventKind, TraceHeader};
+
+/// What one tick gives the per-tick streams: the world after the step, the step's events and
+/// the server's own (agents joining, leaving, missing).
+#[derive(Clone, Copy)]
+pub struct TickInput<'a> {
+    /// The world after the step.
+    pub world: &'a World,
+    /// The step's events.
+    pub events: &'a [WorldEvent],
+    /// The server's own events, after the step's.
+    pub pending: &'a [TraceEvent],
+}
+
+/// How the world fills one per-tick stream's sample (one impl per stream of
+/// `for_each_tick_stream!`).
+pub trait TickRecords: StreamRecord {
+    /// Records this tick's sample holds.
+    fn count(input: &TickInput<'_>) -> usize;
+    /// Writes them into a loaned slice of [`TickRecords::count`] slots.
+    fn write(slots: &mut [MaybeUninit<Self>], input: &TickInput<'_>);
+}
+
+impl TickRecords for RobotRecord {
+    fn count(input: &TickInput<'_>) -> usize {
+        input.world.robots().len()
+    }
+    fn write(slots: &mut [MaybeUninit<Self>], input: &TickInput<'_>) {
+        write_robots(slots, input.world.robots());
+    }
+}
+
+impl TickRecords for PuckRecord {
+    fn count(input: &TickInput<'_>) -> usize {
+        input.world.pucks().len()
+    }
+    fn write(slots: &mut [MaybeUninit<Self>], input: &TickInput<'_>) {
+        write_pucks(slots, input.world.pucks());
+    }
+}
+
+impl TickRecords for TraceEvent {
+    fn count(input: &TickInput<'_>) -> usize {
+        input.events.len() + input.pending.len()
+    }
+    fn write(slots: &mut [MaybeUninit<Self>], input: &TickInput<'_>) {
+        write_events(slots, input.events, input.pending.iter().copied());
+    }
+}
 
 /// Writes robot `id`'s record.
 pub fn write_robot(id: u32, r: &Robot, out: &mut RobotRecord) {

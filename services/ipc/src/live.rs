@@ -5,11 +5,14 @@
 //! slow or absent viewer never slows the lockstep; a subscriber counts what it lost from the
 //! gaps in the samples' sequence numbers.
 
-use crate::{stream_service, stream_wake_service, Ipc, IpcError, Side, StreamLimits};
+//!
+//! The streams' services themselves are [`crate::TickServices`] of [`crate::StreamKind::Live`].
+
+use crate::{stream_wake_service, Ipc, IpcError, Side, StreamLimits};
 use iceoryx2::prelude::*;
-use iceoryx2::service::port_factory::{event, publish_subscribe};
+use iceoryx2::service::port_factory::event;
 use swarmlab_protocol::names::RunPrefix;
-use swarmlab_protocol::trace::{PuckRecord, RobotRecord, TraceEvent, TraceHeader};
+use swarmlab_protocol::trace::RobotRecord;
 
 /// Event id the world notifies when live samples are waiting.
 pub const EVENT_LIVE: iceoryx2::port::event_id::EventId = iceoryx2::port::event_id::EventId::new(0);
@@ -26,7 +29,7 @@ pub fn live_buffer(robots: u32) -> usize {
 
 /// The limits of the `live/*` streams: a full ring loses its oldest sample, so the world
 /// never waits on a viewer.
-fn live_limits(robots: u32) -> StreamLimits {
+pub(crate) fn live_limits(robots: u32) -> StreamLimits {
     StreamLimits {
         subscribers: LIVE_SUBSCRIBERS,
         nodes: LIVE_SUBSCRIBERS + 1,
@@ -34,39 +37,6 @@ fn live_limits(robots: u32) -> StreamLimits {
         safe_overflow: true,
     }
 }
-
-macro_rules! live_service {
-    ($(#[$doc:meta])* $fn:ident, $name:ident, $record:ty) => {
-        $(#[$doc])*
-        pub fn $fn(
-            node: &Node<Ipc>,
-            run: &RunPrefix,
-            robots: u32,
-            side: Side,
-        ) -> Result<publish_subscribe::PortFactory<Ipc, [$record], TraceHeader>, IpcError> {
-            stream_service(node, run.$name(), live_limits(robots), side)
-        }
-    };
-}
-
-live_service!(
-    /// Robot records after each step, for a live viewer.
-    live_robots_service,
-    live_robots,
-    RobotRecord
-);
-live_service!(
-    /// Puck records after each step, for a live viewer.
-    live_pucks_service,
-    live_pucks,
-    PuckRecord
-);
-live_service!(
-    /// The events of each step (a slice that may be empty), for a live viewer.
-    live_events_service,
-    live_events,
-    TraceEvent
-);
 
 /// The event the world notifies when live samples are waiting (at most every few
 /// milliseconds, and after the final sample); the live server listens, and its listener

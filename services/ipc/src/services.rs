@@ -12,7 +12,7 @@ use swarmlab_protocol::info::{RunInfo, WorldStatus};
 use swarmlab_protocol::names::RunPrefix;
 use swarmlab_protocol::state::{ControllerState, ResumeHeader};
 use swarmlab_protocol::trace::{
-    trace_buffer, PuckRecord, RecorderAck, RobotRecord, ScenarioText, TraceEvent, TraceHeader,
+    trace_buffer, RecorderAck, ScenarioText, StreamRecord, TraceHeader,
 };
 
 pub(crate) fn service_name(name: &str) -> Result<ServiceName, IpcError> {
@@ -226,38 +226,86 @@ fn trace_limits(robots: u32) -> StreamLimits {
     }
 }
 
-macro_rules! trace_service {
-    ($(#[$doc:meta])* $fn:ident, $name:ident, $record:ty) => {
-        $(#[$doc])*
-        pub fn $fn(
-            node: &Node<Ipc>,
-            run: &RunPrefix,
-            robots: u32,
-            side: Side,
-        ) -> Result<publish_subscribe::PortFactory<Ipc, [$record], TraceHeader>, IpcError> {
-            stream_service(node, run.$name(), trace_limits(robots), side)
+/// Which services of the per-tick streams: the recorder's (`trace/*`, lossless, paced by its
+/// acknowledgements) or a live viewer's (`live/*`, lossy rings).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StreamKind {
+    /// `trace/<stream>`.
+    Trace,
+    /// `live/<stream>`.
+    Live,
+}
+
+impl StreamKind {
+    /// The name of the service of `stream` of this kind in `run`.
+    pub fn service_name(self, run: &RunPrefix, stream: &str) -> String {
+        match self {
+            StreamKind::Trace => run.trace_stream(stream),
+            StreamKind::Live => run.live_stream(stream),
+        }
+    }
+
+    /// The limits of this kind's services in a run of `robots` robots.
+    pub fn limits(self, robots: u32) -> StreamLimits {
+        match self {
+            StreamKind::Trace => trace_limits(robots),
+            StreamKind::Live => crate::live::live_limits(robots),
+        }
+    }
+}
+
+/// The service of the per-tick stream of `R`s of this kind: one publisher (the world),
+/// slices of `R` behind a [`TraceHeader`], no history.
+pub fn tick_stream_service<R: StreamRecord>(
+    node: &Node<Ipc>,
+    run: &RunPrefix,
+    kind: StreamKind,
+    robots: u32,
+    side: Side,
+) -> Result<publish_subscribe::PortFactory<Ipc, [R], TraceHeader>, IpcError> {
+    stream_service(
+        node,
+        kind.service_name(run, R::NAME),
+        kind.limits(robots),
+        side,
+    )
+}
+
+/// The service of one per-tick stream of records `R`.
+pub type TickService<R> = publish_subscribe::PortFactory<Ipc, [R], TraceHeader>;
+
+macro_rules! tick_services {
+    (lead: $lf:ident: $lr:ty; companions: $($f:ident: $r:ty),*) => {
+        /// The services of every per-tick stream of one kind, one field per stream of
+        /// `for_each_tick_stream!`.
+        pub struct TickServices {
+            /// The lead stream's.
+            pub $lf: TickService<$lr>,
+            $(
+                #[doc = concat!("The `", stringify!($f), "` stream's.")]
+                pub $f: TickService<$r>,
+            )*
+        }
+
+        impl TickServices {
+            /// Creates (the world) or opens every stream's service of `kind`, the lead
+            /// stream's first.
+            pub fn new(
+                node: &Node<Ipc>,
+                run: &RunPrefix,
+                kind: StreamKind,
+                robots: u32,
+                side: Side,
+            ) -> Result<TickServices, IpcError> {
+                Ok(TickServices {
+                    $lf: tick_stream_service(node, run, kind, robots, side)?,
+                    $($f: tick_stream_service(node, run, kind, robots, side)?,)*
+                })
+            }
         }
     };
 }
-
-trace_service!(
-    /// Robot records after each step; lossless (no overflow), paced by the recorder's acks.
-    trace_robots_service,
-    trace_robots,
-    RobotRecord
-);
-trace_service!(
-    /// Puck records after each step.
-    trace_pucks_service,
-    trace_pucks,
-    PuckRecord
-);
-trace_service!(
-    /// The events of each step (a slice that may be empty).
-    trace_events_service,
-    trace_events,
-    TraceEvent
-);
+swarmlab_protocol::for_each_tick_stream!(tick_services);
 
 /// The event the world notifies when trace samples wait for the recorder (every few ticks,
 /// before it waits on the recorder, and after the final sample); the recorder listens, and

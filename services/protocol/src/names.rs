@@ -83,19 +83,10 @@ impl RunPrefix {
         self.service(&format!("agent/{k}/wake"))
     }
 
-    /// Every robot's state after each step (for the recorder).
-    pub fn trace_robots(&self) -> String {
-        self.service("trace/robots")
-    }
-
-    /// Every puck after each step (for the recorder).
-    pub fn trace_pucks(&self) -> String {
-        self.service("trace/pucks")
-    }
-
-    /// The events of each step (for the recorder).
-    pub fn trace_events(&self) -> String {
-        self.service("trace/events")
+    /// The recorder's service of the per-tick stream `stream` (`trace/robots`, `trace/pucks`,
+    /// `trace/events`: see `for_each_tick_stream!`), lossless.
+    pub fn trace_stream(&self, stream: &str) -> String {
+        self.service(&format!("trace/{stream}"))
     }
 
     /// Event the world notifies when trace samples are waiting for the recorder.
@@ -113,19 +104,10 @@ impl RunPrefix {
         self.service("scenario")
     }
 
-    /// Every robot's state after each step, for a live viewer (lossy: a ring of samples).
-    pub fn live_robots(&self) -> String {
-        self.service("live/robots")
-    }
-
-    /// Every puck after each step, for a live viewer.
-    pub fn live_pucks(&self) -> String {
-        self.service("live/pucks")
-    }
-
-    /// The events of each step, for a live viewer.
-    pub fn live_events(&self) -> String {
-        self.service("live/events")
+    /// A live viewer's service of the per-tick stream `stream` (`live/robots`, ...): lossy,
+    /// a ring of samples.
+    pub fn live_stream(&self, stream: &str) -> String {
+        self.service(&format!("live/{stream}"))
     }
 
     /// Event the world notifies when live samples are waiting.
@@ -170,7 +152,7 @@ mod tests {
         let p = RunPrefix::new("t1").unwrap();
         assert_eq!(p.agent_frame(3), "swarmlab/t1/agent/3/frame");
         assert_eq!(p.info(), "swarmlab/t1/info");
-        assert_eq!(p.live_robots(), "swarmlab/t1/live/robots");
+        assert_eq!(p.live_stream("robots"), "swarmlab/t1/live/robots");
         assert_ne!(
             RunPrefix::new("a").unwrap().world_wake(),
             RunPrefix::new("b").unwrap().world_wake()

@@ -244,6 +244,66 @@ impl ScenarioText {
     }
 }
 
+/// A record of one of the world's per-tick streams: what its services are named and how
+/// its publisher is sized. Every stream's sample is a slice of records behind a
+/// [`TraceHeader`], one sample per tick.
+pub trait StreamRecord: Copy + Default + std::fmt::Debug + ZeroCopySend + 'static {
+    /// The stream's name: its services are `trace/<NAME>` and `live/<NAME>`, its topic
+    /// `/<NAME>`.
+    const NAME: &'static str;
+    /// Records a publisher's first sample holds room for in a run of `config`.
+    fn initial_slots(config: &crate::Config) -> usize;
+    /// Whether a sample may hold more records than [`StreamRecord::initial_slots`] (the
+    /// publisher then grows its slices in powers of two).
+    const GROWS: bool = false;
+}
+
+impl StreamRecord for RobotRecord {
+    const NAME: &'static str = "robots";
+    fn initial_slots(config: &crate::Config) -> usize {
+        config.robots as usize
+    }
+}
+
+impl StreamRecord for PuckRecord {
+    const NAME: &'static str = "pucks";
+    fn initial_slots(config: &crate::Config) -> usize {
+        config.pucks.max(1) as usize
+    }
+}
+
+impl StreamRecord for TraceEvent {
+    const NAME: &'static str = "events";
+    fn initial_slots(_: &crate::Config) -> usize {
+        64
+    }
+    const GROWS: bool = true;
+}
+
+/// The world's per-tick record streams, declared once: calls `$m!` with the lead stream
+/// (every robot; its sample carries the tick's sequence number and the run's final flag) and
+/// then its companions, each as `field: Record`. The services, the world's publishers, the
+/// recorder's and the live feed's subscribers and the line-up of samples into ticks are
+/// generated from this list; a new stream is a record type with its [`StreamRecord`], a line
+/// here, what the world writes into it and how the trace codec encodes it.
+#[macro_export]
+macro_rules! for_each_tick_stream {
+    ($m:ident) => {
+        $m! {
+            lead: robots: $crate::trace::RobotRecord;
+            companions: pucks: $crate::trace::PuckRecord, events: $crate::trace::TraceEvent
+        }
+    };
+}
+
+macro_rules! count_companions {
+    (lead: $lf:ident: $lr:ty; companions: $($f:ident: $r:ty),*) => {
+        /// How many streams come with the lead stream of robots (see [`for_each_tick_stream!`]).
+        pub const COMPANIONS: usize = [$(stringify!($f)),*].len();
+    };
+}
+for_each_tick_stream!(count_companions);
+
 /// Trace samples a subscriber may hold before the world must wait for the recorder: as many
 /// as fit in about 32 MiB of robot records, between 8 and 512.
 pub fn trace_buffer(robots: u32) -> usize {

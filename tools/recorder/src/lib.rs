@@ -25,13 +25,11 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 use swarmlab_ipc::watch::PeerWatch;
-use swarmlab_ipc::{self as ipc, Ipc, IpcError, Side};
+use swarmlab_ipc::{self as ipc, Ipc, IpcError, Side, StreamKind, TickServices};
 use swarmlab_protocol::names::RunPrefix;
 use swarmlab_protocol::readings::Readings;
 use swarmlab_protocol::trace::ACK_HELLO;
-use swarmlab_protocol::{
-    Config, Model, RecorderAck, RobotRecord, RunInfo, Scenario, TraceHeader, WorldStatus,
-};
+use swarmlab_protocol::{Config, Model, RecorderAck, RunInfo, Scenario, WorldStatus};
 use swarmlab_trace::{file, RecordError, RecorderOptions, RunEnd, TraceMeta, TraceWriter};
 
 /// Longest wait for the world's wake-up after a round that found nothing (the world wakes
@@ -161,11 +159,8 @@ pub struct Recorded {
 
 struct Ports {
     lineup: TickLineUp,
-    robots_service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-        Ipc,
-        [RobotRecord],
-        TraceHeader,
-    >,
+    /// The streams' services: the lead one's publisher is the world.
+    services: TickServices,
     acks: Publisher<Ipc, RecorderAck, ()>,
     wake: Notifier<Ipc>,
     /// The world's wake-ups: trace samples are waiting.
@@ -513,8 +508,10 @@ fn open_ports(
     until: Instant,
     stop: &AtomicBool,
 ) -> Result<Ports, RecorderError> {
-    let robots_service = loop {
-        match ipc::trace_robots_service(node, run, config.robots, Side::Open) {
+    // The world creates its services one after another (`trace/wake` after the streams'):
+    // every one is waited for, within the same time.
+    let services = loop {
+        match TickServices::new(node, run, StreamKind::Trace, config.robots, Side::Open) {
             Ok(s) => match ipc::recorder_ack_service(node, run, Side::Open) {
                 Ok(_) => break s,
                 Err(e) if Instant::now() >= until => return Err(e.into()),
@@ -534,25 +531,7 @@ fn open_ports(
         }
         let _ = node.wait(Duration::from_millis(10));
     };
-    // The world creates its services one after another (`trace/wake` after the ones above):
-    // every one is waited for, within the same time.
-    let sub_err = |name: String| move |e| ipc::IpcError::new("cannot subscribe to", &name, e);
-    let robots = robots_service
-        .subscriber_builder()
-        .create()
-        .map_err(sub_err(run.trace_robots()))?;
-    let pucks = ipc::open_waiting(until, stop, || {
-        ipc::trace_pucks_service(node, run, config.robots, Side::Open)
-    })?
-    .subscriber_builder()
-    .create()
-    .map_err(sub_err(run.trace_pucks()))?;
-    let events = ipc::open_waiting(until, stop, || {
-        ipc::trace_events_service(node, run, config.robots, Side::Open)
-    })?
-    .subscriber_builder()
-    .create()
-    .map_err(sub_err(run.trace_events()))?;
+    let lineup = TickLineUp::subscribe(&services, run, StreamKind::Trace, None)?;
     let acks = ipc::open_waiting(until, stop, || {
         ipc::recorder_ack_service(node, run, Side::Open)
     })?
@@ -573,8 +552,8 @@ fn open_ports(
     .create()
     .map_err(|e| ipc::IpcError::new("cannot listen on", &run.trace_wake(), e))?;
     Ok(Ports {
-        lineup: TickLineUp::new(robots, pucks, events),
-        robots_service,
+        lineup,
+        services,
         acks,
         wake,
         samples,
@@ -627,7 +606,7 @@ fn pump(
     let mut world_gone = false;
     // The world's process, watched without listing every node of the system (a listing
     // every 100 ms was most of the recorder's CPU time beside 20 agent processes).
-    let world = PeerWatch::of_publisher_or_ask(node, &ports.robots_service);
+    let world = PeerWatch::of_publisher_or_ask(node, &ports.services.robots);
     let ending = loop {
         let round = ports.lineup.round(world_gone, |s| writer.write_tick(s))?;
         got_any |= !matches!(round, Round::Empty);
@@ -680,7 +659,7 @@ fn pump(
         }
         if last_liveness.elapsed() >= LIVENESS_EVERY {
             last_liveness = Instant::now();
-            if !world.alive(node, &ports.robots_service) {
+            if !world.alive(node, &ports.services.robots) {
                 // Drain what it sent before it died, then stop.
                 world_gone = true;
                 continue;

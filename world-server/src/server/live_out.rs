@@ -6,13 +6,14 @@
 
 use super::streams::TickStreams;
 use crate::events::WorldEvent;
+use crate::trace::TickInput;
 use crate::world::World;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::Node;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 use swarmlab_ipc::live;
-use swarmlab_ipc::{Ipc, IpcError, Side};
+use swarmlab_ipc::{Ipc, IpcError, Side, StreamKind, TickServices};
 use swarmlab_protocol::names::RunPrefix;
 use swarmlab_protocol::{Config, TraceEvent};
 
@@ -63,11 +64,7 @@ impl LivePorts {
         cfg: &Config,
     ) -> Result<LivePorts, IpcError> {
         let streams = TickStreams::create(
-            (
-                live::live_robots_service(node, run, cfg.robots, Side::Create)?,
-                live::live_pucks_service(node, run, cfg.robots, Side::Create)?,
-                live::live_events_service(node, run, cfg.robots, Side::Create)?,
-            ),
+            TickServices::new(node, run, StreamKind::Live, cfg.robots, Side::Create)?,
             cfg,
         )?;
         let wake = live::live_wake_service(node, run, Side::Create)?
@@ -86,9 +83,11 @@ impl LivePorts {
     /// the server's own (`pending`, agents joining or leaving; left for the recorder's
     /// sample). A sample that cannot be loaned is skipped: the viewer sees a gap.
     pub(super) fn publish(&mut self, world: &World, events: &[WorldEvent], pending: &[TraceEvent]) {
-        let _ = self.streams.send_robots(world);
-        let _ = self.streams.send_pucks(world);
-        let _ = self.streams.send_events(world, events, pending);
+        let _ = self.streams.send_tick(&TickInput {
+            world,
+            events,
+            pending,
+        });
         self.streams.seq += 1;
         if self.last_wake.elapsed() >= WAKE_EVERY {
             self.last_wake = Instant::now();

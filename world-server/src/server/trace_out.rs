@@ -6,6 +6,7 @@
 use super::streams::TickStreams;
 use super::WAIT_SLICE;
 use crate::events::WorldEvent;
+use crate::trace::TickInput;
 use crate::world::World;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -13,7 +14,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::Node;
 use iceoryx2::service::port_factory::publish_subscribe;
 use std::time::{Duration, Instant};
-use swarmlab_ipc::{self as ipc, Ipc, IpcError, Side};
+use swarmlab_ipc::{self as ipc, Ipc, IpcError, Side, StreamKind, TickServices};
 use swarmlab_protocol::names::RunPrefix;
 use swarmlab_protocol::trace::ACK_HELLO;
 use swarmlab_protocol::{Config, RecorderAck, TraceEvent};
@@ -47,11 +48,7 @@ impl TracePorts {
         cfg: &Config,
     ) -> Result<TracePorts, IpcError> {
         let streams = TickStreams::create(
-            (
-                ipc::trace_robots_service(node, run, cfg.robots, Side::Create)?,
-                ipc::trace_pucks_service(node, run, cfg.robots, Side::Create)?,
-                ipc::trace_events_service(node, run, cfg.robots, Side::Create)?,
-            ),
+            TickServices::new(node, run, StreamKind::Trace, cfg.robots, Side::Create)?,
             cfg,
         )?;
         let ack_service = ipc::recorder_ack_service(node, run, Side::Create)?;
@@ -135,13 +132,14 @@ impl TracePorts {
             self.pending.clear();
             return Ok(());
         }
-        let loan = |stream: &'static str| move |e| IpcError::new("cannot loan on", stream, e);
-        let streams = &self.streams;
-        streams.send_robots(world).map_err(loan("trace/robots"))?;
-        streams.send_pucks(world).map_err(loan("trace/pucks"))?;
-        streams
-            .send_events(world, events, &self.pending)
-            .map_err(loan("trace/events"))?;
+        let input = TickInput {
+            world,
+            events,
+            pending: &self.pending,
+        };
+        self.streams.send_tick(&input).map_err(|(stream, e)| {
+            IpcError::new("cannot loan on", &format!("trace/{stream}"), e)
+        })?;
         self.pending.clear();
         self.streams.seq += 1;
         self.unannounced += 1;

@@ -1,5 +1,5 @@
 //! The feed of `swarm run --live`: a thread that subscribes to the world's lossy `live/*`
-//! services, lines the three streams up into ticks ([`swarmlab_recorder::lineup`], as the recorder does), encodes
+//! services, lines the per-tick streams up into ticks ([`swarmlab_recorder::lineup`], as the recorder does), encodes
 //! them as a trace file would ([`LiveEncoder`]) and logs them on the live server's
 //! channels. It never acknowledges anything, so the world never waits on it; a tick the
 //! world overwrote before the feed read it is counted as dropped.
@@ -11,9 +11,9 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use swarmlab_ipc::live;
-use swarmlab_ipc::{self as ipc, Ipc, IpcError, Side};
+use swarmlab_ipc::{self as ipc, Ipc, IpcError, Side, StreamKind, TickServices};
 use swarmlab_protocol::names::RunPrefix;
-use swarmlab_protocol::{Config, RobotRecord, TraceHeader};
+use swarmlab_protocol::Config;
 use swarmlab_recorder::lineup::{Round, TickLineUp};
 use swarmlab_trace::live::{schemas, LiveEncoder};
 use swarmlab_trace::{schema, TOPICS};
@@ -76,11 +76,8 @@ impl Feed {
 
 struct Ports {
     lineup: TickLineUp,
-    robots_service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-        Ipc,
-        [RobotRecord],
-        TraceHeader,
-    >,
+    /// The streams' services: the lead one's publisher is the world.
+    services: TickServices,
     wake: iceoryx2::port::listener::Listener<Ipc>,
 }
 
@@ -92,29 +89,10 @@ fn open(
     end: &AtomicBool,
 ) -> Result<Ports, IpcError> {
     let ring = live::live_buffer(config.robots);
-    let sub_err = |name: String| move |e| IpcError::new("cannot subscribe to", &name, e);
-    let robots_service = ipc::open_waiting(until, end, || {
-        live::live_robots_service(node, run, config.robots, Side::Open)
+    let services = ipc::open_waiting(until, end, || {
+        TickServices::new(node, run, StreamKind::Live, config.robots, Side::Open)
     })?;
-    let robots = robots_service
-        .subscriber_builder()
-        .buffer_size(ring)
-        .create()
-        .map_err(sub_err(run.live_robots()))?;
-    let pucks = ipc::open_waiting(until, end, || {
-        live::live_pucks_service(node, run, config.robots, Side::Open)
-    })?
-    .subscriber_builder()
-    .buffer_size(ring)
-    .create()
-    .map_err(sub_err(run.live_pucks()))?;
-    let events = ipc::open_waiting(until, end, || {
-        live::live_events_service(node, run, config.robots, Side::Open)
-    })?
-    .subscriber_builder()
-    .buffer_size(ring)
-    .create()
-    .map_err(sub_err(run.live_events()))?;
+    let lineup = TickLineUp::subscribe(&services, run, StreamKind::Live, Some(ring))?;
     let wake = ipc::open_waiting(until, end, || {
         live::live_wake_service(node, run, Side::Open)
     })?
@@ -122,8 +100,8 @@ fn open(
     .create()
     .map_err(|e| IpcError::new("cannot listen on", &run.live_wake(), e))?;
     Ok(Ports {
-        lineup: TickLineUp::new(robots, pucks, events),
-        robots_service,
+        lineup,
+        services,
         wake,
     })
 }
@@ -144,7 +122,7 @@ fn pump(
     let mut world_gone = false;
     let mut last_liveness = Instant::now();
     // The world's process, watched without listing every node of the system.
-    let world = swarmlab_ipc::watch::PeerWatch::of_publisher_or_ask(&node, &ports.robots_service);
+    let world = swarmlab_ipc::watch::PeerWatch::of_publisher_or_ask(&node, &ports.services.robots);
     let mut lineup = ports.lineup;
     loop {
         if !channels.iter().any(|c| c.has_sinks()) {
@@ -195,7 +173,7 @@ fn pump(
         }
         if last_liveness.elapsed() >= LIVENESS_EVERY {
             last_liveness = Instant::now();
-            if !world.alive(&node, &ports.robots_service) {
+            if !world.alive(&node, &ports.services.robots) {
                 // Serve what it sent before it ended, then stop.
                 world_gone = true;
                 continue;
