@@ -34,9 +34,15 @@ fn free_port() -> u16 {
         .port()
 }
 
-/// Connects to the live server on `port` with the Foxglove subprotocol, trying again until it
-/// listens (it starts with the run) or `LIMIT` passes.
+/// Connects to the live server on `port` with the Foxglove SDK's subprotocol, trying again
+/// until it listens (it starts with the run) or `LIMIT` passes.
 fn connect(port: u16) -> Ws {
+    connect_as(port, SUBPROTOCOL)
+}
+
+/// Connects to the live server on `port` asking for `subprotocol`, which the server must
+/// grant by that name.
+fn connect_as(port: u16, subprotocol: &'static str) -> Ws {
     let addr: SocketAddr = format!("127.0.0.1:{port}").parse().unwrap();
     let until = Instant::now() + LIMIT;
     loop {
@@ -45,14 +51,14 @@ fn connect(port: u16) -> Ws {
             let mut req = format!("ws://{addr}").into_client_request().unwrap();
             req.headers_mut().insert(
                 "Sec-WebSocket-Protocol",
-                HeaderValue::from_static(SUBPROTOCOL),
+                HeaderValue::from_static(subprotocol),
             );
             let (ws, resp) = tungstenite::client(req, stream).expect("the WebSocket handshake");
             assert_eq!(
                 resp.headers()
                     .get("Sec-WebSocket-Protocol")
                     .and_then(|v| v.to_str().ok()),
-                Some(SUBPROTOCOL)
+                Some(subprotocol)
             );
             return ws;
         }
@@ -175,6 +181,36 @@ fn a_live_run_serves_the_scene_with_every_robot() {
     assert!(live["ticks_served"].as_u64().unwrap() > 0, "{live}");
     assert!(live["ticks_dropped"].is_u64(), "{live}");
     assert!(live["viewers"].as_u64().unwrap() >= 1, "{live}");
+}
+
+#[test]
+fn studio_1_and_lichtblick_clients_are_served_as_the_sdks_own_are() {
+    // Foxglove Studio 1.x, Lichtblick and @foxglove/ws-protocol ask for
+    // `foxglove.websocket.v1`; the SDK's clients for `foxglove.sdk.v1`. Both get the same
+    // server, topics and messages.
+    let mut t = setup("live-subprotocols");
+    let port = free_port();
+    let mut cmd = t.swarm_run();
+    cmd.args(["--robots", "4", "--agents", "1", "--steps", "100000"])
+        .args(["--no-record", "--quiet", "--realtime", "1"])
+        .args(["--live", &format!("127.0.0.1:{port}")]);
+    let run = t.spawn(cmd);
+    let mut old = connect_as(port, "foxglove.websocket.v1");
+    let mut sdk = connect_as(port, SUBPROTOCOL);
+    let (old_channels, sdk_channels) = (handshake(&mut old), handshake(&mut sdk));
+    assert_eq!(
+        old_channels.keys().collect::<Vec<_>>(),
+        sdk_channels.keys().collect::<Vec<_>>()
+    );
+    for (ws, channels) in [(&mut old, &old_channels), (&mut sdk, &sdk_channels)] {
+        subscribe(ws, channels, &["/scene"]);
+        scene_with_every_robot(ws, 1, 4);
+    }
+    drop((old, sdk));
+    t.signal(run, libc::SIGINT);
+    let out = t.wait(run, LIMIT);
+    // Stopped by the signal, as a user stops a live run: exit 130, nothing else wrong.
+    assert_eq!(out.status.code(), Some(130), "{}", stderr(&out));
 }
 
 /// The `/scene` messages of a trace file, in order.

@@ -7,8 +7,12 @@
 //! reader's oldest sample, the feed counts the ticks it lost that way, and the SDK keeps a
 //! bounded outbox per viewer (`OUTBOX` messages) from which it drops the oldest message
 //! when a viewer does not read.
+//!
+//! Viewers connect through [`front`], which lets Foxglove Studio 1.x and Lichtblick (the
+//! subprotocol `foxglove.websocket.v1`) in beside the SDK's own clients.
 
 pub mod feed;
+pub mod front;
 pub mod replay;
 
 use foxglove::websocket::{ChannelView, Client, ServerListener};
@@ -129,48 +133,49 @@ impl ServerListener for Viewers {
 pub struct LiveServer {
     ctx: Arc<Context>,
     handle: Option<foxglove::WebSocketServerHandle>,
+    front: Option<front::Front>,
     viewers: Arc<Viewers>,
     /// Where it listens (the port the system chose, for port 0).
     pub addr: SocketAddr,
 }
 
 impl LiveServer {
-    /// Starts serving on `addr`, with `info` in the server information every viewer gets.
+    /// Starts serving on `addr`, with `info` in the server information every viewer gets:
+    /// `addr` is this process's own listener ([`front`]), the SDK's server listens on a
+    /// loopback port behind it.
     pub fn start(addr: SocketAddr, info: HashMap<String, String>) -> Result<LiveServer, LiveError> {
+        let listener = std::net::TcpListener::bind(addr).map_err(|source| LiveError::Bind {
+            addr,
+            hint: match source.kind() {
+                std::io::ErrorKind::AddrInUse => {
+                    " (another program serves on that port: choose another with --live HOST:PORT)"
+                }
+                std::io::ErrorKind::AddrNotAvailable => " (not an address of this machine)",
+                _ => "",
+            },
+            source,
+        })?;
+        let addr = listener
+            .local_addr()
+            .map_err(|e| LiveError::Sdk(format!("the live view's address: {e}")))?;
         let ctx = Context::new();
         let viewers = Arc::new(Viewers::default());
-        let host = match addr.ip() {
-            IpAddr::V4(ip) => ip.to_string(),
-            IpAddr::V6(ip) => format!("[{ip}]"),
-        };
         let handle = WebSocketServer::new()
             .name("swarmlab")
             .context(&ctx)
-            .bind(host, addr.port())
+            .bind(Ipv4Addr::LOCALHOST.to_string(), 0)
             .server_info(info)
             .message_backlog_size(OUTBOX)
             .listener(viewers.clone())
             .start_blocking()
-            .map_err(|e| match e {
-                foxglove::FoxgloveError::Bind(source) => LiveError::Bind {
-                    addr,
-                    hint: match source.kind() {
-                        std::io::ErrorKind::AddrInUse => {
-                            " (another program serves on that port: choose another with --live HOST:PORT)"
-                        }
-                        std::io::ErrorKind::AddrNotAvailable => {
-                            " (not an address of this machine)"
-                        }
-                        _ => "",
-                    },
-                    source,
-                },
-                other => LiveError::Sdk(other.to_string()),
-            })?;
-        let addr = SocketAddr::new(addr.ip(), handle.port());
+            .map_err(|e| LiveError::Sdk(e.to_string()))?;
+        let backend = SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), handle.port());
+        let front = front::Front::start(listener, backend)
+            .map_err(|e| LiveError::Sdk(format!("the live view's listener: {e}")))?;
         Ok(LiveServer {
             ctx,
             handle: Some(handle),
+            front: Some(front),
             viewers,
             addr,
         })
@@ -238,6 +243,9 @@ impl LiveServer {
 
     /// Stops serving: viewers are disconnected; waits at most a moment for them to close.
     pub fn stop(mut self) {
+        if let Some(f) = self.front.take() {
+            f.stop();
+        }
         if let Some(h) = self.handle.take() {
             let shutdown = h.stop();
             let (tx, rx) = std::sync::mpsc::channel();
