@@ -126,13 +126,9 @@ pub struct AgentCmd {
 impl AgentCmd {
     /// Splits a `--agent-cmd` value as a POSIX shell would split words (quotes and
     /// backslashes; no variables, globs or redirections).
-    pub fn parse(cmd: &str) -> Result<AgentCmd, String> {
-        let words = shlex::split(cmd).ok_or_else(|| {
-            format!("--agent-cmd '{cmd}': unbalanced quotes or a trailing backslash")
-        })?;
-        let (program, args) = words
-            .split_first()
-            .ok_or_else(|| "--agent-cmd is empty: give a program and its arguments".to_string())?;
+    pub fn parse(cmd: &str) -> Result<AgentCmd, AgentCmdError> {
+        let words = shlex::split(cmd).ok_or_else(|| AgentCmdError::Unbalanced(cmd.into()))?;
+        let (program, args) = words.split_first().ok_or(AgentCmdError::Empty)?;
         Ok(AgentCmd {
             program: PathBuf::from(program),
             args: args.to_vec(),
@@ -160,6 +156,17 @@ impl AgentCmd {
             ],
         }
     }
+}
+
+/// Why a `--agent-cmd` value was refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum AgentCmdError {
+    /// Its quotes do not close, or it ends in a backslash.
+    #[error("--agent-cmd '{0}': unbalanced quotes or a trailing backslash")]
+    Unbalanced(String),
+    /// It names no program.
+    #[error("--agent-cmd is empty: give a program and its arguments")]
+    Empty,
 }
 
 /// What an agent process is given: arguments appended to its command, and environment.

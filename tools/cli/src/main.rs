@@ -1,10 +1,12 @@
-//! `swarm`: run swarm foraging experiments on the swarmlab runtime.
+//! `swarm`: run swarm foraging experiments on the swarmlab runtime. This file parses the
+//! flags, dispatches to the verb in `command`, and maps a verb's [`Failure`] to what is
+//! said and the exit code, in one place.
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use swarmlab_cli::command::{self, run::Outcome};
+use swarmlab_cli::command::{self, run::Outcome, Failure};
 
 /// Zero-copy multi-robot foraging experiments: a world-server process and robot-agent
 /// processes exchanging frames and commands over iceoryx2 shared memory.
@@ -42,207 +44,179 @@ enum Verb {
     BenchProbe(swarmlab_bench::command::ProbeArgs),
 }
 
+impl Verb {
+    /// The verb as typed, for `swarm VERB:` messages.
+    fn name(&self) -> &'static str {
+        match self {
+            Verb::Run(_) => "run",
+            Verb::Record(_) => "record",
+            Verb::Analyze(_) => "analyze",
+            Verb::Replay(_) => "replay",
+            Verb::Info(_) => "info",
+            Verb::Export(_) => "export",
+            Verb::Experiment(_) => "experiment",
+            Verb::Kill(_) => "kill",
+            Verb::ZenohRouter(_) => "zenoh-router",
+            Verb::Bench(_) => "bench",
+            Verb::BenchProbe(_) => "bench-probe",
+        }
+    }
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let verb = Cli::parse().command;
+    let name = verb.name();
+    match dispatch(verb, signals()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            for line in f.lines() {
+                eprintln!("swarm {name}: {line}");
+            }
+            ExitCode::from(f.exit_code())
+        }
+    }
+}
+
+/// The flag set by Ctrl-C and SIGTERM.
+fn signals() -> Arc<AtomicBool> {
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
     }
     swarmlab_ipc::watch_stop(stop.clone());
-    match cli.command {
-        Verb::Record(args) => record(&args, stop),
-        Verb::Replay(args) => match command::replay::run(&args, &stop) {
-            Ok(r) => {
-                if !args.quiet {
-                    let ticks = r
-                        .ticks
-                        .map(|(a, b)| format!("ticks {a}..={b}"))
-                        .unwrap_or_else(|| "no tick".into());
-                    eprintln!(
-                        "swarm replay: {} messages served ({ticks}) to {} viewer{}{}",
-                        r.messages,
-                        r.viewers,
-                        if r.viewers == 1 { "" } else { "s" },
-                        if r.interrupted { "; stopped" } else { "" }
-                    );
-                }
-                if r.interrupted {
-                    ExitCode::from(command::EXIT_INTERRUPTED)
-                } else {
-                    ExitCode::SUCCESS
-                }
-            }
-            Err(e) => {
-                eprintln!("swarm replay: {e:#}");
-                ExitCode::from(command::exit_code_of(&e))
-            }
-        },
+    stop
+}
+
+/// Runs the verb.
+fn dispatch(verb: Verb, stop: Arc<AtomicBool>) -> Result<(), Failure> {
+    let stopped = || stop.load(Ordering::Relaxed);
+    match verb {
+        Verb::Run(args) => run(&args, stop.clone()),
+        Verb::Record(args) => record(&args, stop.clone()),
+        Verb::Replay(args) => replay(&args, &stop),
         Verb::Experiment(args) => match command::experiment::run(&args, &stop) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(e) => {
-                eprintln!("swarm experiment: {e:#}");
-                if stop.load(Ordering::Relaxed) {
-                    ExitCode::from(command::EXIT_INTERRUPTED)
-                } else {
-                    ExitCode::from(command::exit_code_of(&e))
-                }
-            }
+            Err(e) if stopped() => Err(Failure::Interrupted(Some(format!("{e:#}")))),
+            other => Ok(other?),
         },
-        Verb::Analyze(args) => match command::analyze::run(&args) {
-            Ok(a) if a.failed.is_empty() => ExitCode::SUCCESS,
-            Ok(_) => ExitCode::FAILURE,
-            Err(e) => {
-                eprintln!("swarm analyze: {e:#}");
-                ExitCode::FAILURE
-            }
+        Verb::Analyze(args) => match command::analyze::run(&args)? {
+            a if a.failed.is_empty() => Ok(()),
+            _ => Err(Failure::Failed(Vec::new())),
         },
-        Verb::Info(args) => {
-            let failed = command::info::run(&args);
-            for f in &failed {
-                eprintln!("swarm info: {f}");
-            }
-            if failed.is_empty() {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::FAILURE
+        Verb::Info(args) => match command::info::run(&args) {
+            failed if failed.is_empty() => Ok(()),
+            failed => Err(Failure::Failed(failed)),
+        },
+        Verb::Export(args) => {
+            let (paths, n) = command::export::run(&args)?;
+            eprintln!(
+                "swarm export: wrote {} ({} rows), {} ({} rows), {} ({} rows)",
+                paths[0].display(),
+                n.robots,
+                paths[1].display(),
+                n.pucks,
+                paths[2].display(),
+                n.events
+            );
+            Ok(())
+        }
+        Verb::Bench(args) => {
+            swarmlab_bench::command::run(&args, &stop)?;
+            match stopped() {
+                true => Err(Failure::Interrupted(None)),
+                false => Ok(()),
             }
         }
-        Verb::Export(args) => match command::export::run(&args) {
-            Ok((paths, n)) => {
-                eprintln!(
-                    "swarm export: wrote {} ({} rows), {} ({} rows), {} ({} rows)",
-                    paths[0].display(),
-                    n.robots,
-                    paths[1].display(),
-                    n.pucks,
-                    paths[2].display(),
-                    n.events
-                );
-                ExitCode::SUCCESS
-            }
-            Err(e) => {
-                eprintln!("swarm export: {e:#}");
-                ExitCode::FAILURE
-            }
-        },
-        Verb::Bench(args) => match swarmlab_bench::command::run(&args, &stop) {
-            Ok(_) if stop.load(Ordering::Relaxed) => ExitCode::from(command::EXIT_INTERRUPTED),
-            Ok(_) => ExitCode::SUCCESS,
-            Err(e) => {
-                eprintln!("swarm bench: {e:#}");
-                ExitCode::FAILURE
-            }
-        },
-        Verb::BenchProbe(args) => match swarmlab_bench::command::probe(&args) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(e) => {
-                eprintln!("swarm bench-probe: {e:#}");
-                ExitCode::FAILURE
-            }
-        },
-        Verb::ZenohRouter(args) => match command::zenoh_router::run(&args, &stop) {
-            Ok(()) => ExitCode::from(command::EXIT_INTERRUPTED),
-            Err(e) => {
-                eprintln!("swarm zenoh-router: {e:#}");
-                ExitCode::from(command::exit_code_of(&e))
-            }
-        },
-        Verb::Kill(args) => match command::kill::kill(&args) {
-            Ok(msg) => {
-                println!("{msg}");
-                ExitCode::SUCCESS
-            }
-            Err(e) => {
-                eprintln!("swarm kill: {e:#}");
-                ExitCode::from(command::exit_code_of(&e))
-            }
-        },
-        Verb::Run(args) => match command::run::run(&args, stop.clone()) {
-            Ok(Outcome::Done(summary)) => {
-                let shown = args.json || !args.quiet;
-                if let Err(e) = shown
-                    .then(|| command::run::print(&summary, args.json))
-                    .transpose()
-                {
-                    eprintln!("swarm run: {e:#}");
-                    return ExitCode::FAILURE;
-                }
-                let faults = summary.unresolved_faults();
-                if summary.aborted || stop.load(Ordering::Relaxed) {
-                    ExitCode::from(command::EXIT_INTERRUPTED)
-                } else if !faults.is_empty() {
-                    eprintln!("swarm run: completed with faults: {}", faults.join("; "));
-                    ExitCode::from(command::EXIT_FAULTS)
-                } else {
-                    ExitCode::SUCCESS
-                }
-            }
-            Ok(Outcome::Interrupted) => {
-                eprintln!("swarm run: stopped before the run started");
-                ExitCode::from(command::EXIT_INTERRUPTED)
-            }
-            Ok(Outcome::BadInput(msg)) => {
-                eprintln!("swarm run: {msg}");
-                ExitCode::from(command::EXIT_BAD_INPUT)
-            }
-            Err(e) => {
-                eprintln!("swarm run: {e:#}");
-                ExitCode::FAILURE
-            }
-        },
+        Verb::BenchProbe(args) => Ok(swarmlab_bench::command::probe(&args)?),
+        Verb::ZenohRouter(args) => {
+            command::zenoh_router::run(&args, &stop)?;
+            Err(Failure::Interrupted(None))
+        }
+        Verb::Kill(args) => {
+            println!("{}", command::kill::kill(&args)?);
+            Ok(())
+        }
     }
 }
 
-fn record(args: &command::record::RecordArgs, stop: Arc<AtomicBool>) -> ExitCode {
-    use command::record::Ending;
-    match command::record::run(args, &stop) {
-        Ok(r) => {
-            let ticks = r
-                .ticks
-                .map(|(a, b)| format!("ticks {a}..={b}"))
-                .unwrap_or_else(|| "no tick".into());
-            let gaps = if r.gaps > 0 {
-                format!(", {} samples lost", r.gaps)
-            } else {
-                String::new()
-            };
-            match r.ending {
-                Ending::Final => {
-                    if !args.quiet {
-                        eprintln!("swarm record: {} ({ticks}{gaps})", r.path.display());
-                    }
-                    ExitCode::SUCCESS
-                }
-                Ending::Interrupted => {
-                    eprintln!(
-                        "swarm record: stopped; {} is finished ({ticks}{gaps})",
-                        r.path.display()
-                    );
-                    ExitCode::from(command::EXIT_INTERRUPTED)
-                }
-                Ending::WorldDied => {
-                    eprintln!(
-                        "swarm record: the world died before the end of the run; {} is finished ({ticks}{gaps})",
-                        r.path.display()
-                    );
-                    ExitCode::FAILURE
-                }
-            }
+/// `swarm run`: the summary, then how the run ended.
+fn run(args: &command::run::RunArgs, stop: Arc<AtomicBool>) -> Result<(), Failure> {
+    let summary = match command::run::run(args, stop.clone())? {
+        Outcome::Done(summary) => summary,
+        Outcome::Interrupted => {
+            let why = "stopped before the run started";
+            return Err(Failure::Interrupted(Some(why.into())));
         }
-        Err(e) => match command::record::disk_full(&e) {
-            Some((path, why)) => {
-                eprintln!(
-                    "swarm record: the file system of {} is full ({why}): the recording stopped \
-                     there; what was written reads as a truncated trace",
-                    path.display()
-                );
-                ExitCode::from(command::EXIT_DISK_FULL)
+    };
+    if args.json || !args.quiet {
+        command::run::print(&summary, args.json)?;
+    }
+    let faults = summary.unresolved_faults();
+    if summary.aborted || stop.load(Ordering::Relaxed) {
+        Err(Failure::Interrupted(None))
+    } else if !faults.is_empty() {
+        Err(Failure::Faults(faults))
+    } else {
+        Ok(())
+    }
+}
+
+/// `swarm replay`: what was served.
+fn replay(args: &command::replay::ReplayArgs, stop: &AtomicBool) -> Result<(), Failure> {
+    let r = command::replay::run(args, stop)?;
+    if !args.quiet {
+        let ticks = r
+            .ticks
+            .map(|(a, b)| format!("ticks {a}..={b}"))
+            .unwrap_or_else(|| "no tick".into());
+        eprintln!(
+            "swarm replay: {} messages served ({ticks}) to {} viewer{}{}",
+            r.messages,
+            r.viewers,
+            if r.viewers == 1 { "" } else { "s" },
+            if r.interrupted { "; stopped" } else { "" }
+        );
+    }
+    match r.interrupted {
+        true => Err(Failure::Interrupted(None)),
+        false => Ok(()),
+    }
+}
+
+/// `swarm record`: the file written, and how the recording ended.
+fn record(args: &command::record::RecordArgs, stop: Arc<AtomicBool>) -> Result<(), Failure> {
+    use command::record::Ending;
+    let r = match command::record::run(args, &stop) {
+        Ok(r) => r,
+        Err(e) => {
+            return Err(match command::record::disk_full(&e) {
+                Some((path, why)) => Failure::DiskFull { path, why },
+                None => e.into(),
+            })
+        }
+    };
+    let ticks = r
+        .ticks
+        .map(|(a, b)| format!("ticks {a}..={b}"))
+        .unwrap_or_else(|| "no tick".into());
+    let gaps = if r.gaps > 0 {
+        format!(", {} samples lost", r.gaps)
+    } else {
+        String::new()
+    };
+    let path = r.path.display();
+    match r.ending {
+        Ending::Final => {
+            if !args.quiet {
+                eprintln!("swarm record: {path} ({ticks}{gaps})");
             }
-            None => {
-                eprintln!("swarm record: {e:#}");
-                ExitCode::from(command::exit_code_of(&e))
-            }
-        },
+            Ok(())
+        }
+        Ending::Interrupted => Err(Failure::Interrupted(Some(format!(
+            "stopped; {path} is finished ({ticks}{gaps})"
+        )))),
+        Ending::WorldDied => Err(Failure::failed(format!(
+            "the world died before the end of the run; {path} is finished ({ticks}{gaps})"
+        ))),
     }
 }

@@ -1,4 +1,5 @@
-//! The `swarm` subcommands, one file per verb.
+//! The `swarm` subcommands, one file per verb (`swarm run` in several), and how a verb
+//! fails: [`Failure`], what it says and the exit code it maps to.
 
 pub mod ablation;
 pub mod analyze;
@@ -11,8 +12,13 @@ pub mod record;
 pub mod replay;
 pub mod run;
 pub mod run_agents;
+pub mod run_events;
 pub mod run_live;
+pub mod run_plan;
+pub mod run_procs;
+pub mod run_progress;
 pub mod run_remote;
+pub mod run_report;
 pub mod zenoh_router;
 
 /// Exit code of `swarm run` for a run that completed with faults it did not recover from
@@ -46,5 +52,75 @@ pub fn exit_code_of(e: &anyhow::Error) -> u8 {
         EXIT_BAD_INPUT
     } else {
         1
+    }
+}
+
+/// How a verb failed: what `swarm VERB:` says on stderr ([`Failure::lines`]) and the exit
+/// code ([`Failure::exit_code`]).
+#[derive(Debug, thiserror::Error)]
+pub enum Failure {
+    /// `swarm run` refused its flags or scenario: [`EXIT_BAD_INPUT`].
+    #[error("{0}")]
+    BadInput(#[from] run_plan::BadInput),
+    /// A run completed with faults it did not recover from: [`EXIT_FAULTS`].
+    #[error("completed with faults: {}", .0.join("; "))]
+    Faults(Vec<String>),
+    /// The trace's file system is full: [`EXIT_DISK_FULL`].
+    #[error(
+        "the file system of {} is full ({why}): the recording stopped there; what was written \
+         reads as a truncated trace",
+        path.display()
+    )]
+    DiskFull {
+        /// The file being written.
+        path: std::path::PathBuf,
+        /// The file system's error.
+        why: String,
+    },
+    /// Stopped by a signal: [`EXIT_INTERRUPTED`], saying why when there is something to say.
+    #[error("{}", .0.as_deref().unwrap_or_default())]
+    Interrupted(Option<String>),
+    /// Failed, each line its own message (none: it was said already): exit 1.
+    #[error("{}", .0.join("\n"))]
+    Failed(Vec<String>),
+    /// Any other error: [`EXIT_BAD_INPUT`] for a [`Usage`] error, 1 otherwise.
+    #[error(transparent)]
+    Error(#[from] anyhow::Error),
+}
+
+impl Failure {
+    /// A failure with one message, exit 1.
+    pub fn failed(message: impl Into<String>) -> Failure {
+        Failure::Failed(vec![message.into()])
+    }
+
+    /// The exit code.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Failure::BadInput(_) => EXIT_BAD_INPUT,
+            Failure::Faults(_) => EXIT_FAULTS,
+            Failure::DiskFull { .. } => EXIT_DISK_FULL,
+            Failure::Interrupted(_) => EXIT_INTERRUPTED,
+            Failure::Failed(_) => 1,
+            Failure::Error(e) => exit_code_of(e),
+        }
+    }
+
+    /// What is said, one message a line, each after `swarm VERB: `.
+    pub fn lines(&self) -> Vec<String> {
+        match self {
+            Failure::Interrupted(None) => Vec::new(),
+            Failure::Failed(lines) => lines.clone(),
+            other => vec![format!("{other:#}")],
+        }
+    }
+}
+
+impl From<run::RunError> for Failure {
+    fn from(e: run::RunError) -> Failure {
+        match e {
+            run::RunError::BadInput(e) => Failure::BadInput(e),
+            run::RunError::Failed(e) => Failure::Error(e),
+        }
     }
 }

@@ -36,6 +36,25 @@ pub fn external_hint(run: &RunPrefix, config: &Config, external: &[u32]) -> Stri
         .join("; ")
 }
 
+/// Why `--external-agent` (or `--agent-cmd`) was refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ExternalAgentError {
+    /// Agents from outside asked of the in-process engine.
+    #[error("--external-agent and --agent-cmd name agent processes; they have no meaning with --in-process")]
+    InProcess,
+    /// A block outside the run's layout.
+    #[error("--external-agent {block}: the run has blocks 0..={} (--agents {agents})", agents - 1)]
+    NoSuchBlock {
+        /// The block given.
+        block: u32,
+        /// The run's agent blocks.
+        agents: u32,
+    },
+    /// A block given twice.
+    #[error("--external-agent {0} is given twice")]
+    Twice(u32),
+}
+
 /// Refuses `--external-agent` blocks outside the layout or given twice, and agents from
 /// outside with `--in-process`.
 pub fn check(
@@ -43,22 +62,16 @@ pub fn check(
     agent_cmd: bool,
     in_process: bool,
     agents: u32,
-) -> Result<(), String> {
+) -> Result<(), ExternalAgentError> {
     if in_process && (!external.is_empty() || agent_cmd) {
-        return Err(
-            "--external-agent and --agent-cmd name agent processes; they have no meaning with --in-process"
-                .into(),
-        );
+        return Err(ExternalAgentError::InProcess);
     }
     for (i, &k) in external.iter().enumerate() {
         if k >= agents {
-            return Err(format!(
-                "--external-agent {k}: the run has blocks 0..={} (--agents {agents})",
-                agents - 1
-            ));
+            return Err(ExternalAgentError::NoSuchBlock { block: k, agents });
         }
         if external[..i].contains(&k) {
-            return Err(format!("--external-agent {k} is given twice"));
+            return Err(ExternalAgentError::Twice(k));
         }
     }
     Ok(())

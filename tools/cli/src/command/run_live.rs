@@ -35,14 +35,12 @@ pub struct WatchFlags {
 
 impl WatchFlags {
     /// Refuses what the in-process engine cannot do.
-    pub fn check(&self, in_process: bool) -> Result<(), String> {
+    pub fn check(&self, in_process: bool) -> Result<(), WatchError> {
         if in_process && self.live.is_some() {
-            return Err("--live serves the world-server's live samples; it has no meaning with --in-process".into());
+            return Err(WatchError::LiveInProcess);
         }
         if in_process && self.realtime.is_some() {
-            return Err(
-                "--realtime paces the world-server; it has no meaning with --in-process".into(),
-            );
+            return Err(WatchError::RealtimeInProcess);
         }
         Ok(())
     }
@@ -59,6 +57,17 @@ impl WatchFlags {
         }
         out
     }
+}
+
+/// Why the watching flags were refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum WatchError {
+    /// `--live` with `--in-process`.
+    #[error("--live serves the world-server's live samples; it has no meaning with --in-process")]
+    LiveInProcess,
+    /// `--realtime` with `--in-process`.
+    #[error("--realtime paces the world-server; it has no meaning with --in-process")]
+    RealtimeInProcess,
 }
 
 /// The live view of a run: the server (started before anything of the run, so a taken

@@ -46,6 +46,46 @@ pub struct RemotePlan {
     pub connect: Option<String>,
 }
 
+/// Why the network flags were refused.
+#[derive(Debug, thiserror::Error)]
+pub enum RemoteFlagError {
+    /// Security flags with no network link to apply them to.
+    #[error("--zenoh-allow-remote and --zenoh-security need --zenoh-listen, --zenoh-router or --transport zenoh")]
+    NoNetwork,
+    /// Network flags with the in-process engine.
+    #[error("--transport zenoh, --remote-agents, --zenoh-listen and --zenoh-router name agent processes; they have no meaning with --in-process")]
+    InProcess,
+    /// `--zenoh-allow-remote` with `--zenoh-router`.
+    #[error("--zenoh-allow-remote is for --zenoh-listen: with --zenoh-router the world listens nowhere (the router's own --listen decides who may connect)")]
+    RouterAllowRemote,
+    /// `--transport zenoh` with `--agent-cmd`.
+    #[error("--transport zenoh starts robot-agent over the network; an --agent-cmd program speaks shared memory only")]
+    ZenohAgentCmd,
+    /// A remote block outside the run's layout.
+    #[error("--remote-agents {block}: the run has blocks 0..={} (--agents {agents})", agents - 1)]
+    NoSuchBlock {
+        /// The block given.
+        block: u32,
+        /// The run's agent blocks.
+        agents: u32,
+    },
+    /// A remote block given twice.
+    #[error("--remote-agents {0} is given twice")]
+    Twice(u32),
+    /// `--remote-agents` with no endpoint for them.
+    #[error("--remote-agents needs --zenoh-listen ENDPOINT (e.g. tcp/127.0.0.1:7447) or --zenoh-router ENDPOINT")]
+    NoEndpoint,
+    /// A bad `--zenoh-router` endpoint.
+    #[error("--zenoh-router: {0}")]
+    Router(remote::RemoteError),
+    /// A bad security file or `--zenoh-listen` endpoint.
+    #[error("{0}")]
+    Remote(#[from] remote::RemoteError),
+    /// No loopback port was free for `--transport zenoh`.
+    #[error("finding a free loopback port for --transport zenoh: {0}")]
+    FreePort(std::io::Error),
+}
+
 impl RemoteArgs {
     /// Checks the flags against the run and turns them into the processes' flags.
     pub fn plan(
@@ -53,7 +93,7 @@ impl RemoteArgs {
         config: &Config,
         in_process: bool,
         agent_cmd: bool,
-    ) -> Result<RemotePlan, String> {
+    ) -> Result<RemotePlan, RemoteFlagError> {
         let zenoh = self.transport == "zenoh";
         let any = zenoh
             || !self.remote_agents.is_empty()
@@ -61,49 +101,44 @@ impl RemoteArgs {
             || self.zenoh_router.is_some();
         if !any {
             if self.zenoh_allow_remote || self.zenoh_security.is_some() {
-                return Err("--zenoh-allow-remote and --zenoh-security need --zenoh-listen, --zenoh-router or --transport zenoh".into());
+                return Err(RemoteFlagError::NoNetwork);
             }
             return Ok(RemotePlan::default());
         }
         if in_process {
-            return Err("--transport zenoh, --remote-agents, --zenoh-listen and --zenoh-router name agent processes; they have no meaning with --in-process".into());
+            return Err(RemoteFlagError::InProcess);
         }
         if self.zenoh_router.is_some() && self.zenoh_allow_remote {
-            return Err("--zenoh-allow-remote is for --zenoh-listen: with --zenoh-router the world listens nowhere (the router's own --listen decides who may connect)".into());
+            return Err(RemoteFlagError::RouterAllowRemote);
         }
         if zenoh && agent_cmd {
-            return Err("--transport zenoh starts robot-agent over the network; an --agent-cmd program speaks shared memory only".into());
+            return Err(RemoteFlagError::ZenohAgentCmd);
         }
         for (i, &k) in self.remote_agents.iter().enumerate() {
             if k >= config.agents {
-                return Err(format!(
-                    "--remote-agents {k}: the run has blocks 0..={} (--agents {})",
-                    config.agents - 1,
-                    config.agents
-                ));
+                return Err(RemoteFlagError::NoSuchBlock {
+                    block: k,
+                    agents: config.agents,
+                });
             }
             if self.remote_agents[..i].contains(&k) {
-                return Err(format!("--remote-agents {k} is given twice"));
+                return Err(RemoteFlagError::Twice(k));
             }
         }
         if let Some(f) = &self.zenoh_security {
-            remote::Security::from_file(f).map_err(|e| e.to_string())?;
+            remote::Security::from_file(f)?;
         }
         let (mut world_args, connect) = if let Some(router) = &self.zenoh_router {
-            remote::endpoint_host(router).map_err(|e| format!("--zenoh-router: {e}"))?;
+            remote::endpoint_host(router).map_err(RemoteFlagError::Router)?;
             let args = vec!["--zenoh-connect".to_string(), router.clone()];
             (args, router.clone())
         } else {
             let listen = match &self.zenoh_listen {
                 Some(l) => l.clone(),
                 None if zenoh => format!("tcp/127.0.0.1:{}", free_port()?),
-                None => return Err(
-                    "--remote-agents needs --zenoh-listen ENDPOINT (e.g. tcp/127.0.0.1:7447) or --zenoh-router ENDPOINT"
-                        .into(),
-                ),
+                None => return Err(RemoteFlagError::NoEndpoint),
             };
-            remote::check_listen(&listen, self.zenoh_allow_remote, "--zenoh-listen")
-                .map_err(|e| e.to_string())?;
+            remote::check_listen(&listen, self.zenoh_allow_remote, "--zenoh-listen")?;
             let mut args = vec!["--zenoh-listen".to_string(), listen.clone()];
             if self.zenoh_allow_remote {
                 args.push("--zenoh-allow-remote".into());
@@ -147,11 +182,11 @@ fn connect_endpoint(listen: &str) -> String {
 }
 
 /// A loopback TCP port free now (the world binds it moments later).
-fn free_port() -> Result<u16, String> {
+fn free_port() -> Result<u16, RemoteFlagError> {
     std::net::TcpListener::bind("127.0.0.1:0")
         .and_then(|l| l.local_addr())
         .map(|a| a.port())
-        .map_err(|e| format!("finding a free loopback port for --transport zenoh: {e}"))
+        .map_err(RemoteFlagError::FreePort)
 }
 
 /// What to tell a user who left blocks to remote agents: the command that starts each.

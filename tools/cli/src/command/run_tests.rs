@@ -1,7 +1,9 @@
 //! Tests of `swarm run`'s report: which faults a run ends with unresolved.
 
 use super::*;
+use swarmlab_engine::Engine;
 use swarmlab_protocol::summary::FaultLog;
+use swarmlab_protocol::Config;
 
 fn report() -> RunReport {
     let engine = Engine::new(&Config::default()).unwrap();

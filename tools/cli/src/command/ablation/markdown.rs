@@ -60,6 +60,16 @@ pub(crate) fn rows<'a>(
 pub fn markdown(results: &[VariantResult], axes: &[Axis], robots: u32, note: &str) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "{note}\n");
+    headline(&mut md, results);
+    ratio_model(&mut md, results, axes);
+    statements(&mut md, results, axes, robots);
+    every_model(&mut md, results, axes);
+    md
+}
+
+/// The headline: task changes relative to the ratio model per variant, and their span
+/// beside the paper's.
+fn headline(md: &mut String, results: &[VariantResult]) {
     let _ = writeln!(
         md,
         "### Task changes relative to the ratio model (95 % bootstrap interval over seeds)\n\n\
@@ -104,7 +114,10 @@ pub fn markdown(results: &[VariantResult], axes: &[Axis], robots: u32, note: &st
         span("history2").unwrap_or_else(|| "–".into()),
         paper.join(", ")
     );
+}
 
+/// The ratio model (and the queue models beside it) against what the paper says of it.
+fn ratio_model(md: &mut String, results: &[VariantResult], axes: &[Axis]) {
     let _ = writeln!(
         md,
         "\n### The ratio model against what the paper says of it\n\n\
@@ -173,7 +186,10 @@ pub fn markdown(results: &[VariantResult], axes: &[Axis], robots: u32, note: &st
             s.specialisation.ci95
         );
     }
+}
 
+/// Which variant the paper's statements pick, when the ablation changes the ratio model.
+fn statements(md: &mut String, results: &[VariantResult], axes: &[Axis], robots: u32) {
     let verdicts = verdicts(results, robots);
     // The statements are about the ratio model's behaviour: only keys that change it (the
     // ratio model reports its thresholds but does not use them) make a choice to pick.
@@ -211,7 +227,10 @@ pub fn markdown(results: &[VariantResult], axes: &[Axis], robots: u32, note: &st
             let _ = writeln!(md, "\nPicked by the statements: **{}**.", c.label);
         }
     }
+}
 
+/// Every model's figures per variant.
+fn every_model(md: &mut String, results: &[VariantResult], axes: &[Axis]) {
     let _ = writeln!(
         md,
         "\n### Every model per variant\n\n\
@@ -237,5 +256,4 @@ pub fn markdown(results: &[VariantResult], axes: &[Axis], robots: u32, note: &st
             );
         }
     }
-    md
 }

@@ -93,8 +93,24 @@ pub(crate) fn relative_to(from_dir: &Path, file: &Path) -> String {
         .unwrap_or_else(|_| to.display().to_string())
 }
 
-/// Runs `swarm experiment`.
-pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
+/// What `swarm experiment`'s flags ask for, checked.
+struct Protocol {
+    /// The models run.
+    models: Vec<Model>,
+    /// `--sweep red-share`.
+    sweep: bool,
+    /// `--sweep switch-cost`.
+    switch_cost: bool,
+    /// The costs `--sweep switch-cost` sweeps.
+    costs: Vec<f64>,
+    /// Runs (seeds) per model.
+    runs: u32,
+    /// The `--ablation` axes.
+    axes: Vec<ablation::Axis>,
+}
+
+/// Checks the flags.
+fn protocol(args: &ExperimentArgs) -> anyhow::Result<Protocol> {
     let switch_cost = args.sweep.as_deref() == Some("switch-cost");
     let default_models = if switch_cost {
         "ratio,history1,history2,noqueue,adaptive"
@@ -134,28 +150,31 @@ pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
     if !axes.is_empty() && (sweep || switch_cost) {
         usage!("--ablation and --sweep do not go together");
     }
-    let now = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map(|d| d.as_secs())
-        .unwrap_or(0);
-    let traces = args
-        .traces
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("runs/experiment-{}", utc_stamp(now))));
-    std::fs::create_dir_all(&traces).with_context(|| format!("creating {}", traces.display()))?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    if !axes.is_empty() {
-        return run_ablation(args, &axes, &models, runs, &traces, stop);
-    }
-    let shares: Vec<Option<f64>> = if sweep {
+    Ok(Protocol {
+        models,
+        sweep,
+        switch_cost,
+        costs,
+        runs,
+        axes,
+    })
+}
+
+/// The red shares run: eleven with `--sweep red-share`, else the scenario's schedule.
+fn shares(sweep: bool) -> Vec<Option<f64>> {
+    if sweep {
         (0..=10).map(|i| Some(i as f64 / 10.0)).collect()
     } else {
         vec![None]
-    };
+    }
+}
+
+/// The runs of the protocol: every share, model and seed.
+fn protocol_jobs(args: &ExperimentArgs, p: &Protocol, shares: &[Option<f64>]) -> Vec<Job> {
+    let (models, runs, sweep) = (&p.models, p.runs, p.sweep);
     let mut jobs = Vec::new();
-    for share in &shares {
-        for m in &models {
+    for share in shares {
+        for m in models {
             for seed in 1..=runs as u64 {
                 let name = match share {
                     Some(s) => format!("{}-red{:03}-seed{seed}", m.name(), (s * 100.0).round()),
@@ -172,6 +191,29 @@ pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
             }
         }
     }
+    jobs
+}
+
+/// Runs `swarm experiment`.
+pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
+    let p = protocol(args)?;
+    let (models, sweep, switch_cost, runs) = (&p.models, p.sweep, p.switch_cost, p.runs);
+    let now = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    let traces = args
+        .traces
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("runs/experiment-{}", utc_stamp(now))));
+    std::fs::create_dir_all(&traces).with_context(|| format!("creating {}", traces.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    if !p.axes.is_empty() {
+        return run_ablation(args, &p.axes, models, runs, &traces, stop);
+    }
+    let shares = shares(sweep);
+    let jobs = protocol_jobs(args, &p, &shares);
     eprintln!(
         "swarm experiment: {} runs ({} models × {runs} seeds{}), {} at a time; traces in {}",
         jobs.len(),
@@ -194,104 +236,133 @@ pub fn run(args: &ExperimentArgs, stop: &AtomicBool) -> anyhow::Result<()> {
         .filter(|p| !p.as_os_str().is_empty())
         .map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from("."));
-    let mut generated;
-    if switch_cost {
-        generated = switch_cost::report(&analysed, &costs, &note, &args.out, &doc_dir)?;
+    let generated = if switch_cost {
+        switch_cost::report(&analysed, &p.costs, &note, &args.out, &doc_dir)?
     } else if sweep {
-        let mut points = Vec::new();
-        let mut table = String::from(
-            "| model | red pucks | wandering (robot-ticks) | colour changes |\n|---|---:|---:|---:|\n",
-        );
-        for share in shares.iter().flatten() {
-            for m in &models {
-                let rs: Vec<&RunAnalysis> = analysed
-                    .iter()
-                    .filter(|r| {
-                        r.config.model == *m
-                            && (r.config.schedule.phases()[0].red_share - share).abs() < 1e-9
-                    })
-                    .collect();
-                if rs.is_empty() {
-                    continue;
-                }
-                let p = plot::SweepPoint {
-                    model: m.name().into(),
-                    red_share: *share,
-                    wandering: MeanCi::of(
-                        rs.iter().map(|r| r.recording.wandering_robot_ticks as f64),
-                    ),
-                    changes: MeanCi::of(
-                        rs.iter()
-                            .map(|r| (r.task_changes.to_red + r.task_changes.to_green) as f64),
-                    ),
-                };
-                let _ = writeln!(
-                    table,
-                    "| {} | {:.0} % | {:.0} | {:.1} |",
-                    p.model,
-                    share * 100.0,
-                    p.wandering,
-                    p.changes
-                );
-                points.push(p);
-            }
-        }
-        let figures = plot::sweep_figure_runs(&analysed, &args.out)?;
-        std::fs::write(args.out.join("sweep.md"), &table)
-            .with_context(|| format!("writing {}", args.out.join("sweep.md").display()))?;
-        generated = format!("## Fig. 6: red-share sweep\n\n{note}\n\n{table}\n");
-        for f in figures
-            .iter()
-            .filter(|f| f.extension().is_some_and(|e| e == "png"))
-        {
-            let _ = writeln!(generated, "![Fig. 6]({})\n", relative_to(&doc_dir, f));
-        }
+        sweep_report(&analysed, &shares, models, &note, &args.out, &doc_dir)?
     } else {
-        let by_model = analysis::by_model(&analysed);
-        let figures = plot::paper_figures(&analysed, &args.out)?;
-        // Every run's own summary stays with the traces; the folder for the tables gets the
-        // per-model figures only (it is meant to be small enough to commit).
-        report::write(&traces, &analysed, &by_model, &[])?;
-        let models_json = args.out.join("models.json");
-        std::fs::write(
-            &models_json,
-            serde_json::to_string_pretty(&by_model).unwrap_or_default() + "\n",
-        )
-        .with_context(|| format!("writing {}", models_json.display()))?;
-        let cmp = comparison_markdown(&by_model, &analysed, &note);
-        std::fs::write(args.out.join("comparison.md"), &cmp)
-            .with_context(|| format!("writing {}", args.out.join("comparison.md").display()))?;
-        generated = format!("## The paper's protocol\n\n{cmp}\n");
-        for f in figures
-            .iter()
-            .filter(|f| f.extension().is_some_and(|e| e == "png"))
-        {
-            let name = f
-                .file_stem()
-                .map(|s| s.to_string_lossy())
-                .unwrap_or_default();
-            let _ = writeln!(generated, "![{name}]({})\n", relative_to(&doc_dir, f));
-        }
-    }
+        protocol_report(&analysed, &note, &traces, &args.out, &doc_dir)?
+    };
     println!("{generated}");
     if let Some(doc) = &args.update_doc {
-        let (marker_begin, marker_end) = if switch_cost {
-            (
-                BEGIN.replace("experiment", "experiment --sweep switch-cost"),
-                END.replace("experiment", "experiment --sweep switch-cost"),
-            )
-        } else if sweep {
-            (
-                BEGIN.replace("experiment", "experiment --sweep"),
-                END.replace("experiment", "experiment --sweep"),
-            )
-        } else {
-            (BEGIN.to_string(), END.to_string())
-        };
+        let (marker_begin, marker_end) = markers(&p);
         update_doc(doc, &marker_begin, &marker_end, &generated)?;
         eprintln!("swarm experiment: updated {}", doc.display());
     }
     outcome
+}
+
+/// Fig. 6, the red-share sweep: `sweep.md` and its figures in `out`; the Markdown for the
+/// document in `doc_dir`.
+fn sweep_report(
+    analysed: &[RunAnalysis],
+    shares: &[Option<f64>],
+    models: &[Model],
+    note: &str,
+    out: &Path,
+    doc_dir: &Path,
+) -> anyhow::Result<String> {
+    let mut points = Vec::new();
+    let mut table = String::from(
+        "| model | red pucks | wandering (robot-ticks) | colour changes |\n|---|---:|---:|---:|\n",
+    );
+    for share in shares.iter().flatten() {
+        for m in models {
+            let rs: Vec<&RunAnalysis> = analysed
+                .iter()
+                .filter(|r| {
+                    r.config.model == *m
+                        && (r.config.schedule.phases()[0].red_share - share).abs() < 1e-9
+                })
+                .collect();
+            if rs.is_empty() {
+                continue;
+            }
+            let p = plot::SweepPoint {
+                model: m.name().into(),
+                red_share: *share,
+                wandering: MeanCi::of(rs.iter().map(|r| r.recording.wandering_robot_ticks as f64)),
+                changes: MeanCi::of(
+                    rs.iter()
+                        .map(|r| (r.task_changes.to_red + r.task_changes.to_green) as f64),
+                ),
+            };
+            let _ = writeln!(
+                table,
+                "| {} | {:.0} % | {:.0} | {:.1} |",
+                p.model,
+                share * 100.0,
+                p.wandering,
+                p.changes
+            );
+            points.push(p);
+        }
+    }
+    let figures = plot::sweep_figure_runs(analysed, out)?;
+    std::fs::write(out.join("sweep.md"), &table)
+        .with_context(|| format!("writing {}", out.join("sweep.md").display()))?;
+    let mut generated = format!("## Fig. 6: red-share sweep\n\n{note}\n\n{table}\n");
+    for f in figures
+        .iter()
+        .filter(|f| f.extension().is_some_and(|e| e == "png"))
+    {
+        let _ = writeln!(generated, "![Fig. 6]({})\n", relative_to(doc_dir, f));
+    }
+    Ok(generated)
+}
+
+/// The paper's protocol: the runs' summaries with the traces, `models.json`,
+/// `comparison.md` and the figures in `out`; the Markdown for the document in `doc_dir`.
+fn protocol_report(
+    analysed: &[RunAnalysis],
+    note: &str,
+    traces: &Path,
+    out: &Path,
+    doc_dir: &Path,
+) -> anyhow::Result<String> {
+    let by_model = analysis::by_model(analysed);
+    let figures = plot::paper_figures(analysed, out)?;
+    // Every run's own summary stays with the traces; the folder for the tables gets the
+    // per-model figures only (it is meant to be small enough to commit).
+    report::write(traces, analysed, &by_model, &[])?;
+    let models_json = out.join("models.json");
+    std::fs::write(
+        &models_json,
+        serde_json::to_string_pretty(&by_model).unwrap_or_default() + "\n",
+    )
+    .with_context(|| format!("writing {}", models_json.display()))?;
+    let cmp = comparison_markdown(&by_model, analysed, note);
+    std::fs::write(out.join("comparison.md"), &cmp)
+        .with_context(|| format!("writing {}", out.join("comparison.md").display()))?;
+    let mut generated = format!("## The paper's protocol\n\n{cmp}\n");
+    for f in figures
+        .iter()
+        .filter(|f| f.extension().is_some_and(|e| e == "png"))
+    {
+        let name = f
+            .file_stem()
+            .map(|s| s.to_string_lossy())
+            .unwrap_or_default();
+        let _ = writeln!(generated, "![{name}]({})\n", relative_to(doc_dir, f));
+    }
+    Ok(generated)
+}
+
+/// The markers of the generated part of `--update-doc`, one pair per kind of experiment.
+fn markers(p: &Protocol) -> (String, String) {
+    if p.switch_cost {
+        (
+            BEGIN.replace("experiment", "experiment --sweep switch-cost"),
+            END.replace("experiment", "experiment --sweep switch-cost"),
+        )
+    } else if p.sweep {
+        (
+            BEGIN.replace("experiment", "experiment --sweep"),
+            END.replace("experiment", "experiment --sweep"),
+        )
+    } else {
+        (BEGIN.to_string(), END.to_string())
+    }
 }
 
 /// Replaces the text between the markers `begin` and `end` in `doc` (appends both if
