@@ -252,16 +252,6 @@ fn short(r: &Row) -> String {
 /// The rows as a text table, with each runtime row's ratio to the iceoryx2 floor of the same
 /// shape and each scale row's ratio to the in-process engine.
 pub fn render(rows: &[Row]) -> String {
-    let floor_of = |robots: u32, agents: u32| {
-        rows.iter()
-            .find(|r| r.kind == "floor-iceoryx2" && r.robots == robots && r.agents == agents)
-            .and_then(|r| r.ticks_per_second)
-    };
-    let inproc_of = |robots: u32| {
-        rows.iter()
-            .find(|r| r.kind == "inprocess" && r.robots == robots)
-            .and_then(|r| r.ticks_per_second)
-    };
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -279,97 +269,7 @@ pub fn render(rows: &[Row]) -> String {
         "B/rob-tick"
     );
     for r in rows {
-        let mut note = String::new();
-        if let Some(why) = &r.skipped {
-            note = format!("skipped: {why}");
-        } else if let Some(c) = r.world_cores {
-            note = format!(
-                "cores while waiting on a stopped agent: world {c:.3}, other agent {:.3}",
-                r.agent_cores.unwrap_or(0.0)
-            );
-        } else if r.kind.starts_with("python-") {
-            let rust = rows
-                .iter()
-                .find(|x| {
-                    x.kind == "runtime" && !x.record && x.robots == r.robots && x.agents == r.agents
-                })
-                .and_then(|x| x.ticks_per_second);
-            if let (Some(t), Some(rust)) = (r.ticks_per_second, rust) {
-                note = format!("{:.2} × Rust agents", t / rust);
-            }
-            if let Some(us) = r.python_package_us_per_tick {
-                let wake = r.python_waking_us_per_tick.unwrap_or(0.0);
-                let _ = write!(
-                    note,
-                    "; package {us:.1} µs/tick per agent, of which {wake:.1} waking the world"
-                );
-            }
-        } else if let Some(ratio) = r.recording_ratio {
-            let pairs: Vec<String> = r.pair_ratios.iter().map(|x| format!("{x:.2}")).collect();
-            let of = if r.kind == "recording-cost-in-run" {
-                "phase pairs of one run"
-            } else {
-                "pairs of runs"
-            };
-            note = format!(
-                "recorded ÷ unrecorded {ratio:.2} (cost {:.0} %), median of {} alternating {of}: {}",
-                // Rounded first, and + 0.0 so a cost that rounds to nothing prints as 0, not -0.
-                ((1.0 - ratio) * 100.0).round() + 0.0,
-                r.pair_ratios.len(),
-                pairs.join(", ")
-            );
-            if let (Some(off), Some(on)) = (r.cpu_unrecorded, r.cpu_recorded) {
-                let _ = write!(
-                    note,
-                    "; CPU µs per tick without → with the recorder: world {:.0} → {:.0}, agents {:.0} → {:.0}, recorder {:.1}",
-                    off.world, on.world, off.agents, on.agents, on.recorder
-                );
-            }
-        } else if r.kind == "runtime-zenoh" {
-            let of = |kind: &str| {
-                rows.iter()
-                    .find(|x| {
-                        x.kind == kind && !x.record && x.robots == r.robots && x.agents == r.agents
-                    })
-                    .and_then(|x| x.ticks_per_second)
-            };
-            let mut parts = Vec::new();
-            if let (Some(t), Some(f)) = (r.ticks_per_second, of("floor-zenoh")) {
-                parts.push(format!("{:.2} × floor-zenoh", t / f));
-            }
-            if let (Some(t), Some(l)) = (r.ticks_per_second, of("runtime")) {
-                parts.push(format!(
-                    "{:.2} × runtime over shared memory, +{:.0} µs per tick",
-                    t / l,
-                    (1.0 / t - 1.0 / l) * 1e6
-                ));
-            }
-            note = parts.join("; ");
-        } else if let Some(ratio) = r.netns_ratio {
-            let pairs: Vec<String> = r.pair_ratios.iter().map(|x| format!("{x:.2}")).collect();
-            note = format!(
-                "{ratio:.2} × runtime-zenoh on the loopback: median of netns ÷ loopback over {} alternating pairs: {}",
-                r.pair_ratios.len(),
-                pairs.join(", ")
-            );
-        } else if r.kind == "runtime" {
-            if let (Some(t), Some(f)) = (r.ticks_per_second, floor_of(r.robots, r.agents)) {
-                note = format!("{:.2} × floor-iceoryx2", t / f);
-            } else if let (Some(t), Some(i)) = (r.ticks_per_second, inproc_of(r.robots)) {
-                note = format!("{:.2} × in-process", t / i);
-            }
-            if let Some(rec) = r.peak_rss_recorder_bytes {
-                let _ = write!(note, "; recorder {} MB", mb(Some(rec)));
-            }
-            if let (Some(m), Some(res)) = (r.world_shm_mapped_bytes, r.world_shm_resident_bytes) {
-                let _ = write!(
-                    note,
-                    "; world shm {} MB mapped, {} resident",
-                    mb(Some(m)),
-                    mb(Some(res))
-                );
-            }
-        }
+        let note = note(r, rows);
         let _ = writeln!(
             s,
             "{:<22} {:>6} {:>6} {:>3} {:>11} {:>21} {:>12} {:>8} {:>8} {:>8} {:>9}  {}",
@@ -392,6 +292,134 @@ pub fn render(rows: &[Row]) -> String {
         );
     }
     s
+}
+
+/// A row's note: why it was skipped, or how it compares with the other rows.
+fn note(r: &Row, rows: &[Row]) -> String {
+    let mut note = String::new();
+    if let Some(why) = &r.skipped {
+        note = format!("skipped: {why}");
+    } else if let Some(c) = r.world_cores {
+        note = format!(
+            "cores while waiting on a stopped agent: world {c:.3}, other agent {:.3}",
+            r.agent_cores.unwrap_or(0.0)
+        );
+    } else if r.kind.starts_with("python-") {
+        note = python_note(r, rows);
+    } else if let Some(ratio) = r.recording_ratio {
+        note = recording_note(r, ratio);
+    } else if r.kind == "runtime-zenoh" {
+        note = zenoh_note(r, rows);
+    } else if let Some(ratio) = r.netns_ratio {
+        let pairs: Vec<String> = r.pair_ratios.iter().map(|x| format!("{x:.2}")).collect();
+        note = format!(
+            "{ratio:.2} × runtime-zenoh on the loopback: median of netns ÷ loopback over {} alternating pairs: {}",
+            r.pair_ratios.len(),
+            pairs.join(", ")
+        );
+    } else if r.kind == "runtime" {
+        note = runtime_note(r, rows);
+    }
+    note
+}
+
+/// A Python agents' row beside the Rust agents' of the same shape.
+fn python_note(r: &Row, rows: &[Row]) -> String {
+    let mut note = String::new();
+    let rust = rows
+        .iter()
+        .find(|x| x.kind == "runtime" && !x.record && x.robots == r.robots && x.agents == r.agents)
+        .and_then(|x| x.ticks_per_second);
+    if let (Some(t), Some(rust)) = (r.ticks_per_second, rust) {
+        note = format!("{:.2} × Rust agents", t / rust);
+    }
+    if let Some(us) = r.python_package_us_per_tick {
+        let wake = r.python_waking_us_per_tick.unwrap_or(0.0);
+        let _ = write!(
+            note,
+            "; package {us:.1} µs/tick per agent, of which {wake:.1} waking the world"
+        );
+    }
+    note
+}
+
+/// A recording-cost row: the ratio, its pairs, and the CPU per tick.
+fn recording_note(r: &Row, ratio: f64) -> String {
+    let pairs: Vec<String> = r.pair_ratios.iter().map(|x| format!("{x:.2}")).collect();
+    let of = if r.kind == "recording-cost-in-run" {
+        "phase pairs of one run"
+    } else {
+        "pairs of runs"
+    };
+    let mut note = format!(
+        "recorded ÷ unrecorded {ratio:.2} (cost {:.0} %), median of {} alternating {of}: {}",
+        // Rounded first, and + 0.0 so a cost that rounds to nothing prints as 0, not -0.
+        ((1.0 - ratio) * 100.0).round() + 0.0,
+        r.pair_ratios.len(),
+        pairs.join(", ")
+    );
+    if let (Some(off), Some(on)) = (r.cpu_unrecorded, r.cpu_recorded) {
+        let _ = write!(
+            note,
+            "; CPU µs per tick without → with the recorder: world {:.0} → {:.0}, agents {:.0} → {:.0}, recorder {:.1}",
+            off.world, on.world, off.agents, on.agents, on.recorder
+        );
+    }
+    note
+}
+
+/// A runtime row over Zenoh beside the Zenoh floor and the runtime over shared memory.
+fn zenoh_note(r: &Row, rows: &[Row]) -> String {
+    let of = |kind: &str| {
+        rows.iter()
+            .find(|x| x.kind == kind && !x.record && x.robots == r.robots && x.agents == r.agents)
+            .and_then(|x| x.ticks_per_second)
+    };
+    let mut parts = Vec::new();
+    if let (Some(t), Some(f)) = (r.ticks_per_second, of("floor-zenoh")) {
+        parts.push(format!("{:.2} × floor-zenoh", t / f));
+    }
+    if let (Some(t), Some(l)) = (r.ticks_per_second, of("runtime")) {
+        parts.push(format!(
+            "{:.2} × runtime over shared memory, +{:.0} µs per tick",
+            t / l,
+            (1.0 / t - 1.0 / l) * 1e6
+        ));
+    }
+    parts.join("; ")
+}
+
+/// A runtime row beside the iceoryx2 floor (or the in-process engine), with the recorder's
+/// and the world's memory.
+fn runtime_note(r: &Row, rows: &[Row]) -> String {
+    let floor_of = |robots: u32, agents: u32| {
+        rows.iter()
+            .find(|r| r.kind == "floor-iceoryx2" && r.robots == robots && r.agents == agents)
+            .and_then(|r| r.ticks_per_second)
+    };
+    let inproc_of = |robots: u32| {
+        rows.iter()
+            .find(|r| r.kind == "inprocess" && r.robots == robots)
+            .and_then(|r| r.ticks_per_second)
+    };
+    let mut note = String::new();
+    if let (Some(t), Some(f)) = (r.ticks_per_second, floor_of(r.robots, r.agents)) {
+        note = format!("{:.2} × floor-iceoryx2", t / f);
+    } else if let (Some(t), Some(i)) = (r.ticks_per_second, inproc_of(r.robots)) {
+        note = format!("{:.2} × in-process", t / i);
+    }
+    if let Some(rec) = r.peak_rss_recorder_bytes {
+        let _ = write!(note, "; recorder {} MB", mb(Some(rec)));
+    }
+    if let (Some(m), Some(res)) = (r.world_shm_mapped_bytes, r.world_shm_resident_bytes) {
+        let _ = write!(
+            note,
+            "; world shm {} MB mapped, {} resident",
+            mb(Some(m)),
+            mb(Some(res))
+        );
+    }
+    note
 }
 
 #[cfg(test)]

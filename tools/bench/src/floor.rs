@@ -11,15 +11,16 @@
 //! The leader spawns its agents as `swarm bench-probe floor-agent ...` and kills and reaps
 //! them on every exit path; agents also die with the leader (`PR_SET_PDEATHSIG`).
 
+use crate::floor_base::{Agents, WARMUP_TICKS};
+pub use crate::floor_base::{FloorResult, Shape, Transport};
 use anyhow::{bail, Context};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::Node;
 use std::io::{Read, Write};
 use std::os::unix::net::{UnixListener, UnixStream};
-use std::process::Command;
 use std::time::{Duration, Instant};
 use swarmlab_ipc::{self as ipc, Ipc, IpcError, Side};
-use swarmlab_proc::Children;
 use swarmlab_protocol::command::COMMAND_HELLO;
 use swarmlab_protocol::frame::FRAME_FINAL;
 use swarmlab_protocol::names::RunPrefix;
@@ -29,76 +30,9 @@ use swarmlab_protocol::{CommandHeader, FrameHeader, RobotCommand, RobotFrame};
 const WAIT_SLICE: Duration = Duration::from_millis(20);
 /// How long the leader waits for its agents to connect.
 const CONNECT_TIMEOUT: Duration = Duration::from_secs(20);
-/// Ticks before the clock starts.
-pub(super) const WARMUP_TICKS: u64 = 200;
 /// Bytes of one robot's frame and command on the wire.
 const FRAME_BYTES: usize = std::mem::size_of::<RobotFrame>();
 const COMMAND_BYTES: usize = std::mem::size_of::<RobotCommand>();
-
-/// The transport a floor measures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Transport {
-    /// iceoryx2 shared memory with event wake-ups, each block's frames sent and its agent
-    /// woken in turn (as the runtime's world does).
-    Iceoryx2,
-    /// The same, but every block's frames are sent before the first agent is woken.
-    Iceoryx2Batched,
-    /// Unix domain stream sockets.
-    Uds,
-    /// Zenoh over TCP on the loopback (the remote agents' transport).
-    Zenoh,
-}
-
-/// One floor measurement's shape.
-#[derive(Debug, Clone, Copy)]
-pub struct Shape {
-    /// Robots in all (the payload is split into K blocks like the runtime's).
-    pub robots: u32,
-    /// Agent processes K.
-    pub agents: u32,
-    /// Timed ticks.
-    pub ticks: u64,
-}
-
-/// What one floor run measured.
-#[derive(Debug, Clone, Copy)]
-pub struct FloorResult {
-    /// Lockstep rounds per second.
-    pub ticks_per_second: f64,
-    /// Peak resident memory of the leader, bytes.
-    pub leader_rss: u64,
-    /// Largest peak resident memory of one agent, bytes.
-    pub agent_rss: u64,
-}
-
-fn agent_command(
-    transport: Transport,
-    run: &str,
-    shape: &Shape,
-    k: u32,
-) -> anyhow::Result<Command> {
-    let exe = std::env::current_exe().context("locating the swarm executable")?;
-    let mut cmd = Command::new(exe);
-    cmd.args([
-        "bench-probe",
-        "floor-agent",
-        "--transport",
-        match transport {
-            Transport::Iceoryx2 | Transport::Iceoryx2Batched => "iceoryx2",
-            Transport::Uds => "uds",
-            Transport::Zenoh => "zenoh",
-        },
-        "--run",
-        run,
-        "--robots",
-        &shape.robots.to_string(),
-        "--agents",
-        &shape.agents.to_string(),
-        "--agent",
-        &k.to_string(),
-    ]);
-    Ok(cmd)
-}
 
 /// Runs one floor measurement as the leader: spawns K agents, runs the lockstep, stops and
 /// reaps them.
@@ -106,20 +40,13 @@ pub fn lead(transport: Transport, shape: &Shape) -> anyhow::Result<FloorResult> 
     if shape.agents == 0 || shape.agents > shape.robots {
         bail!("need 1 ≤ agents ≤ robots");
     }
-    let mut agents = Agents {
-        transport,
-        run: RunPrefix::unique("floor"),
-        shape: *shape,
-        kids: Children::default(),
-        pids: Vec::new(),
-        peaks: (0, 0),
-    };
+    let mut agents = Agents::new(transport, RunPrefix::unique("floor"), *shape);
     let tps = match transport {
         Transport::Iceoryx2 | Transport::Iceoryx2Batched => lead_iceoryx2(&mut agents)?,
         Transport::Uds => lead_uds(&mut agents)?,
         Transport::Zenoh => super::floor_zenoh::lead(&mut agents)?,
     };
-    for (role, status) in agents.kids.wait_all(Duration::from_secs(5)) {
+    for (role, status) in agents.wait_all(Duration::from_secs(5)) {
         match status {
             Some(s) if s.success() => {}
             Some(s) => bail!("{role} exited with {s}"),
@@ -128,54 +55,24 @@ pub fn lead(transport: Transport, shape: &Shape) -> anyhow::Result<FloorResult> 
     }
     Ok(FloorResult {
         ticks_per_second: tps,
-        leader_rss: agents.peaks.0,
-        agent_rss: agents.peaks.1,
+        leader_rss: agents.peaks().0,
+        agent_rss: agents.peaks().1,
     })
 }
 
-/// A floor's agent processes.
-pub(super) struct Agents {
-    transport: Transport,
-    pub(super) run: RunPrefix,
-    pub(super) shape: Shape,
-    kids: Children,
-    pids: Vec<u32>,
-    /// Peak memory of the leader and of the largest agent, read before they exit.
-    peaks: (u64, u64),
+/// The leader's ports to one agent of an iceoryx2 floor.
+struct Port {
+    len: usize,
+    frames: iceoryx2::port::publisher::Publisher<Ipc, [RobotFrame], FrameHeader>,
+    commands: iceoryx2::port::subscriber::Subscriber<Ipc, [RobotCommand], CommandHeader>,
+    wake: iceoryx2::port::notifier::Notifier<Ipc>,
+    answered: bool,
 }
 
-impl Agents {
-    fn spawn(&mut self) -> anyhow::Result<()> {
-        self.spawn_with_env("SWARMLAB_FLOOR", "1")
-    }
-
-    /// Spawns the agents with `var=value` in their environment.
-    pub(super) fn spawn_with_env(&mut self, var: &str, value: &str) -> anyhow::Result<()> {
-        for k in 0..self.shape.agents {
-            let mut cmd = agent_command(self.transport, self.run.as_str(), &self.shape, k)?;
-            cmd.env(var, value);
-            let i = self.kids.spawn(&format!("floor agent {k}"), cmd)?;
-            let pid = self.kids.get(i).pid();
-            self.pids.push(pid);
-        }
-        Ok(())
-    }
-
-    /// Reads the peaks; call before telling the agents to exit.
-    pub(super) fn read_peaks(&mut self) {
-        let leader = swarmlab_proc::procfs::peak_rss(std::process::id()).unwrap_or(0);
-        let agent = self
-            .pids
-            .iter()
-            .filter_map(|&p| swarmlab_proc::procfs::peak_rss(p))
-            .max()
-            .unwrap_or(0);
-        self.peaks = (leader, agent);
-    }
-}
-
+/// The iceoryx2 floor's leader: the runtime's services, its agents spawned, then the timed
+/// lockstep; ticks per second.
 fn lead_iceoryx2(agents: &mut Agents) -> anyhow::Result<f64> {
-    let batched = agents.transport == Transport::Iceoryx2Batched;
+    let batched = agents.transport() == Transport::Iceoryx2Batched;
     let (run, shape) = (&agents.run.clone(), agents.shape);
     let node = ipc::node(&run.node("floor-world"))?;
     let k_all = shape.agents as usize;
@@ -183,42 +80,58 @@ fn lead_iceoryx2(agents: &mut Agents) -> anyhow::Result<f64> {
         .listener_builder()
         .create()
         .map_err(|e| IpcError::new("cannot create listener on", &run.world_wake(), e))?;
-    struct Port {
-        len: usize,
-        frames: iceoryx2::port::publisher::Publisher<Ipc, [RobotFrame], FrameHeader>,
-        commands: iceoryx2::port::subscriber::Subscriber<Ipc, [RobotCommand], CommandHeader>,
-        wake: iceoryx2::port::notifier::Notifier<Ipc>,
-        answered: bool,
-    }
     let mut ports = Vec::with_capacity(k_all);
     for k in 0..shape.agents {
-        let len = swarmlab_protocol::layout::block(shape.robots, shape.agents, k).len();
-        let frames = ipc::frame_service(&node, run, k, Side::Create)?
-            .publisher_builder()
-            .initial_max_slice_len(len)
-            .max_loaned_samples(1)
-            .create()
-            .map_err(|e| IpcError::new("cannot create publisher on", &run.agent_frame(k), e))?;
-        let commands = ipc::command_service(&node, run, k, Side::Create)?
-            .subscriber_builder()
-            .create()
-            .map_err(|e| IpcError::new("cannot subscribe to", &run.agent_command(k), e))?;
-        let wake = ipc::agent_wake_service(&node, run, k, Side::Create)?
-            .notifier_builder()
-            .default_event_id(ipc::EVENT_FRAMES)
-            .create()
-            .map_err(|e| IpcError::new("cannot create notifier on", &run.agent_wake(k), e))?;
-        ports.push(Port {
-            len,
-            frames,
-            commands,
-            wake,
-            answered: false,
-        });
+        ports.push(open_port(&node, run, shape, k)?);
     }
     agents.spawn()?;
+    await_hellos(&mut ports, &listener)?;
 
-    // Hellos: every agent is connected.
+    let mut sink = vec![RobotCommand::default(); shape.robots as usize];
+    let total = WARMUP_TICKS + shape.ticks;
+    let mut started = Instant::now();
+    for tick in 0..total {
+        if tick == WARMUP_TICKS {
+            started = Instant::now();
+        }
+        send_tick(&mut ports, tick, batched)?;
+        collect(&mut ports, &listener, &mut sink, tick)?;
+    }
+    let tps = shape.ticks as f64 / started.elapsed().as_secs_f64();
+    agents.read_peaks();
+    send_final(&mut ports)?;
+    Ok(tps)
+}
+
+/// The leader's ports to agent `k`.
+fn open_port(node: &Node<Ipc>, run: &RunPrefix, shape: Shape, k: u32) -> anyhow::Result<Port> {
+    let len = swarmlab_protocol::layout::block(shape.robots, shape.agents, k).len();
+    let frames = ipc::frame_service(node, run, k, Side::Create)?
+        .publisher_builder()
+        .initial_max_slice_len(len)
+        .max_loaned_samples(1)
+        .create()
+        .map_err(|e| IpcError::new("cannot create publisher on", &run.agent_frame(k), e))?;
+    let commands = ipc::command_service(node, run, k, Side::Create)?
+        .subscriber_builder()
+        .create()
+        .map_err(|e| IpcError::new("cannot subscribe to", &run.agent_command(k), e))?;
+    let wake = ipc::agent_wake_service(node, run, k, Side::Create)?
+        .notifier_builder()
+        .default_event_id(ipc::EVENT_FRAMES)
+        .create()
+        .map_err(|e| IpcError::new("cannot create notifier on", &run.agent_wake(k), e))?;
+    Ok(Port {
+        len,
+        frames,
+        commands,
+        wake,
+        answered: false,
+    })
+}
+
+/// Hellos: waits until every agent is connected.
+fn await_hellos(ports: &mut [Port], listener: &Listener<Ipc>) -> anyhow::Result<()> {
     let until = Instant::now() + CONNECT_TIMEOUT;
     while !ports.iter().all(|p| p.answered) {
         for p in ports.iter_mut() {
@@ -234,52 +147,51 @@ fn lead_iceoryx2(agents: &mut Agents) -> anyhow::Result<f64> {
         }
         let _ = listener.timed_wait(|_| {}, WAIT_SLICE);
     }
+    Ok(())
+}
 
-    let mut sink = vec![RobotCommand::default(); shape.robots as usize];
-    let total = WARMUP_TICKS + shape.ticks;
-    let mut started = Instant::now();
-    for tick in 0..total {
-        if tick == WARMUP_TICKS {
-            started = Instant::now();
-        }
-        for p in ports.iter_mut() {
-            p.answered = false;
-            let mut sample = p
-                .frames
-                .loan_slice_uninit(p.len)
-                .map_err(|e| IpcError::new("cannot loan on", "floor frames", e))?;
-            *sample.user_header_mut() = FrameHeader {
+/// Sends tick `tick`'s frames to every agent and wakes each (in turn, or all after the
+/// last frame when `batched`).
+fn send_tick(ports: &mut [Port], tick: u64, batched: bool) -> anyhow::Result<()> {
+    for p in ports.iter_mut() {
+        p.answered = false;
+        let mut sample = p
+            .frames
+            .loan_slice_uninit(p.len)
+            .map_err(|e| IpcError::new("cannot loan on", "floor frames", e))?;
+        *sample.user_header_mut() = FrameHeader {
+            tick,
+            flags: 0,
+            robots: p.len as u32,
+        };
+        for slot in sample.payload_mut().iter_mut() {
+            slot.write(RobotFrame {
                 tick,
-                flags: 0,
-                robots: p.len as u32,
-            };
-            for slot in sample.payload_mut().iter_mut() {
-                slot.write(RobotFrame {
-                    tick,
-                    ..RobotFrame::default()
-                });
-            }
-            // SAFETY: every element was written just above.
-            unsafe { sample.assume_init() }
-                .send()
-                .map_err(|e| IpcError::new("cannot send on", "floor frames", e))?;
-            if !batched {
-                p.wake
-                    .notify()
-                    .map_err(|e| IpcError::new("cannot notify on", "floor wake", e))?;
-            }
+                ..RobotFrame::default()
+            });
         }
-        if batched {
-            for p in ports.iter() {
-                p.wake
-                    .notify()
-                    .map_err(|e| IpcError::new("cannot notify on", "floor wake", e))?;
-            }
+        // SAFETY: every element was written just above.
+        unsafe { sample.assume_init() }
+            .send()
+            .map_err(|e| IpcError::new("cannot send on", "floor frames", e))?;
+        if !batched {
+            p.wake
+                .notify()
+                .map_err(|e| IpcError::new("cannot notify on", "floor wake", e))?;
         }
-        collect(&mut ports, &listener, &mut sink, tick)?;
     }
-    let tps = shape.ticks as f64 / started.elapsed().as_secs_f64();
-    agents.read_peaks();
+    if batched {
+        for p in ports.iter() {
+            p.wake
+                .notify()
+                .map_err(|e| IpcError::new("cannot notify on", "floor wake", e))?;
+        }
+    }
+    Ok(())
+}
+
+/// Tells every agent the floor is over (a final, empty frame slice).
+fn send_final(ports: &mut [Port]) -> anyhow::Result<()> {
     for p in ports.iter_mut() {
         let mut sample = p
             .frames
@@ -294,41 +206,42 @@ fn lead_iceoryx2(agents: &mut Agents) -> anyhow::Result<f64> {
         let _ = unsafe { sample.assume_init() }.send();
         let _ = p.wake.notify();
     }
-    return Ok(tps);
+    Ok(())
+}
 
-    fn collect(
-        ports: &mut [Port],
-        listener: &Listener<Ipc>,
-        sink: &mut [RobotCommand],
-        tick: u64,
-    ) -> anyhow::Result<()> {
-        let until = Instant::now() + Duration::from_secs(10);
-        loop {
-            let mut at = 0usize;
-            for p in ports.iter_mut() {
-                let slots = &mut sink[at..at + p.len];
-                at += p.len;
-                if p.answered {
+/// Waits for every agent's commands of tick `tick` (into `sink`), 10 s at most.
+fn collect(
+    ports: &mut [Port],
+    listener: &Listener<Ipc>,
+    sink: &mut [RobotCommand],
+    tick: u64,
+) -> anyhow::Result<()> {
+    let until = Instant::now() + Duration::from_secs(10);
+    loop {
+        let mut at = 0usize;
+        for p in ports.iter_mut() {
+            let slots = &mut sink[at..at + p.len];
+            at += p.len;
+            if p.answered {
+                continue;
+            }
+            while let Ok(Some(s)) = p.commands.receive() {
+                if s.user_header().tick != tick {
                     continue;
                 }
-                while let Ok(Some(s)) = p.commands.receive() {
-                    if s.user_header().tick != tick {
-                        continue;
-                    }
-                    let got = s.payload();
-                    let n = got.len().min(slots.len());
-                    slots[..n].copy_from_slice(&got[..n]);
-                    p.answered = true;
-                }
+                let got = s.payload();
+                let n = got.len().min(slots.len());
+                slots[..n].copy_from_slice(&got[..n]);
+                p.answered = true;
             }
-            if ports.iter().all(|p| p.answered) {
-                return Ok(());
-            }
-            if Instant::now() >= until {
-                bail!("tick {tick}: a floor agent did not answer within 10 s");
-            }
-            let _ = listener.timed_wait(|_| {}, WAIT_SLICE);
         }
+        if ports.iter().all(|p| p.answered) {
+            return Ok(());
+        }
+        if Instant::now() >= until {
+            bail!("tick {tick}: a floor agent did not answer within 10 s");
+        }
+        let _ = listener.timed_wait(|_| {}, WAIT_SLICE);
     }
 }
 

@@ -5,7 +5,7 @@
 //! each agent answers a frame message with a command message. Zenoh's threads hand the
 //! messages over; nothing else wakes anyone.
 
-use super::floor::{Agents, WARMUP_TICKS};
+use crate::floor_base::{Agents, WARMUP_TICKS};
 use anyhow::{bail, Context};
 use std::time::{Duration, Instant};
 use swarmlab_protocol::command::COMMAND_HELLO;

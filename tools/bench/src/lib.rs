@@ -7,18 +7,25 @@
 
 pub mod command;
 pub mod floor;
+mod floor_base;
 mod floor_zenoh;
 mod inrun;
 pub mod netns;
 mod pairs;
 pub mod procs;
 pub mod python;
+mod rows;
 
-use anyhow::{bail, Context};
+pub use rows::RecordFlags;
+use rows::{
+    floor_row, idle_row, inprocess_row, median, parse_json, record_support, runtime_row,
+    runtime_row_over, scenario_args, tps_of, TempFile,
+};
+
+use anyhow::Context;
 use serde::Serialize;
-use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// The paper's robots, pucks and arena radius.
 pub const PAPER: (u32, u32, f64) = (20, 50, 10.01);
@@ -256,49 +263,93 @@ impl Plan {
     }
 }
 
-/// Runs the plan, calling `row` as each row is done. Stops early (with the rows so far)
-/// when `stop` is set.
-pub fn run(plan: &Plan, stop: &AtomicBool, mut row: impl FnMut(&Row)) -> anyhow::Result<Vec<Row>> {
-    let mut rows = Vec::new();
-    let exe = std::env::current_exe().context("locating the swarm executable")?;
-    let record_flags = record_support(&exe);
-    let mut push = |r: Row, rows: &mut Vec<Row>| {
-        row(&r);
-        rows.push(r);
-    };
-    macro_rules! check_stop {
-        () => {
-            if stop.load(Ordering::Relaxed) {
-                return Ok(rows);
-            }
-        };
+/// Where the rows go as they are done: the list, the caller's callback, and the flag that
+/// stops the bench.
+struct Sink<'a, F: FnMut(&Row)> {
+    rows: Vec<Row>,
+    row: F,
+    stop: &'a AtomicBool,
+}
+
+impl<F: FnMut(&Row)> Sink<'_, F> {
+    /// `None` once the bench is stopped: the next rows are not measured.
+    fn go(&self) -> Option<()> {
+        (!self.stop.load(Ordering::Relaxed)).then_some(())
     }
 
+    /// A row done.
+    fn push(&mut self, r: Row) {
+        (self.row)(&r);
+        self.rows.push(r);
+    }
+}
+
+/// What every row is measured with: the `swarm` executable and its recording flags.
+struct Exe {
+    path: std::path::PathBuf,
+    record_flags: RecordFlags,
+}
+
+/// Runs the plan, calling `row` as each row is done. Stops early (with the rows so far)
+/// when `stop` is set.
+pub fn run(plan: &Plan, stop: &AtomicBool, row: impl FnMut(&Row)) -> anyhow::Result<Vec<Row>> {
+    let path = std::env::current_exe().context("locating the swarm executable")?;
+    let exe = Exe {
+        record_flags: record_support(&path),
+        path,
+    };
+    let mut sink = Sink {
+        rows: Vec::new(),
+        row,
+        stop,
+    };
+    let _stopped = all_rows(plan, &exe, &mut sink);
+    Ok(sink.rows)
+}
+
+/// Every row of the plan, in order; `None` when stopped.
+fn all_rows(plan: &Plan, exe: &Exe, sink: &mut Sink<impl FnMut(&Row)>) -> Option<()> {
+    paper_rows(plan, exe, sink)?;
+    recording_rows(plan, exe, sink)?;
+    python_rows(plan, exe, sink)?;
+    floor_rows(plan, exe, sink)?;
+    scale_rows(plan, exe, sink)?;
+    // 6: idle CPU.
+    if plan.idle {
+        sink.go()?;
+        sink.push(idle_row(&exe.path, &exe.record_flags));
+    }
+    Some(())
+}
+
+/// 1, 5, 1z, 1n: the paper scenario through the runtime.
+fn paper_rows(plan: &Plan, exe: &Exe, sink: &mut Sink<impl FnMut(&Row)>) -> Option<()> {
+    let (exe, record_flags) = (&exe.path, &exe.record_flags);
     // 1, 5: the paper scenario through the runtime, recording off and on.
     for &k in &plan.paper_agents {
         for record in [false, true] {
             if record && !plan.record {
                 continue;
             }
-            check_stop!();
+            sink.go()?;
             let r = runtime_row(
-                &exe,
+                exe,
                 PAPER,
                 k,
                 record,
                 plan.paper_steps,
                 plan.reps,
-                &record_flags,
+                record_flags,
             );
-            push(r, &mut rows);
+            sink.push(r);
         }
     }
     // 1z: the paper scenario with every agent over Zenoh on the loopback (unrecorded).
     if plan.zenoh {
         for &k in &plan.paper_agents {
-            check_stop!();
+            sink.go()?;
             let r = runtime_row_over(
-                &exe,
+                exe,
                 "runtime-zenoh",
                 &["--transport", "zenoh"],
                 PAPER,
@@ -306,63 +357,76 @@ pub fn run(plan: &Plan, stop: &AtomicBool, mut row: impl FnMut(&Row)) -> anyhow:
                 false,
                 plan.paper_steps,
                 plan.reps,
-                &record_flags,
+                record_flags,
             );
-            push(r, &mut rows);
+            sink.push(r);
         }
     }
     // 1n: the same across a pair of network namespaces (world in one, agents in the other).
     if plan.netns {
-        check_stop!();
+        sink.go()?;
+        let stop = sink.stop;
         netns::rows(
-            &exe,
+            exe,
             &plan.paper_agents,
             plan.paper_steps,
             plan.reps,
             stop,
-            |r| push(r, &mut rows),
+            |r| sink.push(r),
         );
     }
-    // 1a: what recording costs, as alternating pairs: phases of one run in 20 agent
-    // processes; separate runs in 20 agent processes, then in-process.
+    Some(())
+}
+
+/// 1a: what recording costs, as alternating pairs: phases of one run in 20 agent
+/// processes; separate runs in 20 agent processes, then in-process.
+fn recording_rows(plan: &Plan, exe: &Exe, sink: &mut Sink<impl FnMut(&Row)>) -> Option<()> {
     if plan.record && plan.recording_pairs > 0 {
-        check_stop!();
+        sink.go()?;
         let r = inrun::recording_cost_in_run_row(
-            &exe,
+            &exe.path,
             plan.recording_pairs,
             plan.recording_phase,
-            stop,
+            sink.stop,
         );
-        push(r, &mut rows);
+        sink.push(r);
     }
     if plan.record {
         for (k, steps) in [(20, plan.paper_steps), (0, plan.inprocess_steps)] {
             if plan.recording_pairs == 0 {
                 break;
             }
-            check_stop!();
-            let r = pairs::recording_cost_row(&exe, k, steps, plan.recording_pairs, &record_flags);
-            push(r, &mut rows);
+            sink.go()?;
+            let pairs = plan.recording_pairs;
+            let r = pairs::recording_cost_row(&exe.path, k, steps, pairs, &exe.record_flags);
+            sink.push(r);
         }
     }
-    // 1b: the paper scenario on Python agents, beside the Rust agents' rows.
+    Some(())
+}
+
+/// 1b: the paper scenario on Python agents, beside the Rust agents' rows.
+fn python_rows(plan: &Plan, exe: &Exe, sink: &mut Sink<impl FnMut(&Row)>) -> Option<()> {
     if let Some(interpreter) = &plan.python {
         for (kind, agent) in python::ROWS {
             for &k in &python::AGENTS {
-                check_stop!();
+                sink.go()?;
                 let cmd = format!("{interpreter} {agent}");
-                let r = python::row(&exe, kind, &cmd, k, plan.paper_steps, plan.reps);
-                push(r, &mut rows);
+                let r = python::row(&exe.path, kind, &cmd, k, plan.paper_steps, plan.reps);
+                sink.push(r);
             }
         }
     }
+    Some(())
+}
+
+/// 2, 3: the in-process engine, then the IPC floors.
+fn floor_rows(plan: &Plan, exe: &Exe, sink: &mut Sink<impl FnMut(&Row)>) -> Option<()> {
+    let exe = &exe.path;
     // 2: in-process.
     if plan.inprocess {
-        check_stop!();
-        push(
-            inprocess_row(&exe, PAPER, plan.inprocess_steps, plan.reps),
-            &mut rows,
-        );
+        sink.go()?;
+        sink.push(inprocess_row(exe, PAPER, plan.inprocess_steps, plan.reps));
     }
     // 3: floors.
     for transport in [
@@ -378,28 +442,42 @@ pub fn run(plan: &Plan, stop: &AtomicBool, mut row: impl FnMut(&Row)) -> anyhow:
             if transport == floor::Transport::Zenoh && !plan.zenoh {
                 continue;
             }
-            check_stop!();
-            push(
-                floor_row(&exe, transport, PAPER.0, k, plan.floor_ticks, plan.reps),
-                &mut rows,
-            );
+            sink.go()?;
+            sink.push(floor_row(
+                exe,
+                transport,
+                PAPER.0,
+                k,
+                plan.floor_ticks,
+                plan.reps,
+            ));
         }
     }
-    // 4: scale.
+    Some(())
+}
+
+/// 4: scale: the in-process engine and the runtime on larger scenarios.
+fn scale_rows(plan: &Plan, exe: &Exe, sink: &mut Sink<impl FnMut(&Row)>) -> Option<()> {
+    let (exe, record_flags) = (&exe.path, &exe.record_flags);
     for &(robots, steps) in &plan.scale {
         let s = scaled(robots);
-        check_stop!();
-        push(inprocess_row(&exe, s, steps, plan.reps), &mut rows);
+        sink.go()?;
+        sink.push(inprocess_row(exe, s, steps, plan.reps));
         for &k in &plan.scale_agents {
-            check_stop!();
-            push(
-                runtime_row(&exe, s, k, false, steps, plan.reps, &record_flags),
-                &mut rows,
-            );
+            sink.go()?;
+            sink.push(runtime_row(
+                exe,
+                s,
+                k,
+                false,
+                steps,
+                plan.reps,
+                record_flags,
+            ));
             if plan.zenoh && k == 2 {
-                check_stop!();
+                sink.go()?;
                 let r = runtime_row_over(
-                    &exe,
+                    exe,
                     "runtime-zenoh",
                     &["--transport", "zenoh"],
                     s,
@@ -407,318 +485,13 @@ pub fn run(plan: &Plan, stop: &AtomicBool, mut row: impl FnMut(&Row)) -> anyhow:
                     false,
                     steps,
                     plan.reps,
-                    &record_flags,
+                    record_flags,
                 );
-                push(r, &mut rows);
+                sink.push(r);
             }
         }
     }
-    // 6: idle CPU.
-    if plan.idle {
-        check_stop!();
-        push(idle_row(&exe, &record_flags), &mut rows);
-    }
-    Ok(rows)
-}
-
-/// Whether this build's `swarm run` knows `--record PATH` and `--no-record`.
-#[derive(Debug, Clone, Copy)]
-pub struct RecordFlags {
-    record: bool,
-    no_record: bool,
-}
-
-fn record_support(exe: &std::path::Path) -> RecordFlags {
-    let help = Command::new(exe)
-        .args(["run", "--help"])
-        .output()
-        .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
-        .unwrap_or_default();
-    RecordFlags {
-        record: help.contains("--record"),
-        no_record: help.contains("--no-record"),
-    }
-}
-
-fn scenario_args(cmd: &mut Command, s: (u32, u32, f64), steps: u64) {
-    cmd.args(["--robots", &s.0.to_string()])
-        .args(["--pucks", &s.1.to_string()])
-        .args(["--arena-radius", &format!("{:.4}", s.2)])
-        .args(["--steps", &steps.to_string()]);
-}
-
-fn parse_json(out: &std::process::Output, what: &str) -> anyhow::Result<serde_json::Value> {
-    if !out.status.success() {
-        bail!(
-            "{what} exited with {}: {}",
-            out.status,
-            String::from_utf8_lossy(&out.stderr).trim()
-        );
-    }
-    let text = String::from_utf8_lossy(&out.stdout);
-    let line = text
-        .lines()
-        .rev()
-        .find(|l| l.trim_start().starts_with('{'))
-        .with_context(|| format!("{what} printed no JSON"))?;
-    serde_json::from_str(line).with_context(|| format!("parsing {what}'s JSON"))
-}
-
-fn tps_of(v: &serde_json::Value) -> anyhow::Result<f64> {
-    v["ticks_per_second"]
-        .as_f64()
-        .context("the summary has no ticks_per_second")
-}
-
-/// The median of `xs`, `None` when it is empty.
-fn median(xs: &[f64]) -> Option<f64> {
-    let mut v = xs.to_vec();
-    v.sort_by(f64::total_cmp);
-    match v.len() {
-        0 => None,
-        n if n % 2 == 1 => Some(v[n / 2]),
-        n => Some((v[n / 2 - 1] + v[n / 2]) / 2.0),
-    }
-}
-
-/// A temporary trace path, removed on drop.
-struct TempFile(std::path::PathBuf);
-
-impl Drop for TempFile {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.0);
-    }
-}
-
-fn runtime_row(
-    exe: &std::path::Path,
-    s: (u32, u32, f64),
-    agents: u32,
-    record: bool,
-    steps: u64,
-    reps: usize,
-    flags: &RecordFlags,
-) -> Row {
-    runtime_row_over(exe, "runtime", &[], s, agents, record, steps, reps, flags)
-}
-
-/// A runtime row whose `swarm run` gets `extra` flags (`--transport zenoh`), as `kind`.
-#[allow(clippy::too_many_arguments)] // runtime_row's, and the row's kind and flags
-fn runtime_row_over(
-    exe: &std::path::Path,
-    kind: &str,
-    extra: &[&str],
-    s: (u32, u32, f64),
-    agents: u32,
-    record: bool,
-    steps: u64,
-    reps: usize,
-    flags: &RecordFlags,
-) -> Row {
-    let mut row = Row::new(kind, s, agents, record, steps);
-    if record && !flags.record {
-        row.skipped = Some("this build's swarm run has no --record PATH".into());
-        return row;
-    }
-    let result = (|| -> anyhow::Result<()> {
-        let mut tps = Vec::new();
-        for rep in 0..reps {
-            let mut cmd = Command::new(exe);
-            cmd.args(["run", "--json", "--agents", &agents.to_string()]);
-            cmd.args(extra);
-            scenario_args(&mut cmd, s, steps);
-            let trace = TempFile(
-                std::env::temp_dir()
-                    .join(format!("swarmlab-bench-{}-{rep}.mcap", std::process::id())),
-            );
-            if record {
-                cmd.arg("--record").arg(&trace.0);
-            } else if flags.no_record {
-                cmd.arg("--no-record");
-            }
-            let expect = 1 + agents as usize + record as usize;
-            let timeout = Duration::from_secs(120 + steps / 10);
-            let (out, peaks) = procs::run_sampled(
-                cmd,
-                "swarm run",
-                expect,
-                Duration::from_millis(100),
-                timeout,
-            )?;
-            let v = parse_json(&out, "swarm run")?;
-            tps.push(tps_of(&v)?);
-            let world = peaks.max("world-server");
-            let agent = peaks.max("robot-agent");
-            let total = world.unwrap_or(0) + peaks.sum("robot-agent");
-            row.peak_rss_bytes = row.peak_rss_bytes.max(Some(total));
-            row.peak_rss_world_bytes = row.peak_rss_world_bytes.max(world);
-            row.peak_rss_agent_bytes = row.peak_rss_agent_bytes.max(agent);
-            row.world_shm_mapped_bytes = row.world_shm_mapped_bytes.max(Some(peaks.world_shm.0));
-            row.world_shm_resident_bytes =
-                row.world_shm_resident_bytes.max(Some(peaks.world_shm.1));
-            if record {
-                row.peak_rss_recorder_bytes = row.peak_rss_recorder_bytes.max(peaks.max("swarm"));
-                let bytes = std::fs::metadata(&trace.0)
-                    .with_context(|| format!("the trace {}", trace.0.display()))?
-                    .len();
-                let ticks = v["ticks"].as_f64().unwrap_or(steps as f64).max(1.0);
-                row.trace_bytes_per_robot_tick = Some(bytes as f64 / (ticks * s.0 as f64));
-            }
-        }
-        row.set_rates(tps);
-        Ok(())
-    })();
-    if let Err(e) = result {
-        row.skipped = Some(format!("{e:#}"));
-    }
-    row
-}
-
-fn inprocess_row(exe: &std::path::Path, s: (u32, u32, f64), steps: u64, reps: usize) -> Row {
-    let mut row = Row::new("inprocess", s, 0, false, steps);
-    let result = (|| -> anyhow::Result<()> {
-        let mut tps = Vec::new();
-        for _ in 0..reps {
-            let mut cmd = Command::new(exe);
-            cmd.args(["bench-probe", "inprocess"]);
-            scenario_args(&mut cmd, s, steps);
-            let (out, _) = procs::run_sampled(
-                cmd,
-                "bench-probe inprocess",
-                0,
-                Duration::from_secs(3600),
-                Duration::from_secs(600),
-            )?;
-            let v = parse_json(&out, "bench-probe inprocess")?;
-            tps.push(tps_of(&v)?);
-            let rss = v["peak_rss_bytes"].as_u64();
-            row.peak_rss_bytes = row.peak_rss_bytes.max(rss);
-            row.peak_rss_world_bytes = row.peak_rss_world_bytes.max(rss);
-        }
-        row.set_rates(tps);
-        Ok(())
-    })();
-    if let Err(e) = result {
-        row.skipped = Some(format!("{e:#}"));
-    }
-    row
-}
-
-fn floor_row(
-    exe: &std::path::Path,
-    transport: floor::Transport,
-    robots: u32,
-    agents: u32,
-    ticks: u64,
-    reps: usize,
-) -> Row {
-    let kind = match transport {
-        floor::Transport::Iceoryx2 => "floor-iceoryx2",
-        floor::Transport::Iceoryx2Batched => "floor-iceoryx2-batched",
-        floor::Transport::Uds => "floor-uds",
-        floor::Transport::Zenoh => "floor-zenoh",
-    };
-    let mut row = Row::new(kind, (robots, 0, 0.0), agents, false, ticks);
-    let result = (|| -> anyhow::Result<()> {
-        let mut tps = Vec::new();
-        for _ in 0..reps {
-            let mut cmd = Command::new(exe);
-            cmd.args(["bench-probe", "floor", "--transport"])
-                .arg(match transport {
-                    floor::Transport::Iceoryx2 => "iceoryx2",
-                    floor::Transport::Iceoryx2Batched => "iceoryx2-batched",
-                    floor::Transport::Uds => "uds",
-                    floor::Transport::Zenoh => "zenoh",
-                })
-                .args(["--robots", &robots.to_string()])
-                .args(["--agents", &agents.to_string()])
-                .args(["--ticks", &ticks.to_string()]);
-            let (out, _) = procs::run_sampled(
-                cmd,
-                "bench-probe floor",
-                0,
-                Duration::from_secs(3600),
-                Duration::from_secs(120),
-            )?;
-            let v = parse_json(&out, "bench-probe floor")?;
-            tps.push(tps_of(&v)?);
-            let leader = v["leader_rss_bytes"].as_u64().unwrap_or(0);
-            let agent = v["agent_rss_bytes"].as_u64().unwrap_or(0);
-            row.peak_rss_bytes = row.peak_rss_bytes.max(Some(leader + agent * agents as u64));
-            row.peak_rss_world_bytes = row.peak_rss_world_bytes.max(Some(leader));
-            row.peak_rss_agent_bytes = row.peak_rss_agent_bytes.max(Some(agent));
-        }
-        row.set_rates(tps);
-        Ok(())
-    })();
-    if let Err(e) = result {
-        row.skipped = Some(format!("{e:#}"));
-    }
-    row
-}
-
-/// Cores the world uses while one agent of a two-agent run is stopped (SIGSTOP) and the
-/// world waits for it under a long deadline; the agent is continued and the run stopped.
-fn idle_row(exe: &std::path::Path, flags: &RecordFlags) -> Row {
-    let mut row = Row::new("idle-cpu", PAPER, 2, false, 0);
-    let result = (|| -> anyhow::Result<()> {
-        let mut cmd = Command::new(exe);
-        cmd.args(["run", "--json", "--agents", "2", "--deadline-ms", "60000"]);
-        scenario_args(&mut cmd, PAPER, 10_000_000);
-        if flags.no_record {
-            cmd.arg("--no-record");
-        }
-        cmd.stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null());
-        let mut kids = swarmlab_proc::Children::default();
-        let i = kids.spawn("swarm run", cmd)?;
-        let root = kids.get(i).pid();
-        // Wait until the world and both agents are up and ticking.
-        let until = Instant::now() + Duration::from_secs(20);
-        let (world, agents) = loop {
-            let pids = swarmlab_proc::procfs::descendants(root);
-            let named = |n: &str| {
-                pids.iter()
-                    .copied()
-                    .filter(|&p| swarmlab_proc::procfs::comm(p).as_deref() == Some(n))
-                    .collect::<Vec<_>>()
-            };
-            let (w, a) = (named("world-server"), named("robot-agent"));
-            if w.len() == 1
-                && a.len() == 2
-                && swarmlab_proc::procfs::cpu_seconds(w[0]).unwrap_or(0.0) > 0.05
-            {
-                break (w[0], a);
-            }
-            if Instant::now() >= until {
-                bail!("the run did not start ticking within 20 s");
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        };
-        // SAFETY: kill(2) on a process of our own run.
-        unsafe { libc::kill(agents[0] as i32, libc::SIGSTOP) };
-        let settle = Duration::from_millis(300);
-        std::thread::sleep(settle);
-        let window = Duration::from_secs(1);
-        let w0 = swarmlab_proc::procfs::cpu_seconds(world).unwrap_or(0.0);
-        let a0 = swarmlab_proc::procfs::cpu_seconds(agents[1]).unwrap_or(0.0);
-        let t0 = Instant::now();
-        std::thread::sleep(window);
-        let w1 = swarmlab_proc::procfs::cpu_seconds(world).unwrap_or(0.0);
-        let a1 = swarmlab_proc::procfs::cpu_seconds(agents[1]).unwrap_or(0.0);
-        let dt = t0.elapsed().as_secs_f64();
-        // SAFETY: as above.
-        unsafe { libc::kill(agents[0] as i32, libc::SIGCONT) };
-        row.world_cores = Some((w1 - w0) / dt);
-        row.agent_cores = Some((a1 - a0) / dt);
-        kids.get(i).signal(libc::SIGINT);
-        kids.wait_all(Duration::from_secs(10));
-        Ok(())
-    })();
-    if let Err(e) = result {
-        row.skipped = Some(format!("{e:#}"));
-    }
-    row
+    Some(())
 }
 
 /// The in-process engine on one scenario in this process: ticks per second of the loop and
