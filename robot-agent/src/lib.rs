@@ -11,6 +11,8 @@ pub mod avoidance;
 pub mod cli;
 pub mod controller;
 pub mod grasp;
+pub mod link;
+mod local;
 pub mod models;
 pub mod remote;
 pub mod wander;

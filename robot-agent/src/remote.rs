@@ -7,7 +7,7 @@
 //! token (the world sees it go when this process dies or its link is cut), and watches the
 //! world's.
 
-use crate::agent::{
+use crate::link::{
     check_info, resolve_block, AgentError, AgentOptions, Answer, Joined, RemoteJoin, WorldLink,
     JOIN_POLL, WAIT_SLICE,
 };
@@ -31,6 +31,74 @@ use zenoh::Wait;
 
 /// How long one query for the run information waits for the world's answer.
 const QUERY: Duration = Duration::from_millis(500);
+
+/// The Zenoh session to `r.connect`, tried again while nothing takes the connection (the
+/// world or router not up yet, or credentials refused), as a local agent waits for its
+/// world; `None` when stopped by a signal meanwhile.
+fn connect(
+    opts: &AgentOptions,
+    r: &RemoteJoin,
+    until: Instant,
+) -> Result<Option<zenoh::Session>, AgentError> {
+    let cfg = remote::session_config(
+        &Role::Connect(&r.connect),
+        r.security.as_ref(),
+        &ipc::private_root(),
+    )?;
+    match remote::open_connected(&cfg, until, &opts.stop) {
+        Ok(s) => Ok(s),
+        Err(e) => Err(AgentError::NoWorld {
+            run: opts.run.to_string(),
+            waited: opts.connect_timeout,
+            last: format!("no Zenoh session at {}: {e}", r.connect),
+        }),
+    }
+}
+
+/// Refuses block `k` while another agent's token says it drives it (the world refuses a
+/// second hello too, for the agents that race here).
+fn refuse_if_claimed(
+    session: &zenoh::Session,
+    run: &RunPrefix,
+    k: u32,
+    block: &std::ops::Range<u32>,
+) -> Result<(), AgentError> {
+    let holders = session
+        .liveliness()
+        .get(format!("swarmlab/{run}/agent/{k}/alive/*"))
+        .timeout(QUERY)
+        .wait()
+        .map_err(|e| RemoteError::zenoh("liveliness query", e))?;
+    if holders.recv().is_ok() {
+        return Err(AgentError::AlreadyOwned {
+            first: block.start,
+            last: block.end - 1,
+            run: run.to_string(),
+        });
+    }
+    Ok(())
+}
+
+/// Watches the world's liveliness token: the flag is set once it goes.
+fn watch_world(
+    session: &zenoh::Session,
+    run: &RunPrefix,
+) -> Result<(Arc<AtomicBool>, zenoh::pubsub::Subscriber<()>), AgentError> {
+    let world_gone = Arc::new(AtomicBool::new(false));
+    let gone = world_gone.clone();
+    let watch = session
+        .liveliness()
+        .declare_subscriber(run.world_alive())
+        .history(true)
+        .callback(move |s| {
+            if s.kind() == SampleKind::Delete {
+                gone.store(true, Ordering::Release);
+            }
+        })
+        .wait()
+        .map_err(|e| RemoteError::zenoh("liveliness subscriber", e))?;
+    Ok((world_gone, watch))
+}
 
 /// The world over the network.
 pub(crate) struct RemoteLink {
@@ -69,25 +137,9 @@ impl RemoteLink {
         r: &RemoteJoin,
     ) -> Result<Option<Joined<RemoteLink>>, AgentError> {
         let run = &opts.run;
-        let started = Instant::now();
-        let until = started + opts.connect_timeout;
-        let cfg = remote::session_config(
-            &Role::Connect(&r.connect),
-            r.security.as_ref(),
-            &ipc::private_root(),
-        )?;
-        // Tried again while nothing takes the connection (the world or router not up yet,
-        // or credentials refused), as a local agent waits for its world.
-        let session = match remote::open_connected(&cfg, until, &opts.stop) {
-            Ok(Some(s)) => s,
-            Ok(None) => return Ok(None),
-            Err(e) => {
-                return Err(AgentError::NoWorld {
-                    run: run.to_string(),
-                    waited: opts.connect_timeout,
-                    last: format!("no Zenoh session at {}: {e}", r.connect),
-                })
-            }
+        let until = Instant::now() + opts.connect_timeout;
+        let Some(session) = connect(opts, r, until)? else {
+            return Ok(None);
         };
         let Some(info) = ask_info(&session, opts, r, until)? else {
             return Ok(None);
@@ -95,38 +147,8 @@ impl RemoteLink {
         check_info(&info)?;
         let k = resolve_block(opts.select, &info)?;
         let block = layout::block(info.robots, info.agents, k);
-
-        // Claim the block: refused while another agent's token says it drives it (the world
-        // refuses a second hello too, for the agents that race here).
-        let holders = session
-            .liveliness()
-            .get(format!("swarmlab/{run}/agent/{k}/alive/*"))
-            .timeout(QUERY)
-            .wait()
-            .map_err(|e| RemoteError::zenoh("liveliness query", e))?;
-        if holders.recv().is_ok() {
-            return Err(AgentError::AlreadyOwned {
-                first: block.start,
-                last: block.end - 1,
-                run: run.to_string(),
-            });
-        }
-
-        let world_gone = Arc::new(AtomicBool::new(false));
-        let world_watch = {
-            let gone = world_gone.clone();
-            session
-                .liveliness()
-                .declare_subscriber(run.world_alive())
-                .history(true)
-                .callback(move |s| {
-                    if s.kind() == SampleKind::Delete {
-                        gone.store(true, Ordering::Release);
-                    }
-                })
-                .wait()
-                .map_err(|e| RemoteError::zenoh("liveliness subscriber", e))?
-        };
+        refuse_if_claimed(&session, run, k, &block)?;
+        let (world_gone, world_watch) = watch_world(&session, run)?;
         // Subscribed before the hello goes out on the same link: the world's answer and
         // frames find the subscriptions.
         let frames = session
