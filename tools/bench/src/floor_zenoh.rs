@@ -14,7 +14,9 @@ use swarmlab_protocol::names::RunPrefix;
 use swarmlab_protocol::{CommandHeader, FrameHeader, RobotCommand, RobotFrame};
 use swarmlab_remote::wire;
 use swarmlab_remote::{self as remote, Role};
+use zenoh::handlers::FifoChannelHandler;
 use zenoh::qos::CongestionControl;
+use zenoh::sample::Sample;
 use zenoh::Wait;
 
 /// The environment variable that tells a floor agent the leader's endpoint.
@@ -72,20 +74,7 @@ pub fn lead(agents: &mut Agents) -> anyhow::Result<f64> {
         );
     }
     agents.spawn_with_env(ENDPOINT_ENV, &endpoint)?;
-    let mut hellos = vec![false; shape.agents as usize];
-    let until = Instant::now() + CONNECT_TIMEOUT;
-    while !hellos.iter().all(|&h| h) {
-        if let Ok(Some(s)) = commands.recv_timeout(Duration::from_millis(50)) {
-            if let Some(h) = header::<CommandHeader>(&s.payload().to_bytes()) {
-                if h.flags & COMMAND_HELLO != 0 && (h.agent as usize) < hellos.len() {
-                    hellos[h.agent as usize] = true;
-                }
-            }
-        }
-        if Instant::now() >= until {
-            bail!("the floor agents did not connect within {CONNECT_TIMEOUT:?}");
-        }
-    }
+    await_hellos(&commands, shape.agents as usize)?;
     let max = lens.iter().copied().max().unwrap_or(0);
     let mut frames = vec![RobotFrame::default(); max];
     let mut sink = vec![RobotCommand::default(); shape.robots as usize];
@@ -108,32 +97,7 @@ pub fn lead(agents: &mut Agents) -> anyhow::Result<f64> {
                 .wait()
                 .map_err(zerr("put"))?;
         }
-        let mut answered = 0;
-        let until = Instant::now() + Duration::from_secs(10);
-        while answered < pubs.len() {
-            let Ok(Some(s)) = commands.recv_timeout(Duration::from_millis(20)) else {
-                if Instant::now() >= until {
-                    bail!("tick {tick}: a floor agent did not answer within 10 s");
-                }
-                continue;
-            };
-            let b = s.payload().to_bytes();
-            let Some(h) = header::<CommandHeader>(&b) else {
-                continue;
-            };
-            if h.tick != tick || h.flags & COMMAND_HELLO != 0 || h.agent >= shape.agents {
-                continue;
-            }
-            let k = h.agent as usize;
-            let at: usize = lens[..k].iter().sum();
-            let rest = &b[std::mem::size_of::<CommandHeader>()..];
-            let n = (rest.len() / std::mem::size_of::<RobotCommand>()).min(lens[k]);
-            wire::copy_plain(
-                &rest[..n * std::mem::size_of::<RobotCommand>()],
-                &mut sink[at..at + n],
-            );
-            answered += 1;
-        }
+        collect(&commands, tick, &lens, &mut sink)?;
     }
     let tps = shape.ticks as f64 / started.elapsed().as_secs_f64();
     agents.read_peaks();
@@ -146,6 +110,66 @@ pub fn lead(agents: &mut Agents) -> anyhow::Result<f64> {
         let _ = p.put(bytes::<FrameHeader, u8>(&fin, &[])).wait();
     }
     Ok(tps)
+}
+
+/// The leader's subscription to every agent's commands.
+type Commands = zenoh::pubsub::Subscriber<FifoChannelHandler<Sample>>;
+
+/// Hellos: waits until each of the `agents` has said hello.
+fn await_hellos(commands: &Commands, agents: usize) -> anyhow::Result<()> {
+    let mut hellos = vec![false; agents];
+    let until = Instant::now() + CONNECT_TIMEOUT;
+    while !hellos.iter().all(|&h| h) {
+        if let Ok(Some(s)) = commands.recv_timeout(Duration::from_millis(50)) {
+            if let Some(h) = header::<CommandHeader>(&s.payload().to_bytes()) {
+                if h.flags & COMMAND_HELLO != 0 && (h.agent as usize) < hellos.len() {
+                    hellos[h.agent as usize] = true;
+                }
+            }
+        }
+        if Instant::now() >= until {
+            bail!("the floor agents did not connect within {CONNECT_TIMEOUT:?}");
+        }
+    }
+    Ok(())
+}
+
+/// Waits for every agent's commands of tick `tick` (blocks of `lens` robots, into `sink`),
+/// 10 s at most.
+fn collect(
+    commands: &Commands,
+    tick: u64,
+    lens: &[usize],
+    sink: &mut [RobotCommand],
+) -> anyhow::Result<()> {
+    let agents = lens.len() as u32;
+    let mut answered = 0;
+    let until = Instant::now() + Duration::from_secs(10);
+    while answered < lens.len() {
+        let Ok(Some(s)) = commands.recv_timeout(Duration::from_millis(20)) else {
+            if Instant::now() >= until {
+                bail!("tick {tick}: a floor agent did not answer within 10 s");
+            }
+            continue;
+        };
+        let b = s.payload().to_bytes();
+        let Some(h) = header::<CommandHeader>(&b) else {
+            continue;
+        };
+        if h.tick != tick || h.flags & COMMAND_HELLO != 0 || h.agent >= agents {
+            continue;
+        }
+        let k = h.agent as usize;
+        let at: usize = lens[..k].iter().sum();
+        let rest = &b[std::mem::size_of::<CommandHeader>()..];
+        let n = (rest.len() / std::mem::size_of::<RobotCommand>()).min(lens[k]);
+        wire::copy_plain(
+            &rest[..n * std::mem::size_of::<RobotCommand>()],
+            &mut sink[at..at + n],
+        );
+        answered += 1;
+    }
+    Ok(())
 }
 
 /// One agent of a Zenoh floor.
