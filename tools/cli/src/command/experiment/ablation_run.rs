@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 use swarmlab_analysis::RunAnalysis;
-use swarmlab_protocol::Model;
+use swarmlab_protocol::{Model, Readings};
 
 /// `--ablation`: the protocol for every variant; runs a variant's key does not touch are
 /// done once and shared.
@@ -21,32 +21,7 @@ pub(crate) fn run_ablation(
     stop: &AtomicBool,
 ) -> anyhow::Result<()> {
     let variants = ablation::variants(axes);
-    // (model, normalised readings, seed) -> job index.
-    let mut index: BTreeMap<(usize, String, u64), usize> = BTreeMap::new();
-    let mut jobs: Vec<Job> = Vec::new();
-    let mut members: Vec<Vec<usize>> = Vec::new();
-    for v in &variants {
-        let mut mine = Vec::new();
-        for (order, m) in models.iter().enumerate() {
-            let normal = v.normalized_for(*m);
-            let slug = ablation::slug(&normal);
-            for seed in 1..=runs as u64 {
-                let i = *index.entry((order, slug.clone(), seed)).or_insert_with(|| {
-                    jobs.push(Job {
-                        model: *m,
-                        seed,
-                        schedule: None,
-                        steps: args.steps,
-                        readings: Some(normal),
-                        name: format!("{}-{slug}-seed{seed}", m.name()),
-                    });
-                    jobs.len() - 1
-                });
-                mine.push(i);
-            }
-        }
-        members.push(mine);
-    }
+    let (jobs, members) = ablation_jobs(args, &variants, models, runs);
     eprintln!(
         "swarm experiment: ablation of {} ({} variants × {} models × {runs} seeds; {} distinct runs), {} at a time{}; traces in {}",
         axes.iter().map(|a| a.key).collect::<Vec<_>>().join(" × "),
@@ -93,21 +68,7 @@ pub(crate) fn run_ablation(
         .map(|r| r.config.robots)
         .unwrap_or(20);
     let md = ablation::markdown(&results, axes, robots, &note);
-    let md_path = args.out.join("ablation.md");
-    std::fs::write(&md_path, &md).with_context(|| format!("writing {}", md_path.display()))?;
-    let json_path = args.out.join("ablation.json");
-    let json = serde_json::json!({
-        "keys": axes.iter().map(|a| a.key).collect::<Vec<_>>(),
-        "runs_per_model": runs,
-        "in_process": args.in_process,
-        "variants": results,
-        "verdicts": ablation::verdicts(&results, robots),
-    });
-    std::fs::write(
-        &json_path,
-        serde_json::to_string_pretty(&json).unwrap_or_default() + "\n",
-    )
-    .with_context(|| format!("writing {}", json_path.display()))?;
+    write_results(args, axes, runs, &results, robots, &md)?;
     let keys = axes.iter().map(|a| a.key).collect::<Vec<_>>().join(",");
     let generated = format!("## Ablation: {}\n\n{md}", keys.replace(',', " × "));
     println!("{generated}");
@@ -118,4 +79,68 @@ pub(crate) fn run_ablation(
         eprintln!("swarm experiment: updated {}", doc.display());
     }
     checked.outcome(failed.len())
+}
+
+/// The runs of every variant, each distinct run once: the jobs, and each variant's job
+/// indices.
+fn ablation_jobs(
+    args: &ExperimentArgs,
+    variants: &[Readings],
+    models: &[Model],
+    runs: u32,
+) -> (Vec<Job>, Vec<Vec<usize>>) {
+    // (model, normalised readings, seed) -> job index.
+    let mut index: BTreeMap<(usize, String, u64), usize> = BTreeMap::new();
+    let mut jobs: Vec<Job> = Vec::new();
+    let mut members: Vec<Vec<usize>> = Vec::new();
+    for v in variants {
+        let mut mine = Vec::new();
+        for (order, m) in models.iter().enumerate() {
+            let normal = v.normalized_for(*m);
+            let slug = ablation::slug(&normal);
+            for seed in 1..=runs as u64 {
+                let i = *index.entry((order, slug.clone(), seed)).or_insert_with(|| {
+                    jobs.push(Job {
+                        model: *m,
+                        seed,
+                        schedule: None,
+                        steps: args.steps,
+                        readings: Some(normal),
+                        name: format!("{}-{slug}-seed{seed}", m.name()),
+                    });
+                    jobs.len() - 1
+                });
+                mine.push(i);
+            }
+        }
+        members.push(mine);
+    }
+    (jobs, members)
+}
+
+/// Writes `ablation.md` (the Markdown `md`) and `ablation.json` into `--out`.
+fn write_results(
+    args: &ExperimentArgs,
+    axes: &[ablation::Axis],
+    runs: u32,
+    results: &[ablation::VariantResult],
+    robots: u32,
+    md: &str,
+) -> anyhow::Result<()> {
+    let md_path = args.out.join("ablation.md");
+    std::fs::write(&md_path, md).with_context(|| format!("writing {}", md_path.display()))?;
+    let json_path = args.out.join("ablation.json");
+    let json = serde_json::json!({
+        "keys": axes.iter().map(|a| a.key).collect::<Vec<_>>(),
+        "runs_per_model": runs,
+        "in_process": args.in_process,
+        "variants": results,
+        "verdicts": ablation::verdicts(results, robots),
+    });
+    std::fs::write(
+        &json_path,
+        serde_json::to_string_pretty(&json).unwrap_or_default() + "\n",
+    )
+    .with_context(|| format!("writing {}", json_path.display()))?;
+    Ok(())
 }
