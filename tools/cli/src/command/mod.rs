@@ -124,3 +124,62 @@ impl From<run::RunError> for Failure {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_failure_maps_to_its_exit_code_and_says_its_lines() {
+        let bad = run_plan::BadInput::ConnectTimeout(0.0);
+        let cases: Vec<(Failure, u8, Vec<&str>)> = vec![
+            (
+                bad.into(),
+                EXIT_BAD_INPUT,
+                vec!["--connect-timeout must be a positive number of seconds"],
+            ),
+            (
+                Failure::Faults(vec!["a".into(), "b".into()]),
+                EXIT_FAULTS,
+                vec!["completed with faults: a; b"],
+            ),
+            (
+                Failure::DiskFull {
+                    path: "t.mcap".into(),
+                    why: "No space left on device".into(),
+                },
+                EXIT_DISK_FULL,
+                vec![
+                    "the file system of t.mcap is full (No space left on device): the recording \
+                     stopped there; what was written reads as a truncated trace",
+                ],
+            ),
+            (Failure::Interrupted(None), EXIT_INTERRUPTED, vec![]),
+            (
+                Failure::Interrupted(Some("stopped".into())),
+                EXIT_INTERRUPTED,
+                vec!["stopped"],
+            ),
+            (Failure::Failed(vec![]), 1, vec![]),
+            (
+                Failure::Failed(vec!["x: bad".into(), "y: bad".into()]),
+                1,
+                vec!["x: bad", "y: bad"],
+            ),
+            (
+                anyhow::Error::from(Usage("--runs must be at least 1".into())).into(),
+                EXIT_BAD_INPUT,
+                vec!["--runs must be at least 1"],
+            ),
+            (
+                anyhow::anyhow!("inner").context("outer").into(),
+                1,
+                vec!["outer: inner"],
+            ),
+        ];
+        for (f, code, lines) in cases {
+            assert_eq!(f.exit_code(), code, "{f:?}");
+            assert_eq!(f.lines(), lines, "{f:?}");
+        }
+    }
+}

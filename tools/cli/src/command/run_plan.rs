@@ -159,3 +159,118 @@ fn chaos_plan(args: &RunArgs, config: &Config) -> Result<Option<ChaosPlan>, BadI
         })),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    /// `swarm run`'s flags alone.
+    #[derive(Debug, Parser)]
+    struct Flags {
+        #[command(flatten)]
+        run: RunArgs,
+    }
+
+    fn refusal(flags: &[&str]) -> (BadInput, String) {
+        let args = Flags::try_parse_from(std::iter::once("run").chain(flags.iter().copied()))
+            .expect("flags clap takes")
+            .run;
+        let e = RunPlan::new(&args).err().expect("a refusal");
+        let text = e.to_string();
+        (e, text)
+    }
+
+    #[test]
+    fn each_refusal_is_its_own_variant_with_the_message_users_see() {
+        let cases: &[(&[&str], &str)] = &[
+            (
+                &["--chaos-kill-every", "0"],
+                "--chaos-kill-every must be at least 1 tick",
+            ),
+            (
+                &["--chaos-restart-after", "5"],
+                "--chaos-restart-after needs --chaos-kill-every",
+            ),
+            (
+                &["--in-process", "--chaos-kill-every", "5"],
+                "--chaos-kill-every kills agent processes; it has no meaning with --in-process",
+            ),
+            (
+                &["--external-agent", "1", "--external-agent", "1"],
+                "--external-agent 1 is given twice",
+            ),
+            (
+                &["--agents", "4", "--external-agent", "4"],
+                "--external-agent 4: the run has blocks 0..=3 (--agents 4)",
+            ),
+            (
+                &["--in-process", "--realtime", "1"],
+                "--realtime paces the world-server; it has no meaning with --in-process",
+            ),
+            (
+                &["--agent-cmd", "a 'b"],
+                "--agent-cmd 'a 'b': unbalanced quotes or a trailing backslash",
+            ),
+            (
+                &["--remote-agents", "1"],
+                "--remote-agents needs --zenoh-listen ENDPOINT (e.g. tcp/127.0.0.1:7447) or --zenoh-router ENDPOINT",
+            ),
+            (
+                &["--connect-timeout", "0"],
+                "--connect-timeout must be a positive number of seconds",
+            ),
+        ];
+        for (flags, message) in cases {
+            let (_, text) = refusal(flags);
+            assert_eq!(&text, message, "{flags:?}");
+        }
+        assert!(matches!(
+            refusal(&["--external-agent", "1", "--external-agent", "1"]).0,
+            BadInput::External(ExternalAgentError::Twice(1))
+        ));
+        assert!(matches!(
+            refusal(&["--connect-timeout=-1"]).0,
+            BadInput::ConnectTimeout(t) if t == -1.0
+        ));
+    }
+
+    #[test]
+    fn the_first_refusal_in_the_old_order_wins() {
+        // The chaos flags were checked before the watching flags, and those before the
+        // connect time-out.
+        let (e, _) = refusal(&[
+            "--in-process",
+            "--live",
+            "--chaos-kill-every",
+            "0",
+            "--connect-timeout",
+            "0",
+        ]);
+        assert!(matches!(e, BadInput::ChaosEveryZero));
+        let (e, _) = refusal(&["--in-process", "--live", "--connect-timeout", "0"]);
+        assert!(matches!(e, BadInput::Watch(WatchError::LiveInProcess)));
+    }
+
+    #[test]
+    fn an_in_process_plan_resolves_without_starting_anything() {
+        let dir = std::env::temp_dir().join(format!("swarm-plan-{}", std::process::id()));
+        let trace = dir.join("t.mcap");
+        let args = Flags::try_parse_from([
+            "run",
+            "--in-process",
+            "--record",
+            trace.to_str().unwrap(),
+            "--connect-timeout",
+            "2.5",
+        ])
+        .unwrap()
+        .run;
+        let plan = RunPlan::new(&args).unwrap();
+        assert_eq!(plan.trace.as_deref(), Some(trace.as_path()));
+        assert_eq!(plan.connect_timeout, Duration::from_millis(2500));
+        assert!(plan.chaos.is_none() && plan.external.is_empty());
+        // The trace file is created by the run, not by the plan.
+        assert!(!dir.exists());
+    }
+}
