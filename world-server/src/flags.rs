@@ -1,119 +1,173 @@
 //! The scenario flags every command that starts a world shares (`world-server`, `swarm run`,
-//! `swarm bench`): clap's side of the scenario, which the protocol crate keeps free of.
+//! `swarm bench`): clap's side of the scenario, which the protocol crate keeps free of. The
+//! flags are generated from the protocol's table of scenario keys
+//! ([`swarmlab_protocol::for_each_scenario_key`]), one per key, its help text the key's doc.
+//! The world-server also takes the whole scenario as one document ([`WorldScenario`]), as
+//! `swarm run` hands it over.
 
 use std::path::PathBuf;
 use swarmlab_protocol::{Config, Scenario, ScenarioError};
 
-/// The scenario flags every command shares (`swarm run`, `world-server`, ...). Each set
-/// flag overrides the scenario file.
-#[derive(Debug, Clone, Default, clap::Args)]
-pub struct ScenarioFlags {
-    /// Scenario file (TOML); flags override its fields.
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
-    /// Number of robots [default: 20].
-    #[arg(long, allow_negative_numbers = true)]
-    pub robots: Option<i64>,
-    /// Number of pucks [default: 50].
-    #[arg(long, allow_negative_numbers = true)]
-    pub pucks: Option<i64>,
-    /// Number of ticks [default: 3000].
-    #[arg(long, allow_negative_numbers = true)]
-    pub steps: Option<i64>,
-    /// Number of agent processes the robots are split over [default: one per robot].
-    #[arg(long, allow_negative_numbers = true)]
-    pub agents: Option<i64>,
-    /// Task-allocation model: ratio, history1, history2, noqueue, adaptive [default: history2].
-    #[arg(long)]
-    pub model: Option<String>,
-    /// Task queue length N [default: 20].
-    #[arg(long, allow_negative_numbers = true)]
-    pub queue_len: Option<i64>,
-    /// Seed of every random draw, 0..=18446744073709551615 [default: 1].
-    #[arg(long, allow_negative_numbers = true)]
-    pub seed: Option<u64>,
-    /// Puck-colour schedule, start:red_share,... [default: 0:0.3,1000:0.8,2000:0.5].
-    #[arg(long)]
-    pub schedule: Option<String>,
-    /// Per-tick deadline for an agent's commands, in ms [default: 1000].
-    #[arg(long, allow_negative_numbers = true)]
-    pub deadline_ms: Option<i64>,
-    /// Arena radius in metres [default: 10.01].
-    #[arg(long, allow_negative_numbers = true)]
-    pub arena_radius: Option<f64>,
-    /// The ratio model's own colour in its robot history: queue, once, none [default: none].
-    #[arg(long, value_name = "queue|once|none")]
-    pub ratio_own: Option<String>,
-    /// The ratio model's switching function: probabilistic, step [default: step].
-    #[arg(long, value_name = "probabilistic|step")]
-    pub ratio_rule: Option<String>,
-    /// What one camera shot pushes into a queue: all, closest [default: all].
-    #[arg(long, value_name = "all|closest")]
-    pub shot_push: Option<String>,
-    /// How History1/History2 read a queue still filling: zeros, held [default: zeros].
-    #[arg(long, value_name = "zeros|held")]
-    pub queue_fill: Option<String>,
-    /// How response thresholds are drawn: uniform, equal [default: uniform].
-    #[arg(long, value_name = "uniform|equal")]
-    pub thresholds: Option<String>,
-    /// Adaptive model: the foraged colour's threshold falls by this per shot [default: 0.01].
-    #[arg(long, allow_negative_numbers = true)]
-    pub xi: Option<f64>,
-    /// Adaptive model: the other colour's threshold rises by this per shot [default: 0.001].
-    #[arg(long, allow_negative_numbers = true)]
-    pub phi: Option<f64>,
-    /// Adaptive model: lowest threshold [default: 0.05].
-    #[arg(long, allow_negative_numbers = true)]
-    pub theta_min: Option<f64>,
-    /// Adaptive model: highest threshold [default: 0.95].
-    #[arg(long, allow_negative_numbers = true)]
-    pub theta_max: Option<f64>,
-    /// Energy per metre travelled [default: 1].
-    #[arg(long, allow_negative_numbers = true)]
-    pub e_move: Option<f64>,
-    /// Energy per camera shot [default: 0.1].
-    #[arg(long, allow_negative_numbers = true)]
-    pub e_shot: Option<f64>,
-    /// Energy per puck grasped [default: 1].
-    #[arg(long, allow_negative_numbers = true)]
-    pub e_grasp: Option<f64>,
-    /// Energy per colour change [default: 10].
-    #[arg(long, allow_negative_numbers = true)]
-    pub e_switch: Option<f64>,
+/// Defines [`ScenarioFlags`] and its [`ScenarioFlags::resolve`] from the key table.
+macro_rules! define_flags {
+    ($(
+        $(#[doc = $doc:literal])*
+        $key:ident : $ty:ty, flag $flag:ty [$($arg:tt)*],
+            of |$c:ident| $of:expr, example $example:expr;
+    )*) => {
+        /// The scenario flags every command shares (`swarm run`, `world-server`, ...). Each
+        /// set flag overrides the scenario file.
+        #[derive(Debug, Clone, Default, clap::Args)]
+        pub struct ScenarioFlags {
+            /// Scenario file (TOML); flags override its fields.
+            #[arg(long, value_name = "FILE")]
+            pub config: Option<PathBuf>,
+            $(
+                $(#[doc = $doc])*
+                #[arg(long, $($arg)*)]
+                pub $key: Option<$flag>,
+            )*
+        }
+
+        impl ScenarioFlags {
+            /// The file (if any) overridden by the flags, validated.
+            pub fn resolve(&self) -> Result<Config, ScenarioError> {
+                fn raw<F: Clone + Into<T>, T>(flag: &Option<F>) -> Option<T> {
+                    flag.clone().map(Into::into)
+                }
+                let base = match &self.config {
+                    Some(path) => Scenario::from_file(path)?,
+                    None => Scenario::default(),
+                };
+                let flags = Scenario {
+                    $( $key: raw(&self.$key), )*
+                };
+                base.overridden_by(&flags).validate()
+            }
+        }
+    };
 }
 
-impl ScenarioFlags {
-    /// The file (if any) overridden by the flags, validated.
+swarmlab_protocol::for_each_scenario_key!(define_flags);
+
+/// The world-server's scenario: the shared [`ScenarioFlags`] (with `--config`), as a user
+/// gives them, or the whole scenario as one document, as `swarm run` hands it over
+/// (`--scenario-toml`, hidden: see [`document_args`]).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct WorldScenario {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub flags: ScenarioFlags,
+    /// The run's validated scenario as one TOML document (`Config::to_toml`), in place of
+    /// --config and the scenario flags.
+    #[arg(
+        long,
+        value_name = "TOML",
+        hide = true,
+        conflicts_with = "ScenarioFlags"
+    )]
+    pub scenario_toml: Option<String>,
+}
+
+impl WorldScenario {
+    /// The document when one is given, else the file (if any) overridden by the flags;
+    /// validated.
     pub fn resolve(&self) -> Result<Config, ScenarioError> {
-        let base = match &self.config {
-            Some(path) => Scenario::from_file(path)?,
-            None => Scenario::default(),
-        };
-        let flags = Scenario {
-            robots: self.robots,
-            pucks: self.pucks,
-            steps: self.steps,
-            agents: self.agents,
-            model: self.model.clone(),
-            queue_len: self.queue_len,
-            seed: self.seed.map(swarmlab_protocol::RawSeed::from),
-            schedule: self.schedule.clone(),
-            deadline_ms: self.deadline_ms,
-            arena_radius: self.arena_radius,
-            ratio_own: self.ratio_own.clone(),
-            ratio_rule: self.ratio_rule.clone(),
-            shot_push: self.shot_push.clone(),
-            queue_fill: self.queue_fill.clone(),
-            thresholds: self.thresholds.clone(),
-            xi: self.xi,
-            phi: self.phi,
-            theta_min: self.theta_min,
-            theta_max: self.theta_max,
-            e_move: self.e_move,
-            e_shot: self.e_shot,
-            e_grasp: self.e_grasp,
-            e_switch: self.e_switch,
-        };
-        base.overridden_by(&flags).validate()
+        match &self.scenario_toml {
+            Some(text) => Config::from_toml(text),
+            None => self.flags.resolve(),
+        }
+    }
+}
+
+/// The world-server arguments that hand it exactly `config`: its TOML document, every key
+/// set (so no file is needed and no default of another version applies), as ONE argument.
+///
+/// On the command line rather than in a file or on standard input: the launcher writes no
+/// file of its own (there is no scratch folder to create, guard, race for or leave behind
+/// when it is killed), the world's standard input and output are already the launcher's
+/// (stdout carries the summary back), and a recorder started again mid-run gets the same
+/// text from the launcher's memory with no file that must outlive anything. The document is
+/// short (about 600 bytes, far below the kernel's 128 KiB limit on one argument) and holds
+/// nothing secret: the trace records the same text.
+pub fn document_args(config: &Config) -> [String; 2] {
+    ["--scenario-toml".into(), config.to_toml()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::{CommandFactory, Parser};
+
+    #[derive(Debug, Parser)]
+    struct World {
+        #[command(flatten)]
+        scenario: WorldScenario,
+    }
+
+    fn parse(args: &[String]) -> Result<World, clap::Error> {
+        World::try_parse_from(std::iter::once("world-server".to_string()).chain(args.to_vec()))
+    }
+
+    #[test]
+    fn the_document_gives_the_world_every_key() {
+        // Every key off its default (the table's examples): the document gives it back whole.
+        let config = Scenario::example().validate().unwrap();
+        let world = parse(&document_args(&config)).unwrap();
+        assert_eq!(world.scenario.resolve().unwrap(), config);
+    }
+
+    #[test]
+    fn every_key_has_its_flag_and_the_flags_give_it_back() {
+        // The example as flags (`--queue-len 5`, ...), each key by its table name.
+        let example = Scenario::example();
+        let doc = serde_json::to_value(&example).unwrap();
+        let mut args = Vec::new();
+        for key in Scenario::KEYS {
+            args.push(format!("--{}", key.replace('_', "-")));
+            args.push(match &doc[*key] {
+                serde_json::Value::String(s) => s.clone(),
+                v => v.to_string(),
+            });
+        }
+        // The seed's flag takes any u64, which the scenario writes as a string of digits
+        // beyond i64.
+        let world = parse(&args).unwrap();
+        assert_eq!(
+            world.scenario.resolve().unwrap(),
+            example.validate().unwrap()
+        );
+        let command = World::command();
+        let flags: Vec<&str> = command
+            .get_arguments()
+            .filter_map(|a| a.get_long())
+            .filter(|l| *l != "config" && *l != "scenario-toml" && *l != "help")
+            .collect();
+        let keys: Vec<String> = Scenario::KEYS.iter().map(|k| k.replace('_', "-")).collect();
+        assert_eq!(flags, keys);
+    }
+
+    #[test]
+    fn the_document_excludes_the_file_and_the_flags() {
+        let doc = document_args(&Config::default());
+        for extra in [["--robots", "4"], ["--config", "s.toml"]] {
+            let mut args = doc.to_vec();
+            args.extend(extra.map(String::from));
+            let err = parse(&args).unwrap_err();
+            assert_eq!(
+                err.kind(),
+                clap::error::ErrorKind::ArgumentConflict,
+                "{err}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_bad_document_names_its_field() {
+        let world = parse(&["--scenario-toml".into(), "robots = 0\n".into()]).unwrap();
+        match world.scenario.resolve() {
+            Err(ScenarioError::Field { field, .. }) => assert_eq!(field, "robots"),
+            other => panic!("expected a field error, got {other:?}"),
+        }
     }
 }

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::time::Duration;
 use swarmlab_protocol::names::RunPrefix;
 use swarmlab_remote as remote;
-use swarmlab_world_server::flags::ScenarioFlags;
+use swarmlab_world_server::flags::WorldScenario;
 use swarmlab_world_server::server::remote::{RemoteOptions, Topology};
 use swarmlab_world_server::server::{serve, ServerError, ServerOptions, Watch};
 
@@ -22,7 +22,7 @@ struct Args {
     #[arg(long, default_value = "swarmlab")]
     run: String,
     #[command(flatten)]
-    scenario: ScenarioFlags,
+    scenario: WorldScenario,
     /// Seconds to wait for every agent to connect before tick 0.
     #[arg(long, default_value_t = 60.0)]
     connect_timeout: f64,

@@ -68,60 +68,150 @@ impl Schedule {
     }
 }
 
-/// A scenario as written in a TOML file or given by flags: every field optional.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Scenario {
-    /// Number of robots (default 20).
-    pub robots: Option<i64>,
-    /// Number of pucks (default 50).
-    pub pucks: Option<i64>,
-    /// Number of ticks (default 3000).
-    pub steps: Option<i64>,
-    /// Number of agent processes (default one per robot).
-    pub agents: Option<i64>,
-    /// Task-allocation model (default history2).
-    pub model: Option<String>,
-    /// Task queue length N (default 20).
-    pub queue_len: Option<i64>,
-    /// Seed of every random draw (default 1): any u64, written in TOML as an integer up to
-    /// `i64::MAX` or as a string of decimal digits.
-    pub seed: Option<RawSeed>,
-    /// Puck-colour schedule, `start:red_share,...` (default the paper's 30/80/50).
-    pub schedule: Option<String>,
-    /// How long the world waits for an agent's commands each tick, in ms (default 1000).
-    pub deadline_ms: Option<i64>,
-    /// Arena radius in metres (default 10.01).
-    pub arena_radius: Option<f64>,
-    /// The ratio model's own colour in its robot history: queue, once, none (see
-    /// [`RatioOwn`]).
-    pub ratio_own: Option<String>,
-    /// The ratio model's switching function: probabilistic, step (see [`RatioRule`]).
-    pub ratio_rule: Option<String>,
-    /// What one camera shot pushes into a queue: all, closest (see [`ShotPush`]).
-    pub shot_push: Option<String>,
-    /// How History1 and History2 read a queue that is filling: zeros, held (see
-    /// [`QueueFill`]).
-    pub queue_fill: Option<String>,
-    /// How the response thresholds are drawn: uniform, equal (see [`Thresholds`]).
-    pub thresholds: Option<String>,
-    /// The adaptive model's learning rate ξ per shot (see [`AdaptiveParams`]).
-    pub xi: Option<f64>,
-    /// The adaptive model's forgetting rate φ per shot.
-    pub phi: Option<f64>,
-    /// The adaptive model's lowest threshold.
-    pub theta_min: Option<f64>,
-    /// The adaptive model's highest threshold.
-    pub theta_max: Option<f64>,
-    /// Energy per metre travelled (see [`EnergyCoefficients`]).
-    pub e_move: Option<f64>,
-    /// Energy per camera shot.
-    pub e_shot: Option<f64>,
-    /// Energy per puck grasped.
-    pub e_grasp: Option<f64>,
-    /// Energy per colour change.
-    pub e_switch: Option<f64>,
+/// Calls the macro `$then` with the table of scenario keys, the one list of them: per key
+/// its doc (the `--help` text of its flag and the doc of its [`Scenario`] field), its name
+/// (the TOML key; with dashes, the flag), its type in [`Scenario`], its flag's type and the
+/// flag's clap attributes after `long`, how a [`Config`] gives it back (`of`), and a value
+/// off its default that still validates beside the others' (`example`, see
+/// [`Scenario::example`]). Generated from it: [`Scenario`]'s fields,
+/// [`Scenario::overridden_by`], [`Scenario::KEYS`], [`Scenario::example`],
+/// [`Config::to_scenario`] (and so the TOML document [`Config::to_toml`] every child
+/// process is handed), and in `swarmlab-world-server` the clap `ScenarioFlags` and their
+/// `resolve`. A new key takes its line here, its check in [`Scenario::validate`] and its
+/// field in [`Config`].
+#[macro_export]
+macro_rules! for_each_scenario_key {
+    ($then:ident) => {
+        $then! {
+            /// Number of robots [default: 20].
+            robots: i64, flag i64 [allow_negative_numbers = true],
+                of |c| c.robots as i64, example 6;
+            /// Number of pucks [default: 50].
+            pucks: i64, flag i64 [allow_negative_numbers = true],
+                of |c| c.pucks as i64, example 11;
+            /// Number of ticks [default: 3000].
+            steps: i64, flag i64 [allow_negative_numbers = true],
+                of |c| c.steps as i64, example 60;
+            /// Number of agent processes the robots are split over [default: one per robot].
+            agents: i64, flag i64 [allow_negative_numbers = true],
+                of |c| c.agents as i64, example 3;
+            /// Task-allocation model: ratio, history1, history2, noqueue, adaptive [default: history2].
+            model: String, flag String [],
+                of |c| c.model.name().to_string(), example "adaptive";
+            /// Task queue length N [default: 20].
+            queue_len: i64, flag i64 [allow_negative_numbers = true],
+                of |c| c.queue_len as i64, example 5;
+            /// Seed of every random draw, 0..=18446744073709551615 [default: 1].
+            seed: $crate::scenario::RawSeed, flag u64 [allow_negative_numbers = true],
+                of |c| $crate::scenario::RawSeed::from(c.seed), example u64::MAX;
+            /// Puck-colour schedule, start:red_share,... [default: 0:0.3,1000:0.8,2000:0.5].
+            schedule: String, flag String [],
+                of |c| c.schedule.to_flag(), example "0:0.2,40:0.9";
+            /// Per-tick deadline for an agent's commands, in ms [default: 1000].
+            deadline_ms: i64, flag i64 [allow_negative_numbers = true],
+                of |c| c.deadline_ms as i64, example 20_000;
+            /// Arena radius in metres [default: 10.01].
+            arena_radius: f64, flag f64 [allow_negative_numbers = true],
+                of |c| c.arena_radius, example 7.5;
+            /// The ratio model's own colour in its robot history: queue, once, none [default: none].
+            ratio_own: String, flag String [value_name = "queue|once|none"],
+                of |c| c.readings.ratio_own.name().to_string(), example "queue";
+            /// The ratio model's switching function: probabilistic, step [default: step].
+            ratio_rule: String, flag String [value_name = "probabilistic|step"],
+                of |c| c.readings.ratio_rule.name().to_string(), example "probabilistic";
+            /// What one camera shot pushes into a queue: all, closest [default: all].
+            shot_push: String, flag String [value_name = "all|closest"],
+                of |c| c.readings.shot_push.name().to_string(), example "closest";
+            /// How History1/History2 read a queue still filling: zeros, held [default: zeros].
+            queue_fill: String, flag String [value_name = "zeros|held"],
+                of |c| c.readings.queue_fill.name().to_string(), example "held";
+            /// How response thresholds are drawn: uniform, equal [default: uniform].
+            thresholds: String, flag String [value_name = "uniform|equal"],
+                of |c| c.readings.thresholds.name().to_string(), example "equal";
+            /// Adaptive model: the foraged colour's threshold falls by this per shot [default: 0.01].
+            xi: f64, flag f64 [allow_negative_numbers = true],
+                of |c| c.adaptive.xi, example 0.02;
+            /// Adaptive model: the other colour's threshold rises by this per shot [default: 0.001].
+            phi: f64, flag f64 [allow_negative_numbers = true],
+                of |c| c.adaptive.phi, example 0.002;
+            /// Adaptive model: lowest threshold [default: 0.05].
+            theta_min: f64, flag f64 [allow_negative_numbers = true],
+                of |c| c.adaptive.theta_min, example 0.1;
+            /// Adaptive model: highest threshold [default: 0.95].
+            theta_max: f64, flag f64 [allow_negative_numbers = true],
+                of |c| c.adaptive.theta_max, example 0.9;
+            /// Energy per metre travelled [default: 1].
+            e_move: f64, flag f64 [allow_negative_numbers = true],
+                of |c| c.energy.e_move, example 2.0;
+            /// Energy per camera shot [default: 0.1].
+            e_shot: f64, flag f64 [allow_negative_numbers = true],
+                of |c| c.energy.e_shot, example 0.2;
+            /// Energy per puck grasped [default: 1].
+            e_grasp: f64, flag f64 [allow_negative_numbers = true],
+                of |c| c.energy.e_grasp, example 3.0;
+            /// Energy per colour change [default: 10].
+            e_switch: f64, flag f64 [allow_negative_numbers = true],
+                of |c| c.energy.e_switch, example 20.0;
+        }
+    };
 }
+
+/// Defines [`Scenario`] and what of it follows from the key table (see
+/// [`for_each_scenario_key`]).
+macro_rules! define_scenario {
+    ($(
+        $(#[doc = $doc:literal])*
+        $key:ident : $ty:ty, flag $flag:ty [$($arg:tt)*],
+            of |$c:ident| $of:expr, example $example:expr;
+    )*) => {
+        /// A scenario as written in a TOML file or given by flags: every field optional
+        /// (the fields' docs are their flags' help texts).
+        #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct Scenario {
+            $( $(#[doc = $doc])* pub $key: Option<$ty>, )*
+        }
+
+        impl Scenario {
+            /// Every key, in the table's order (the TOML document's and `--help`'s).
+            pub const KEYS: &'static [&'static str] = &[$(stringify!($key)),*];
+
+            /// This scenario with every field that `over` sets taken from `over`.
+            pub fn overridden_by(self, over: &Scenario) -> Scenario {
+                fn or<T: Clone>(over: &Option<T>, base: Option<T>) -> Option<T> {
+                    over.clone().or(base)
+                }
+                Scenario {
+                    $( $key: or(&over.$key, self.$key), )*
+                }
+            }
+
+            /// A scenario with every key set off its default, to values that validate
+            /// together into a short run of a few robots: what tests send through every
+            /// process to see that each key arrives (a new key is covered by its table line).
+            pub fn example() -> Scenario {
+                Scenario {
+                    $( $key: Some(<$ty>::from($example)), )*
+                }
+            }
+        }
+
+        impl Config {
+            /// The scenario that validates back into this config (for handing to another
+            /// process): every key set, so no default of another version applies.
+            pub fn to_scenario(&self) -> Scenario {
+                Scenario {
+                    $( $key: Some({
+                        let $c = self;
+                        $of
+                    }), )*
+                }
+            }
+        }
+    };
+}
+
+for_each_scenario_key!(define_scenario);
 
 /// A seed as a scenario file or a flag gives it, before validation. TOML integers are
 /// signed 64-bit, so a seed above `i64::MAX` is written as a string of decimal digits
@@ -212,6 +302,13 @@ pub enum ScenarioError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// A scenario document handed over as text (`world-server --scenario-toml`) is not
+    /// valid TOML for a scenario.
+    #[error("scenario document: {message}")]
+    Document {
+        /// The parser's message, which names the key and line.
+        message: String,
+    },
     /// The scenario file is not valid TOML for a scenario (unknown key, wrong type, ...).
     #[error("scenario file {path}: {message}")]
     Parse {
@@ -259,35 +356,6 @@ impl Scenario {
         fill(&mut self.queue_fill, readings.queue_fill.name());
         fill(&mut self.thresholds, readings.thresholds.name());
         self
-    }
-
-    /// This scenario with every field that `over` sets taken from `over`.
-    pub fn overridden_by(self, over: &Scenario) -> Scenario {
-        Scenario {
-            robots: over.robots.or(self.robots),
-            pucks: over.pucks.or(self.pucks),
-            steps: over.steps.or(self.steps),
-            agents: over.agents.or(self.agents),
-            model: over.model.clone().or(self.model),
-            queue_len: over.queue_len.or(self.queue_len),
-            seed: over.seed.clone().or(self.seed),
-            schedule: over.schedule.clone().or(self.schedule),
-            deadline_ms: over.deadline_ms.or(self.deadline_ms),
-            arena_radius: over.arena_radius.or(self.arena_radius),
-            ratio_own: over.ratio_own.clone().or(self.ratio_own),
-            ratio_rule: over.ratio_rule.clone().or(self.ratio_rule),
-            shot_push: over.shot_push.clone().or(self.shot_push),
-            queue_fill: over.queue_fill.clone().or(self.queue_fill),
-            thresholds: over.thresholds.clone().or(self.thresholds),
-            xi: over.xi.or(self.xi),
-            phi: over.phi.or(self.phi),
-            theta_min: over.theta_min.or(self.theta_min),
-            theta_max: over.theta_max.or(self.theta_max),
-            e_move: over.e_move.or(self.e_move),
-            e_shot: over.e_shot.or(self.e_shot),
-            e_grasp: over.e_grasp.or(self.e_grasp),
-            e_switch: over.e_switch.or(self.e_switch),
-        }
     }
 
     /// Checks every field and fills in defaults.
@@ -486,38 +554,19 @@ impl Default for Config {
 }
 
 impl Config {
-    /// The scenario that validates back into this config (for handing to another process).
-    pub fn to_scenario(&self) -> Scenario {
-        Scenario {
-            robots: Some(self.robots as i64),
-            pucks: Some(self.pucks as i64),
-            steps: Some(self.steps as i64),
-            agents: Some(self.agents as i64),
-            model: Some(self.model.name().to_string()),
-            queue_len: Some(self.queue_len as i64),
-            seed: Some(RawSeed::from(self.seed)),
-            schedule: Some(self.schedule.to_flag()),
-            deadline_ms: Some(self.deadline_ms as i64),
-            arena_radius: Some(self.arena_radius),
-            ratio_own: Some(self.readings.ratio_own.name().into()),
-            ratio_rule: Some(self.readings.ratio_rule.name().into()),
-            shot_push: Some(self.readings.shot_push.name().into()),
-            queue_fill: Some(self.readings.queue_fill.name().into()),
-            thresholds: Some(self.readings.thresholds.name().into()),
-            xi: Some(self.adaptive.xi),
-            phi: Some(self.adaptive.phi),
-            theta_min: Some(self.adaptive.theta_min),
-            theta_max: Some(self.adaptive.theta_max),
-            e_move: Some(self.energy.e_move),
-            e_shot: Some(self.energy.e_shot),
-            e_grasp: Some(self.energy.e_grasp),
-            e_switch: Some(self.energy.e_switch),
-        }
-    }
-
-    /// The scenario as a TOML document.
+    /// The scenario as a TOML document: every key set (see [`Config::to_scenario`]). It is
+    /// what the launcher hands the world-server and the recorder, and what the trace's
+    /// scenario record holds; [`Config::from_toml`] reads it back into this config.
     pub fn to_toml(&self) -> String {
         toml::to_string(&self.to_scenario()).expect("a scenario always serialises")
+    }
+
+    /// Reads a scenario document (as [`Config::to_toml`] writes it, or any scenario TOML):
+    /// parsed and checked as a scenario file is, defaults filled in.
+    pub fn from_toml(text: &str) -> Result<Config, ScenarioError> {
+        Scenario::from_toml(text)
+            .map_err(|message| ScenarioError::Document { message })?
+            .validate()
     }
 }
 

@@ -205,3 +205,54 @@ fn unknown_keys_are_refused() {
     let err = Scenario::from_toml("robotz = 3\n").unwrap_err();
     assert!(err.contains("robotz"), "{err}");
 }
+
+#[test]
+fn the_example_sets_every_key_off_its_default_and_survives_the_document() {
+    let example = Scenario::example();
+    let config = example.validate().unwrap();
+    // Validated and given back, the example is itself: no key is lost, clamped or defaulted.
+    assert_eq!(config.to_scenario(), example);
+    assert_eq!(Config::from_toml(&config.to_toml()).unwrap(), config);
+    let table = |s: &Scenario| match toml::Value::try_from(s).unwrap() {
+        toml::Value::Table(t) => t,
+        other => panic!("a scenario serialises to a table, not {other:?}"),
+    };
+    let default = table(&Config::default().to_scenario());
+    let example = table(&example);
+    let keys: Vec<&str> = example.keys().map(String::as_str).collect();
+    let mut sorted = Scenario::KEYS.to_vec();
+    sorted.sort_unstable();
+    assert_eq!(keys, sorted, "the document holds every key of the table");
+    for key in Scenario::KEYS {
+        assert_ne!(
+            example[*key], default[*key],
+            "the example leaves `{key}` at its default"
+        );
+    }
+}
+
+#[test]
+fn the_document_is_the_toml_of_every_key_in_the_table_order() {
+    let doc = Config::default().to_toml();
+    let keys: Vec<&str> = doc
+        .lines()
+        .filter_map(|l| l.split_once(" = ").map(|(k, _)| k))
+        .collect();
+    assert_eq!(keys, Scenario::KEYS);
+}
+
+#[test]
+fn a_bad_document_is_refused_with_its_key() {
+    match Config::from_toml("robots = \"six\"\n") {
+        Err(e @ ScenarioError::Document { .. }) => {
+            let text = e.to_string();
+            assert!(text.starts_with("scenario document: "), "{text}");
+            assert!(text.contains("robots"), "{text}");
+        }
+        other => panic!("expected a document error, got {other:?}"),
+    }
+    match Config::from_toml("robots = 0\n") {
+        Err(ScenarioError::Field { field, .. }) => assert_eq!(field, "robots"),
+        other => panic!("expected a field error, got {other:?}"),
+    }
+}

@@ -1,9 +1,11 @@
 //! The launcher: starts a run's world-server, robot-agent and recorder processes (binaries
 //! found next to this executable, children from [`swarmlab_proc`]), watches them, and on
 //! drop stops every one still running (SIGTERM, then SIGKILL after a grace) and reaps it, so
-//! no run leaks a process. It writes no file of its own: the scenario travels on the
-//! children's command lines and the summary on the world's standard output, so there is no
-//! scratch folder to guess, race for or leave behind.
+//! no run leaks a process. It writes no file of its own: the scenario, validated once before
+//! the launch, travels on the world's and the recorder's command lines as one TOML document
+//! (`--scenario-toml`, see [`swarmlab_world_server::flags::document_args`]) and the summary
+//! on the world's standard output, so there is no scratch folder to guess, race for or leave
+//! behind.
 
 use anyhow::Context;
 use iceoryx2::prelude::Node;
@@ -34,7 +36,7 @@ pub struct Launch {
     agent_cmd: AgentCmd,
     /// `swarm`, to start recorders with.
     swarm_bin: PathBuf,
-    /// The scenario, for recorders.
+    /// The scenario document (`Config::to_toml`), for recorders.
     scenario_toml: String,
     /// Every child's --connect-timeout, in seconds.
     connect: String,
@@ -73,43 +75,6 @@ fn spawn_with(
         cmd,
         Options::default().own_group(own_group),
     )?)
-}
-
-/// The world-server flags that give exactly `config` (every field, so no file is needed and
-/// no default of another version applies).
-fn scenario_flags(config: &Config) -> Vec<String> {
-    let s = config.to_scenario();
-    let mut out = Vec::new();
-    let mut put = |flag: &str, v: Option<String>| {
-        if let Some(v) = v {
-            out.push(format!("--{flag}"));
-            out.push(v);
-        }
-    };
-    put("robots", s.robots.map(|v| v.to_string()));
-    put("pucks", s.pucks.map(|v| v.to_string()));
-    put("steps", s.steps.map(|v| v.to_string()));
-    put("agents", s.agents.map(|v| v.to_string()));
-    put("model", s.model);
-    put("queue-len", s.queue_len.map(|v| v.to_string()));
-    put("seed", Some(config.seed.to_string()));
-    put("schedule", s.schedule);
-    put("deadline-ms", s.deadline_ms.map(|v| v.to_string()));
-    put("arena-radius", s.arena_radius.map(|v| v.to_string()));
-    put("ratio-own", s.ratio_own);
-    put("ratio-rule", s.ratio_rule);
-    put("shot-push", s.shot_push);
-    put("queue-fill", s.queue_fill);
-    put("thresholds", s.thresholds);
-    put("xi", s.xi.map(|v| v.to_string()));
-    put("phi", s.phi.map(|v| v.to_string()));
-    put("theta-min", s.theta_min.map(|v| v.to_string()));
-    put("theta-max", s.theta_max.map(|v| v.to_string()));
-    put("e-move", s.e_move.map(|v| v.to_string()));
-    put("e-shot", s.e_shot.map(|v| v.to_string()));
-    put("e-grasp", s.e_grasp.map(|v| v.to_string()));
-    put("e-switch", s.e_switch.map(|v| v.to_string()));
-    out
 }
 
 /// The program an agent block runs, with its arguments before the block's own.
@@ -279,8 +244,9 @@ impl Launch {
     /// (`swarm record`, this executable) writing to that file; the world then waits for the
     /// recorder before tick 0, so no tick is lost; then the robot-agent processes. `node` is
     /// the launcher's own, to watch the world with. Nothing is written outside the trace:
-    /// the scenario goes to every process on its command line, and the world's summary
-    /// comes back on its standard output.
+    /// the scenario goes to the world and the recorder on their command lines as one
+    /// document (the agents read it from the world), and the world's summary comes back on
+    /// its standard output.
     pub fn start_recorded(
         run: RunPrefix,
         config: &Config,
@@ -308,7 +274,7 @@ impl Launch {
             "--connect-timeout".into(),
             connect.clone(),
         ];
-        world_args.extend(scenario_flags(config));
+        world_args.extend(swarmlab_world_server::flags::document_args(config));
         world_args.extend(start.world_args.iter().cloned());
         if trace.is_some() {
             world_args.push("--expect-recorder".into());
@@ -540,36 +506,5 @@ impl Drop for Launch {
     fn drop(&mut self) {
         self.stop_all(libc::SIGTERM, Duration::from_secs(2));
         self.wait_recorder(Duration::from_secs(2));
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use clap::Parser;
-    use swarmlab_world_server::flags::ScenarioFlags;
-
-    #[derive(Parser)]
-    struct Flags {
-        #[command(flatten)]
-        scenario: ScenarioFlags,
-    }
-
-    #[test]
-    fn the_world_gets_every_field_of_the_scenario() {
-        // Every field off its default, readings included: the flags must give it back whole.
-        let config = swarmlab_protocol::Scenario::from_toml(
-            "robots = 6\npucks = 11\nsteps = 77\nagents = 3\nmodel = \"ratio\"\nqueue_len = 5\n\
-             seed = \"18446744073709551615\"\nschedule = \"0:0.2,40:0.9\"\ndeadline_ms = 50\n\
-             arena_radius = 7.5\nratio_own = \"queue\"\nratio_rule = \"probabilistic\"\n\
-             shot_push = \"closest\"\nqueue_fill = \"held\"\nthresholds = \"equal\"\n",
-        )
-        .unwrap()
-        .validate()
-        .unwrap();
-        let args = scenario_flags(&config);
-        let parsed =
-            Flags::try_parse_from(std::iter::once("world-server".to_string()).chain(args)).unwrap();
-        assert_eq!(parsed.scenario.resolve().unwrap(), config);
     }
 }
