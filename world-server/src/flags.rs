@@ -56,7 +56,6 @@ swarmlab_protocol::for_each_scenario_key!(define_flags);
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct WorldScenario {
     #[command(flatten)]
-    #[allow(missing_docs)]
     pub flags: ScenarioFlags,
     /// The run's validated scenario as one TOML document (`Config::to_toml`), in place of
     /// --config and the scenario flags.
