@@ -256,3 +256,25 @@ fn a_bad_document_is_refused_with_its_key() {
         other => panic!("expected a field error, got {other:?}"),
     }
 }
+
+#[test]
+fn the_default_document_keeps_its_bytes() {
+    // The trace's scenario record (`scenario_toml`) is this text: pinned, so that the key
+    // table never changes what earlier versions wrote.
+    let doc = "robots = 20\npucks = 50\nsteps = 3000\nagents = 20\nmodel = \"history2\"\n\
+               queue_len = 20\nseed = 1\nschedule = \"0:0.3,1000:0.8,2000:0.5\"\n\
+               deadline_ms = 1000\narena_radius = 10.01\nratio_own = \"none\"\n\
+               ratio_rule = \"step\"\nshot_push = \"all\"\nqueue_fill = \"zeros\"\n\
+               thresholds = \"uniform\"\nxi = 0.01\nphi = 0.001\ntheta_min = 0.05\n\
+               theta_max = 0.95\ne_move = 1.0\ne_shot = 0.1\ne_grasp = 1.0\ne_switch = 10.0\n";
+    assert_eq!(Config::default().to_toml(), doc);
+    let big = Scenario {
+        seed: Some(u64::MAX.into()),
+        ..Scenario::default()
+    };
+    let text = big.validate().unwrap().to_toml();
+    assert!(
+        text.contains("\nseed = \"18446744073709551615\"\n"),
+        "{text}"
+    );
+}
