@@ -205,3 +205,76 @@ fn unknown_keys_are_refused() {
     let err = Scenario::from_toml("robotz = 3\n").unwrap_err();
     assert!(err.contains("robotz"), "{err}");
 }
+
+#[test]
+fn the_example_sets_every_key_off_its_default_and_survives_the_document() {
+    let example = Scenario::example();
+    let config = example.validate().unwrap();
+    // Validated and given back, the example is itself: no key is lost, clamped or defaulted.
+    assert_eq!(config.to_scenario(), example);
+    assert_eq!(Config::from_toml(&config.to_toml()).unwrap(), config);
+    let table = |s: &Scenario| match toml::Value::try_from(s).unwrap() {
+        toml::Value::Table(t) => t,
+        other => panic!("a scenario serialises to a table, not {other:?}"),
+    };
+    let default = table(&Config::default().to_scenario());
+    let example = table(&example);
+    let keys: Vec<&str> = example.keys().map(String::as_str).collect();
+    let mut sorted = Scenario::KEYS.to_vec();
+    sorted.sort_unstable();
+    assert_eq!(keys, sorted, "the document holds every key of the table");
+    for key in Scenario::KEYS {
+        assert_ne!(
+            example[*key], default[*key],
+            "the example leaves `{key}` at its default"
+        );
+    }
+}
+
+#[test]
+fn the_document_is_the_toml_of_every_key_in_the_table_order() {
+    let doc = Config::default().to_toml();
+    let keys: Vec<&str> = doc
+        .lines()
+        .filter_map(|l| l.split_once(" = ").map(|(k, _)| k))
+        .collect();
+    assert_eq!(keys, Scenario::KEYS);
+}
+
+#[test]
+fn a_bad_document_is_refused_with_its_key() {
+    match Config::from_toml("robots = \"six\"\n") {
+        Err(e @ ScenarioError::Document { .. }) => {
+            let text = e.to_string();
+            assert!(text.starts_with("scenario document: "), "{text}");
+            assert!(text.contains("robots"), "{text}");
+        }
+        other => panic!("expected a document error, got {other:?}"),
+    }
+    match Config::from_toml("robots = 0\n") {
+        Err(ScenarioError::Field { field, .. }) => assert_eq!(field, "robots"),
+        other => panic!("expected a field error, got {other:?}"),
+    }
+}
+
+#[test]
+fn the_default_document_keeps_its_bytes() {
+    // The trace's scenario record (`scenario_toml`) is this text: pinned, so that the key
+    // table never changes what earlier versions wrote.
+    let doc = "robots = 20\npucks = 50\nsteps = 3000\nagents = 20\nmodel = \"history2\"\n\
+               queue_len = 20\nseed = 1\nschedule = \"0:0.3,1000:0.8,2000:0.5\"\n\
+               deadline_ms = 1000\narena_radius = 10.01\nratio_own = \"none\"\n\
+               ratio_rule = \"step\"\nshot_push = \"all\"\nqueue_fill = \"zeros\"\n\
+               thresholds = \"uniform\"\nxi = 0.01\nphi = 0.001\ntheta_min = 0.05\n\
+               theta_max = 0.95\ne_move = 1.0\ne_shot = 0.1\ne_grasp = 1.0\ne_switch = 10.0\n";
+    assert_eq!(Config::default().to_toml(), doc);
+    let big = Scenario {
+        seed: Some(u64::MAX.into()),
+        ..Scenario::default()
+    };
+    let text = big.validate().unwrap().to_toml();
+    assert!(
+        text.contains("\nseed = \"18446744073709551615\"\n"),
+        "{text}"
+    );
+}
