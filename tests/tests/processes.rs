@@ -32,6 +32,30 @@ fn world_and_agents_started_by_hand_run_the_scenario() {
 }
 
 #[test]
+fn a_world_started_by_hand_without_json_says_how_its_run_ended() {
+    let mut t = setup("byhand-text");
+    let mut world = t.world();
+    world.args([
+        "--agents", "1", "--robots", "4", "--pucks", "10", "--steps", "100",
+    ]);
+    let w = t.spawn(world);
+    let a = {
+        let cmd = t.agent_for("0-3");
+        t.spawn(cmd)
+    };
+    let out = t.wait(w, Duration::from_secs(60));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.starts_with("world-server: finished after 100 of 100 ticks, model history2, seed 1:"),
+        "{text}"
+    );
+    let digest = text.trim_end().rsplit(' ').next().unwrap();
+    assert_eq!(digest.len(), 64, "the state digest ends the line: {text}");
+    assert!(t.wait(a, Duration::from_secs(10)).status.success());
+}
+
+#[test]
 fn a_second_agent_for_the_same_robots_is_refused() {
     let mut t = setup("owner");
     let mut world = t.world();

@@ -167,10 +167,31 @@ fn run_server(opts: &ServerOptions, args: &Args) -> anyhow::Result<bool> {
         std::fs::write(path, &json)
             .with_context(|| format!("writing the summary to {}", path.display()))?;
     }
+    // A reader that is gone (a killed launcher) is no reason to fail: ignore the error.
+    use std::io::Write;
     if args.json {
-        // A reader that is gone (a killed launcher) is no reason to fail: ignore the error.
-        use std::io::Write;
         let _ = writeln!(std::io::stdout(), "{json}");
+    } else {
+        let _ = writeln!(std::io::stdout(), "{}", text_summary(&summary));
     }
     Ok(summary.aborted)
+}
+
+/// The few lines a world started by hand prints at its end (`--json` for the whole summary,
+/// `swarm analyze` on its trace for the tables).
+fn text_summary(s: &swarmlab_protocol::RunSummary) -> String {
+    format!(
+        "world-server: {} after {} of {} ticks, model {}, seed {}: pucks foraged {} red, {} green; \
+         colour changes {}; {:.0} ticks per second; state digest {}",
+        if s.aborted { "stopped" } else { "finished" },
+        s.ticks,
+        s.config.steps,
+        s.config.model,
+        s.config.seed,
+        s.foraged.red,
+        s.foraged.green,
+        s.total_changes(),
+        s.ticks_per_second.unwrap_or(0.0),
+        s.state_digest.as_deref().unwrap_or("none (the run did not end normally)"),
+    )
 }
