@@ -16,7 +16,7 @@ pub use swarmlab_trace::read::{read_trace, read_trace_bytes, ReadError, Trace};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use swarmlab_protocol::RunSummary;
+use swarmlab_protocol::{Model, RunSummary};
 
 /// Why a trace could not be analysed.
 #[derive(Debug, thiserror::Error)]
@@ -245,7 +245,7 @@ fn model_encounters(rs: &[&RunAnalysis]) -> Vec<ModelEncounters> {
 #[derive(Debug, Clone, Serialize)]
 pub struct ModelSummary {
     /// The model.
-    pub model: String,
+    pub model: Model,
     /// Runs (traces) of it.
     pub runs: usize,
     /// Seeds of those runs.
@@ -309,7 +309,7 @@ pub fn by_model(runs: &[RunAnalysis]) -> Vec<ModelSummary> {
                 )
             };
             ModelSummary {
-                model: rs[0].model().to_string(),
+                model: rs[0].config.model,
                 runs: rs.len(),
                 seeds: rs.iter().map(|r| r.config.seed).collect(),
                 foraged_red: m(&|r| r.foraged.red as f64),

@@ -39,7 +39,7 @@ pub fn pucks_per_energy_at(run: &RunAnalysis, e_switch: f64) -> Option<f64> {
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct SwitchCostPoint {
     /// The model.
-    pub model: String,
+    pub model: Model,
     /// The cost of a colour change.
     pub e_switch: f64,
     /// Pucks foraged per unit of energy over the model's runs.
@@ -63,7 +63,7 @@ pub fn switch_cost_points(runs: &[RunAnalysis], costs: &[f64]) -> Vec<SwitchCost
                 .filter_map(|r| pucks_per_energy_at(r, e))
                 .collect();
             out.push(SwitchCostPoint {
-                model: m.name().into(),
+                model: m,
                 e_switch: e,
                 pucks_per_energy: MeanCi::of(v.iter().copied()),
                 runs: v,
@@ -75,12 +75,12 @@ pub fn switch_cost_points(runs: &[RunAnalysis], costs: &[f64]) -> Vec<SwitchCost
 
 /// For each model but `baseline`, the lowest swept cost from which its mean pucks per
 /// energy stays above `baseline`'s at every higher cost swept (`None`: it never does).
-pub fn crossovers(points: &[SwitchCostPoint], baseline: &str) -> Vec<(String, Option<f64>)> {
+pub fn crossovers(points: &[SwitchCostPoint], baseline: Model) -> Vec<(Model, Option<f64>)> {
     let base: Vec<&SwitchCostPoint> = points.iter().filter(|p| p.model == baseline).collect();
-    let mut models: Vec<&str> = Vec::new();
+    let mut models: Vec<Model> = Vec::new();
     for p in points {
-        if p.model != baseline && !models.contains(&p.model.as_str()) {
-            models.push(&p.model);
+        if p.model != baseline && !models.contains(&p.model) {
+            models.push(p.model);
         }
     }
     models
@@ -98,7 +98,7 @@ pub fn crossovers(points: &[SwitchCostPoint], baseline: &str) -> Vec<(String, Op
                 })
                 .collect();
             let from = above.iter().rposition(|&(_, a)| !a).map_or(0, |i| i + 1);
-            (m.to_string(), above.get(from).map(|&(e, _)| e))
+            (m, above.get(from).map(|&(e, _)| e))
         })
         .collect()
 }
@@ -107,9 +107,9 @@ pub fn crossovers(points: &[SwitchCostPoint], baseline: &str) -> Vec<(String, Op
 mod tests {
     use super::*;
 
-    fn point(model: &str, e: f64, mean: f64) -> SwitchCostPoint {
+    fn point(model: Model, e: f64, mean: f64) -> SwitchCostPoint {
         SwitchCostPoint {
-            model: model.into(),
+            model,
             e_switch: e,
             pucks_per_energy: MeanCi::of([mean]),
             runs: vec![mean],
@@ -119,26 +119,26 @@ mod tests {
     #[test]
     fn the_crossover_is_where_a_model_stays_above_the_baseline() {
         let pts = vec![
-            point("ratio", 0.0, 3.0),
-            point("ratio", 10.0, 2.0),
-            point("ratio", 20.0, 1.0),
-            point("history2", 0.0, 2.5),
-            point("history2", 10.0, 2.1),
-            point("history2", 20.0, 1.8),
-            point("noqueue", 0.0, 2.0),
-            point("noqueue", 10.0, 1.0),
-            point("noqueue", 20.0, 0.5),
-            point("history1", 0.0, 3.5),
-            point("history1", 10.0, 1.5),
-            point("history1", 20.0, 1.2),
+            point(Model::Ratio, 0.0, 3.0),
+            point(Model::Ratio, 10.0, 2.0),
+            point(Model::Ratio, 20.0, 1.0),
+            point(Model::History2, 0.0, 2.5),
+            point(Model::History2, 10.0, 2.1),
+            point(Model::History2, 20.0, 1.8),
+            point(Model::NoQueue, 0.0, 2.0),
+            point(Model::NoQueue, 10.0, 1.0),
+            point(Model::NoQueue, 20.0, 0.5),
+            point(Model::History1, 0.0, 3.5),
+            point(Model::History1, 10.0, 1.5),
+            point(Model::History1, 20.0, 1.2),
         ];
-        let c = crossovers(&pts, "ratio");
+        let c = crossovers(&pts, Model::Ratio);
         assert_eq!(
             c,
             vec![
-                ("history2".to_string(), Some(10.0)),
-                ("noqueue".to_string(), None),
-                ("history1".to_string(), Some(20.0)),
+                (Model::History2, Some(10.0)),
+                (Model::NoQueue, None),
+                (Model::History1, Some(20.0)),
             ]
         );
     }

@@ -13,6 +13,7 @@
 
 use plotters::prelude::*;
 use std::sync::Once;
+use swarmlab_protocol::Model;
 
 static FONT: &[u8] = include_bytes!("font/DejaVuSans-subset.ttf");
 
@@ -61,38 +62,52 @@ impl LineStyle {
     }
 }
 
-/// The colour a model is drawn in (the paper's web version had ratio red, History1 blue,
-/// History2 green, no-queue cyan; these are their colour-blind-safe neighbours).
-pub fn model_color(model: &str) -> RGBColor {
-    match model {
-        "ratio" => RED,
-        "history1" => BLUE,
-        "history2" => GREEN,
-        "adaptive" => ORANGE,
-        _ => SKY,
+/// How a model is drawn: its colour, line style and marker. Every model of the registry has
+/// its own (the `match` in [`Look::of`] has no fallback, so a new model does not compile
+/// until it is given one; a test checks that no two models look alike).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Look {
+    /// Line and marker colour.
+    pub color: RGBColor,
+    /// Line style.
+    pub style: LineStyle,
+    /// Marker shape.
+    pub marker: Marker,
+}
+
+impl Look {
+    /// The look of `model`. Colours: the paper's web version had ratio red, History1 blue,
+    /// History2 green, no-queue cyan; these are their colour-blind-safe neighbours. Line
+    /// styles, the paper's: ratio dash-dot, History1 dotted, History2 solid, no-queue dashed.
+    pub fn of(model: Model) -> Look {
+        let (color, style, marker) = match model {
+            Model::Ratio => (RED, LineStyle::DashDot, Marker::Diamond),
+            Model::History1 => (BLUE, LineStyle::Dotted, Marker::Square),
+            Model::History2 => (GREEN, LineStyle::Solid, Marker::Circle),
+            Model::NoQueue => (SKY, LineStyle::Dashed, Marker::Triangle),
+            Model::Adaptive => (ORANGE, LineStyle::Solid, Marker::Cross),
+        };
+        Look {
+            color,
+            style,
+            marker,
+        }
     }
 }
 
-/// The line style a model is drawn with, the paper's: ratio dash-dot, History1 dotted,
-/// History2 solid, no-queue dashed.
-pub fn model_style(model: &str) -> LineStyle {
-    match model {
-        "ratio" => LineStyle::DashDot,
-        "history1" => LineStyle::Dotted,
-        "history2" | "adaptive" => LineStyle::Solid,
-        _ => LineStyle::Dashed,
-    }
+/// The colour a model is drawn in (see [`Look::of`]).
+pub fn model_color(model: Model) -> RGBColor {
+    Look::of(model).color
 }
 
-/// The marker a model's points are drawn with.
-pub fn model_marker(model: &str) -> Marker {
-    match model {
-        "ratio" => Marker::Diamond,
-        "history1" => Marker::Square,
-        "history2" => Marker::Circle,
-        "adaptive" => Marker::Cross,
-        _ => Marker::Triangle,
-    }
+/// The line style a model is drawn with (see [`Look::of`]).
+pub fn model_style(model: Model) -> LineStyle {
+    Look::of(model).style
+}
+
+/// The marker a model's points are drawn with (see [`Look::of`]).
+pub fn model_marker(model: Model) -> Marker {
+    Look::of(model).marker
 }
 
 /// One curve: `(x, mean, low, high)` points (`low == high`: no band there; NaN: a gap).

@@ -7,15 +7,15 @@ use crate::encounter::paper_theory;
 use crate::run::RunAnalysis;
 use crate::{AnalyzeError, Band, BandKind};
 use std::path::{Path, PathBuf};
-use swarmlab_protocol::Config;
+use swarmlab_protocol::{Config, Model};
 
 /// Runs grouped by model, in `Model::ALL` order.
-pub(crate) fn groups(runs: &[RunAnalysis]) -> Vec<(&'static str, Vec<&RunAnalysis>)> {
-    swarmlab_protocol::Model::ALL
+pub(crate) fn groups(runs: &[RunAnalysis]) -> Vec<(Model, Vec<&RunAnalysis>)> {
+    Model::ALL
         .iter()
         .map(|m| {
             (
-                m.name(),
+                *m,
                 runs.iter()
                     .filter(|r| r.config.model == *m)
                     .collect::<Vec<_>>(),
@@ -45,7 +45,7 @@ pub(crate) fn band_note(runs: &[RunAnalysis]) -> Vec<String> {
 /// A per-tick series averaged over runs: `value(run, index)` (NaN: no value) with its band
 /// clipped to `limits`, at most about 300 points, over indices `< upto`.
 pub(crate) fn curve(
-    model: &str,
+    model: Model,
     runs: &[&RunAnalysis],
     upto: usize,
     limits: (f64, f64),
@@ -80,7 +80,7 @@ pub(crate) fn curve(
         label: if n > 1 {
             format!("{model} (n = {n})")
         } else {
-            model.to_string()
+            model.name().to_string()
         },
         color: model_color(model),
         style: model_style(model),
@@ -513,8 +513,8 @@ pub(crate) fn fig7_theory(runs: &[RunAnalysis]) -> Figure {
             .collect();
         markers.push(Markers {
             label: format!("{m}: encounter model"),
-            color: model_color(m),
-            marker: model_marker(m),
+            color: model_color(*m),
+            marker: model_marker(*m),
             points: pts,
         });
     }

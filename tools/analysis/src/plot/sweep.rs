@@ -4,6 +4,7 @@ use super::*;
 use crate::run::RunAnalysis;
 use crate::{AnalyzeError, Band, MeanCi};
 use std::path::{Path, PathBuf};
+use swarmlab_protocol::Model;
 
 /// One point of Fig. 6's table: a model's runs at one fixed red share.
 #[derive(Debug, Clone)]
@@ -40,19 +41,14 @@ pub fn sweep_figure_runs(runs: &[RunAnalysis], dir: &Path) -> Result<Vec<PathBuf
                 .collect();
             let ch: Vec<f64> = at.iter().map(|r| r.total_changes() as f64).collect();
             let (w, ch) = (Band::of(&w, COUNT), Band::of(&ch, COUNT));
-            series.push((
-                m.to_string(),
-                s,
-                (w.mean, w.low, w.high),
-                (ch.mean, ch.low, ch.high),
-            ));
+            series.push((m, s, (w.mean, w.low, w.high), (ch.mean, ch.low, ch.high)));
         }
     }
     let notes = band_note(runs);
     sweep_render(&series, runs.first().map(|_| steps_text(runs)), notes, dir)
 }
 
-type SweepSeries = (String, f64, (f64, f64, f64), (f64, f64, f64));
+type SweepSeries = (Model, f64, (f64, f64, f64), (f64, f64, f64));
 
 pub(crate) fn sweep_render(
     series: &[SweepSeries],
@@ -62,15 +58,15 @@ pub(crate) fn sweep_render(
 ) -> Result<Vec<PathBuf>, AnalyzeError> {
     let mut wander = Vec::new();
     let mut changes = Vec::new();
-    for &m in swarmlab_protocol::Model::ALL {
-        let pts: Vec<&SweepSeries> = series.iter().filter(|p| p.0 == m.name()).collect();
+    for &m in Model::ALL {
+        let pts: Vec<&SweepSeries> = series.iter().filter(|p| p.0 == m).collect();
         if pts.is_empty() {
             continue;
         }
         let c = |f: &dyn Fn(&SweepSeries) -> (f64, f64, f64)| Curve {
             label: m.name().into(),
-            color: model_color(m.name()),
-            style: model_style(m.name()),
+            color: model_color(m),
+            style: model_style(m),
             points: pts
                 .iter()
                 .map(|p| {
@@ -118,15 +114,15 @@ pub fn switch_cost_figure(
 ) -> Result<Vec<PathBuf>, AnalyzeError> {
     let points = crate::switch_cost::switch_cost_points(runs, costs);
     let mut curves = Vec::new();
-    for &m in swarmlab_protocol::Model::ALL {
-        let pts: Vec<_> = points.iter().filter(|p| p.model == m.name()).collect();
+    for &m in Model::ALL {
+        let pts: Vec<_> = points.iter().filter(|p| p.model == m).collect();
         if pts.is_empty() {
             continue;
         }
         curves.push(Curve {
             label: m.name().into(),
-            color: model_color(m.name()),
-            style: model_style(m.name()),
+            color: model_color(m),
+            style: model_style(m),
             points: pts
                 .iter()
                 .map(|p| {

@@ -1,3 +1,5 @@
+//! Tests of the figures: axes, dashes, schedule lines and the models' looks.
+
 use super::*;
 
 #[test]
@@ -53,4 +55,22 @@ fn an_unreached_phase_is_not_drawn() {
         schedule_text(&c, 3000),
         "30 % red to tick 1000, 80 % to 2000, 50 % to 3000"
     );
+}
+
+#[test]
+fn every_model_has_its_own_look() {
+    use swarmlab_protocol::Model;
+    for (i, &a) in Model::ALL.iter().enumerate() {
+        for &b in &Model::ALL[i + 1..] {
+            let (la, lb) = (Look::of(a), Look::of(b));
+            assert_ne!(la.color, lb.color, "{a} and {b} share a colour");
+            assert_ne!(la.marker, lb.marker, "{a} and {b} share a marker");
+            assert_ne!(a.name(), b.name(), "{a} and {b} share a label");
+        }
+    }
+    // The paper's models keep the paper's line styles.
+    assert_eq!(model_style(Model::Ratio), LineStyle::DashDot);
+    assert_eq!(model_style(Model::History1), LineStyle::Dotted);
+    assert_eq!(model_style(Model::History2), LineStyle::Solid);
+    assert_eq!(model_style(Model::NoQueue), LineStyle::Dashed);
 }

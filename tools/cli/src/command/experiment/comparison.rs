@@ -5,10 +5,10 @@ use swarmlab_analysis::report::pct_ci as pct;
 use swarmlab_analysis::{report, MeanCi, ModelSummary, RunAnalysis};
 
 /// Paper values quoted in the comparison (task changes relative to the ratio model).
-pub(crate) const PAPER_RELATIVE: [(&str, &str, &str); 3] = [
-    ("history1", "65.2 %", "63.5 %"),
-    ("history2", "22.3 %", "22.3 %"),
-    ("noqueue", "many times more", "many times more"),
+pub(crate) const PAPER_RELATIVE: [(Model, &str, &str); 3] = [
+    (Model::History1, "65.2 %", "63.5 %"),
+    (Model::History2, "22.3 %", "22.3 %"),
+    (Model::NoQueue, "many times more", "many times more"),
 ];
 
 pub(crate) fn rel(a: &MeanCi, b: &MeanCi) -> String {
@@ -28,7 +28,7 @@ pub(crate) fn rel(a: &MeanCi, b: &MeanCi) -> String {
 /// The comparison with the paper, as Markdown.
 pub fn comparison_markdown(models: &[ModelSummary], runs: &[RunAnalysis], note: &str) -> String {
     let mut md = String::new();
-    let ratio = models.iter().find(|m| m.model == "ratio");
+    let ratio = models.iter().find(|m| m.model == Model::Ratio);
     let _ = writeln!(md, "{note}\n");
     let _ = writeln!(
         md,
@@ -46,7 +46,7 @@ pub fn comparison_markdown(models: &[ModelSummary], runs: &[RunAnalysis], note: 
             .iter()
             .find(|p| p.0 == m.model)
             .map(|p| (p.1, p.2))
-            .unwrap_or(if m.model == "ratio" {
+            .unwrap_or(if m.model == Model::Ratio {
                 ("100 %", "100 %")
             } else {
                 ("– (not in the paper)", "–")

@@ -9,6 +9,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use swarmlab_analysis::switch_cost::{crossovers, switch_cost_points, DEFAULT_COSTS};
 use swarmlab_analysis::{plot, RunAnalysis};
+use swarmlab_protocol::Model;
 
 /// The costs of `--switch-costs` (the default when `None`): finite, 0 or more, increasing.
 pub(crate) fn parse_costs(s: Option<&str>) -> Result<Vec<f64>, Usage> {
@@ -48,11 +49,11 @@ pub(crate) fn report(
     doc_dir: &Path,
 ) -> anyhow::Result<String> {
     let points = switch_cost_points(runs, costs);
-    let models: Vec<String> = {
-        let mut m: Vec<String> = Vec::new();
+    let models: Vec<Model> = {
+        let mut m: Vec<Model> = Vec::new();
         for p in &points {
             if !m.contains(&p.model) {
-                m.push(p.model.clone());
+                m.push(p.model);
             }
         }
         m
@@ -67,7 +68,7 @@ pub(crate) fn report(
     for &e in costs {
         let _ = write!(table, "| {e} |");
         for m in &models {
-            match points.iter().find(|p| &p.model == m && p.e_switch == e) {
+            match points.iter().find(|p| p.model == *m && p.e_switch == e) {
                 Some(p) => {
                     let _ = write!(table, " {:.4} |", p.pucks_per_energy);
                 }
@@ -77,13 +78,13 @@ pub(crate) fn report(
         table.push('\n');
     }
     let mut verdict = String::new();
-    if models.iter().any(|m| m == "ratio") {
+    if models.contains(&Model::Ratio) {
         let _ = writeln!(
             verdict,
             "\nFrom which swept cost each model forages more pucks per unit of energy than the \
              ratio model, at that cost and every higher one (means over seeds):\n"
         );
-        for (m, from) in crossovers(&points, "ratio") {
+        for (m, from) in crossovers(&points, Model::Ratio) {
             let _ = writeln!(
                 verdict,
                 "- {m}: {}",
