@@ -39,7 +39,12 @@ SHOT_DISTANCE = 2.0
 #: A grasp succeeds only closer than this, metres.
 GRASP_DISTANCE = 0.5
 
-#: Model bytes of `RunInfo.model` (`Model::to_wire`: the position in services/src/models.rs).
+#: Model bytes of `RunInfo.model` (`Model::to_wire`: the position in the registry of
+#: services/protocol/src/models.rs) and their names. A mirror like the structures below, not
+#: generated or read from the Rust tree: the installed package has neither the tree nor a
+#: build step, and it stays plain source. `tests/test_layout.py` holds it to the registry as
+#: Rust writes it to `rust_layouts.json`, so a model added in Rust fails that test until it
+#: is added here (an agent given a byte missing here refuses the run by name).
 MODELS = {0: "ratio", 1: "history1", 2: "history2", 3: "noqueue", 4: "adaptive"}
 
 

@@ -1,5 +1,6 @@
 """The ctypes mirrors and numpy dtypes against the Rust layouts (rust_layouts.json, written
-from the Rust types by services/tests/python_layouts.rs)."""
+from the Rust types by services/protocol/tests/python_layouts.rs), and the model table against
+the Rust model registry the same file carries."""
 
 import ctypes
 import json
@@ -33,6 +34,15 @@ def test_the_numpy_views_have_the_same_layout():
 
 def test_the_protocol_version_is_the_worlds():
     assert L.PROTOCOL_VERSION == RUST["protocol"]
+
+
+def test_the_model_table_is_the_rust_registry():
+    rust = {wire: name for wire, name in RUST["models"]}
+    assert len(rust) == len(RUST["models"]), "a wire byte twice in the Rust registry"
+    missing = {w: n for w, n in rust.items() if L.MODELS.get(w) != n}
+    extra = {w: n for w, n in L.MODELS.items() if w not in rust}
+    assert not missing and not extra, (
+        f"swarmlab.layout.MODELS differs from Model::ALL: add or fix {missing}, remove {extra}")
 
 
 def test_a_view_reads_and_writes_the_memory_it_is_over():

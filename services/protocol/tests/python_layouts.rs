@@ -3,13 +3,15 @@
 //! offsets, as the Rust compiler lays them out, to `python/tests/rust_layouts.json`, and
 //! fails when the file in the tree differs (a changed message): rerun it with
 //! `SWARMLAB_BLESS=1` to rewrite the file, then the Python layout test says which ctypes
-//! field to change.
+//! field to change. The file also carries the model registry (`Model::ALL`: each model's
+//! wire byte and name), which the Python test holds `swarmlab.layout.MODELS` to.
 
 use std::mem::{align_of, offset_of, size_of};
 use swarmlab_protocol::command::{CommandHeader, ModelReport, RobotCommand};
 use swarmlab_protocol::frame::{FrameHeader, PuckSighting, RobotFrame, RobotSighting};
 use swarmlab_protocol::info::{RunInfo, PROTOCOL_VERSION};
 use swarmlab_protocol::state::{ControllerState, QueueState, ResumeHeader};
+use swarmlab_protocol::Model;
 
 macro_rules! layout {
     ($out:expr, $t:ident { $($f:ident),* $(,)? }) => {{
@@ -138,8 +140,14 @@ fn layouts() -> String {
             nonce
         }
     );
+    // `RunInfo.model`'s byte of every registered model, with its name.
+    let models: Vec<String> = Model::ALL
+        .iter()
+        .map(|m| format!("[{}, \"{}\"]", m.to_wire(), m.name()))
+        .collect();
     format!(
-        "{{\n  \"protocol\": {PROTOCOL_VERSION},\n  \"structs\": {{\n  {}\n  }}\n}}\n",
+        "{{\n  \"protocol\": {PROTOCOL_VERSION},\n  \"models\": [{}],\n  \"structs\": {{\n  {}\n  }}\n}}\n",
+        models.join(", "),
         out.join(",\n  ")
     )
 }
@@ -155,7 +163,7 @@ fn the_python_package_has_the_rust_layouts() {
     let have = std::fs::read_to_string(&path).unwrap_or_default();
     assert_eq!(
         have, want,
-        "{} is stale: rerun with SWARMLAB_BLESS=1, then mirror the change in python/swarmlab/layout.py",
+        "{} is stale: rerun with SWARMLAB_BLESS=1, then mirror the change (a message's fields, a model) in python/swarmlab/layout.py",
         path.display()
     );
 }
