@@ -23,7 +23,7 @@
 //! - `own`: the same with the rate at which robots of colour c see a puck of their own
 //!   colour (which includes the pucks a robot is already approaching).
 
-use crate::run::Series;
+use crate::series::Series;
 use serde::Serialize;
 use swarmlab_protocol::consts::{CAMERA_FOV, CAMERA_MAX_PUCKS, CAMERA_RANGE, PUCK_WALL_MARGIN};
 use swarmlab_protocol::{Color, Config, Model};

@@ -8,6 +8,7 @@ pub mod encounter;
 pub mod plot;
 pub mod report;
 pub mod run;
+pub mod series;
 pub mod switch_cost;
 
 pub use run::{analyse, analyse_with, Options, RunAnalysis, Snapshot};

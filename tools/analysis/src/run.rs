@@ -4,6 +4,7 @@
 //! trace itself tells about its health (truncation, gaps, events that disagree with counters).
 
 use crate::encounter::{self, Encounters};
+pub use crate::series::Series;
 use crate::AnalyzeError;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -12,21 +13,6 @@ use swarmlab_protocol::summary::{fold, red_share, Agents, PhaseShares, RobotTall
 use swarmlab_protocol::{Behaviour, Color, RunSummary};
 use swarmlab_trace::messages::{EventJson, PuckJson, RobotJson};
 use swarmlab_trace::read::{Gap, Trace};
-
-/// Per-tick series of one run, index `k` = the state after `first_tick + k` steps.
-#[derive(Debug, Clone, Default)]
-pub struct Series {
-    /// Tick of index 0.
-    pub first_tick: u64,
-    /// Pucks foraged so far, `[red, green]`.
-    pub foraged: Vec<[u32; 2]>,
-    /// Colour changes so far, to `[red, green]`.
-    pub changes: Vec<[u32; 2]>,
-    /// Share of robots foraging red.
-    pub red_share: Vec<f64>,
-    /// Robots that wandered in the step that led here.
-    pub wandering: Vec<u32>,
-}
 
 /// The arena at one tick (the paper's Fig. 1): every robot and every puck.
 #[derive(Debug, Clone, Default)]

@@ -7,10 +7,10 @@
 //! a viewer sees what a file holds.
 
 use crate::proto;
+use crate::sample::{RecorderOptions, TickSample, TICK_NS};
 use crate::scene::SceneEncoder;
-use crate::writer::{PuckCache, RecorderOptions, TickSample, TICK_NS};
 use prost::Message;
-use swarmlab_protocol::RobotRecord;
+use swarmlab_protocol::{PuckRecord, RobotRecord};
 
 /// Index of a topic in [`crate::TOPICS`] (`/robots`, `/pucks`, `/events`, `/scene`,
 /// `/transforms`), as [`TickEncoder::encode_tick`] names them.
@@ -215,5 +215,71 @@ fn infallible(r: Result<(), std::convert::Infallible>) {
     match r {
         Ok(()) => {}
         Err(e) => match e {},
+    }
+}
+
+/// The pucks last written and their `/pucks` message: a message is written only when the
+/// set changed.
+#[derive(Debug, Default)]
+pub struct PuckCache {
+    records: Vec<PuckRecord>,
+    /// Each slot's puck as encoded in `Pucks.pucks` (key, length and message): a change
+    /// encodes only the slots whose puck changed (a grasp changes one of them).
+    encoded: Vec<Vec<u8>>,
+}
+
+/// Whether two puck records hold the same bits (so encode alike).
+fn same_bits(a: &PuckRecord, b: &PuckRecord) -> bool {
+    (a.id, a.color, a.pad, a.x.to_bits(), a.y.to_bits())
+        == (b.id, b.color, b.pad, b.x.to_bits(), b.y.to_bits())
+}
+
+impl PuckCache {
+    /// An empty cache for about `pucks` pucks.
+    pub fn with_capacity(pucks: usize) -> PuckCache {
+        PuckCache {
+            records: Vec::with_capacity(pucks),
+            encoded: Vec::with_capacity(pucks),
+        }
+    }
+
+    /// Takes `pucks` as the current set; whether it differs from the last one. One pass:
+    /// each slot is compared once (by its bits, which is what its encoding depends on), and
+    /// only a slot that changed is encoded and stored again.
+    pub fn update(&mut self, pucks: &[PuckRecord]) -> bool {
+        let resized = self.records.len() != pucks.len();
+        if resized {
+            self.records.clear();
+            self.records.resize(pucks.len(), PuckRecord::default());
+            self.encoded.resize_with(pucks.len(), Vec::new);
+        }
+        let mut changed = resized;
+        for ((old, p), bytes) in self.records.iter_mut().zip(pucks).zip(&mut self.encoded) {
+            if !resized && same_bits(old, p) {
+                continue;
+            }
+            changed = true;
+            *old = *p;
+            bytes.clear();
+            prost::encoding::message::encode(2, &proto::Puck::from_record(p), bytes);
+        }
+        changed
+    }
+
+    /// The pucks of the last update.
+    pub fn records(&self) -> &[PuckRecord] {
+        &self.records
+    }
+
+    /// The `/pucks` message of the last update at `tick`, into `buf` (the bytes prost
+    /// writes for the whole [`proto::Pucks`]).
+    pub fn message_into(&mut self, tick: u64, buf: &mut Vec<u8>) {
+        buf.clear();
+        if tick != 0 {
+            prost::encoding::uint64::encode(1, &tick, buf);
+        }
+        for bytes in &self.encoded {
+            buf.extend_from_slice(bytes);
+        }
     }
 }

@@ -8,10 +8,10 @@
 //! The writer encodes `/robots` straight from the world's records ([`encode_robots`], the
 //! recorder's largest message, every tick) and fills one reused message for the other
 //! topics (no allocation once the columns have grown to the swarm's size); the reader
-//! decodes them and turns them back into the rows of [`crate::messages`].
+//! decodes them and turns them back into the rows of [`crate::rows`].
 
-use crate::messages::{color_of, rejection_name, EventJson, PuckJson, RobotJson};
 use crate::numbers::round_i32;
+use crate::rows::{color_of, rejection_name, EventJson, PuckJson, RobotJson};
 use std::borrow::Cow;
 use swarmlab_protocol::{
     Behaviour as WireBehaviour, Color as WireColor, PuckRecord, RobotRecord, TraceEvent,

@@ -632,7 +632,7 @@ proptest::proptest! {
     ) {
         use prost::Message;
         // Consecutive sets share most pucks (ids from a small range), as grasps leave them.
-        let mut cache = crate::writer::PuckCache::default();
+        let mut cache = crate::encode::PuckCache::default();
         let bits = |p: &[PuckRecord]| -> Vec<(u32, u8, u32, u32)> {
             p.iter().map(|p| (p.id, p.color, p.x.to_bits(), p.y.to_bits())).collect()
         };

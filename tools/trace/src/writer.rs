@@ -6,18 +6,13 @@
 
 use super::schema;
 use crate::encode::TickEncoder;
-use crate::proto;
+pub use crate::sample::{RecorderOptions, TickSample, TICKS_PER_SECOND, TICK_NS};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
-use swarmlab_protocol::{Config, PuckRecord, RobotRecord, TraceEvent};
+use swarmlab_protocol::Config;
 
-/// Simulated time of one tick: 10 ms, so 100 ticks are one simulated second and the
-/// paper's 3000-step run plays in 30 s.
-pub const TICK_NS: u64 = 10_000_000;
-/// Ticks per simulated second.
-pub const TICKS_PER_SECOND: u64 = 1_000_000_000 / TICK_NS;
 /// The MCAP profile written in the header.
 pub const PROFILE: &str = "swarmlab";
 
@@ -38,45 +33,6 @@ pub enum RecordError {
         /// The last tick written.
         last: u64,
     },
-}
-
-/// How the recorder encodes.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RecorderOptions {
-    /// A chunk is closed (and so safe on disk) at least every this many ticks (default 300,
-    /// three simulated seconds; the recorder also closes one every wall-clock second, so at
-    /// a few thousand ticks per second a crash loses a tenth of a second of the run. A
-    /// chunk starts zstd afresh: 300 ticks take 0.8 bytes per robot-tick less than 100).
-    pub flush_ticks: u64,
-    /// Write the Foxglove scene, `/scene` and `/transforms`, into the file (default off: the
-    /// scene is a drawing of `/robots` and `/pucks`, and it costs 3.2 of the 18.7 bytes per
-    /// robot-tick of the paper's run, and a quarter of the recorder's CPU per tick; the live
-    /// view draws it always, and `swarm replay --live` draws it from a file without one).
-    pub scene: bool,
-    /// Write `/scene` and `/transforms` at every tick that is a multiple of this (default 10:
-    /// 10 frames per simulated second; Foxglove interpolates a frame between two
-    /// transforms, and at 5 the transforms would cost 3 instead of 1.8 bytes per
-    /// robot-tick; 0: only at keyframes).
-    pub scene_every: u64,
-    /// A keyframe, which draws every entity of `/scene` again (so a viewer that seeks, or
-    /// joins late, has the whole scene within a second), is every tick that is a multiple
-    /// of this (default 100, one simulated second; 0: only the first tick).
-    pub keyframe_every: u64,
-    /// zstd level (0 = the library's default, 3). Default 1: on traces it is both faster
-    /// and smaller than 3 (the fast strategy finds the same repeats across ticks).
-    pub compression_level: u32,
-}
-
-impl Default for RecorderOptions {
-    fn default() -> Self {
-        RecorderOptions {
-            flush_ticks: 3 * TICKS_PER_SECOND,
-            scene: false,
-            scene_every: 10,
-            keyframe_every: TICKS_PER_SECOND,
-            compression_level: 1,
-        }
-    }
 }
 
 /// What the `scenario` metadata record says about the run.
@@ -123,21 +79,6 @@ pub struct TraceStats {
     pub messages: [u64; 5],
 }
 
-/// One trace sample: the state after `tick` steps and the events of the step that led to it.
-#[derive(Debug, Clone, Copy)]
-pub struct TickSample<'a> {
-    /// Sequence number of the sample (the world's trace `seq`).
-    pub seq: u64,
-    /// Steps done.
-    pub tick: u64,
-    /// Every robot.
-    pub robots: &'a [RobotRecord],
-    /// Every puck (`None`: the puck sample of this tick was lost).
-    pub pucks: Option<&'a [PuckRecord]>,
-    /// The step's events (`None`: the event sample of this tick was lost).
-    pub events: Option<&'a [TraceEvent]>,
-}
-
 /// Encodes a run into MCAP records.
 pub struct TraceWriter<W: Write + Seek> {
     mcap: Writer<W>,
@@ -168,72 +109,6 @@ fn put<W: Write + Seek>(
     )?;
     stats.messages[slot] += 1;
     Ok(())
-}
-
-/// The pucks last written and their `/pucks` message: a message is written only when the
-/// set changed.
-#[derive(Debug, Default)]
-pub struct PuckCache {
-    records: Vec<PuckRecord>,
-    /// Each slot's puck as encoded in `Pucks.pucks` (key, length and message): a change
-    /// encodes only the slots whose puck changed (a grasp changes one of them).
-    encoded: Vec<Vec<u8>>,
-}
-
-/// Whether two puck records hold the same bits (so encode alike).
-fn same_bits(a: &PuckRecord, b: &PuckRecord) -> bool {
-    (a.id, a.color, a.pad, a.x.to_bits(), a.y.to_bits())
-        == (b.id, b.color, b.pad, b.x.to_bits(), b.y.to_bits())
-}
-
-impl PuckCache {
-    /// An empty cache for about `pucks` pucks.
-    pub fn with_capacity(pucks: usize) -> PuckCache {
-        PuckCache {
-            records: Vec::with_capacity(pucks),
-            encoded: Vec::with_capacity(pucks),
-        }
-    }
-
-    /// Takes `pucks` as the current set; whether it differs from the last one. One pass:
-    /// each slot is compared once (by its bits, which is what its encoding depends on), and
-    /// only a slot that changed is encoded and stored again.
-    pub fn update(&mut self, pucks: &[PuckRecord]) -> bool {
-        let resized = self.records.len() != pucks.len();
-        if resized {
-            self.records.clear();
-            self.records.resize(pucks.len(), PuckRecord::default());
-            self.encoded.resize_with(pucks.len(), Vec::new);
-        }
-        let mut changed = resized;
-        for ((old, p), bytes) in self.records.iter_mut().zip(pucks).zip(&mut self.encoded) {
-            if !resized && same_bits(old, p) {
-                continue;
-            }
-            changed = true;
-            *old = *p;
-            bytes.clear();
-            prost::encoding::message::encode(2, &proto::Puck::from_record(p), bytes);
-        }
-        changed
-    }
-
-    /// The pucks of the last update.
-    pub fn records(&self) -> &[PuckRecord] {
-        &self.records
-    }
-
-    /// The `/pucks` message of the last update at `tick`, into `buf` (the bytes prost
-    /// writes for the whole [`proto::Pucks`]).
-    pub fn message_into(&mut self, tick: u64, buf: &mut Vec<u8>) {
-        buf.clear();
-        if tick != 0 {
-            prost::encoding::uint64::encode(1, &tick, buf);
-        }
-        for bytes in &self.encoded {
-            buf.extend_from_slice(bytes);
-        }
-    }
 }
 
 /// Topics, in [`TraceStats::messages`] order.

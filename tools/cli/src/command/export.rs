@@ -5,6 +5,7 @@
 //! changed), `events` one row per event with the fields of its kind (the others empty). The
 //! Parquet tables have the same columns, typed ([`super::export_parquet`]).
 
+pub use super::export_table::{Exported, EVENT_FIELDS};
 use anyhow::Context;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -47,38 +48,6 @@ pub struct ExportArgs {
 pub const ROBOT_COLUMNS: &str = "tick,id,x_m,y_m,heading_rad,odometry_m,color,behaviour,online,blocked,foraged_red,foraged_green,changes_to_red,changes_to_green,rejected,missed,shares_red,shares_green,scores_red,scores_green,thresholds_red,thresholds_green,shots";
 /// The columns of `pucks.csv`.
 pub const PUCK_COLUMNS: &str = "tick,id,color,x_m,y_m";
-/// The columns of `events.csv`: `tick`, `kind`, then every field any kind has.
-pub const EVENT_FIELDS: [&str; 17] = [
-    "robot",
-    "puck",
-    "color",
-    "replacement",
-    "x",
-    "y",
-    "from",
-    "to",
-    "red_share",
-    "recolored",
-    "old",
-    "new",
-    "reason",
-    "agent",
-    "first_robot",
-    "last_robot",
-    "code",
-];
-
-/// Rows written per table.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Exported {
-    /// Rows of robots.csv.
-    pub robots: u64,
-    /// Rows of pucks.csv.
-    pub pucks: u64,
-    /// Rows of events.csv.
-    pub events: u64,
-}
-
 /// Runs `swarm export`; the files written and the rows of each.
 pub fn run(args: &ExportArgs) -> anyhow::Result<(Vec<PathBuf>, Exported)> {
     let trace = read_trace(&args.file)?;

@@ -5,7 +5,7 @@
 //! alone (no Arrow: it would double the crate's build), a row group per
 //! [`ROWS_PER_GROUP`] rows so a large run never builds one table in memory twice.
 
-use super::export::{Exported, EVENT_FIELDS};
+use super::export_table::{Exported, EVENT_FIELDS};
 use anyhow::Context;
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::data_type::{BoolType, ByteArray, ByteArrayType, FloatType, Int32Type, Int64Type};

@@ -5,6 +5,7 @@ pub mod analyze;
 pub mod experiment;
 pub mod export;
 pub mod export_parquet;
+pub mod export_table;
 pub mod info;
 pub mod kill;
 pub mod record;
