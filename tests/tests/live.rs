@@ -258,7 +258,7 @@ fn a_replay_of_a_file_without_the_scene_draws_it_from_the_records() {
     let tf = swarmlab_trace::scene::decode_transforms(&data).unwrap();
     let tick = time / 10_000_000;
     let file = swarmlab_trace::read::read_trace(&trace).unwrap();
-    let at_tick = file.robots.iter().find(|r| r.tick == tick).unwrap();
+    let at_tick = file.robots.iter().find(|r| r.tick.0 == tick).unwrap();
     assert_eq!(tf.transforms.len(), 4);
     for (f, r) in tf.transforms.iter().zip(&at_tick.robots) {
         assert_eq!(f.child_frame_id, format!("robot_{}", r.id));

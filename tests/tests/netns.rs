@@ -450,7 +450,7 @@ fn across_namespaces_a_slow_lossy_link_makes_commands_late_and_never_hangs_the_w
     let tr = swarmlab_trace::read::read_trace(&trace).expect("the trace reads");
     assert!(!tr.truncated, "the recorder finished the trace");
     let last = tr.robots.last().expect("robot records");
-    assert_eq!(last.tick, steps);
+    assert_eq!(last.tick.0, steps);
     for rob in &last.robots {
         assert_eq!(
             rob.missed as u64,

@@ -10,8 +10,12 @@ pub struct RobotId(pub u32);
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct PuckId(pub u32);
 
-/// A simulation step number, starting at 0.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+/// A simulation step number, starting at 0 (the default). It serialises as its number, and
+/// the `#[repr(C)]` messages carry it as a plain `u64`; the trace codec's and the analysis's
+/// public types carry it typed.
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+)]
 pub struct Tick(pub u64);
 
 impl RobotId {

@@ -242,18 +242,18 @@ pub fn measure(trace: &Trace, config: &Config, series: &Series) -> Encounters {
     let mut check = (config.model == Model::NoQueue).then(ReplayCheck::default);
     for w in trace.robots.windows(2) {
         let (before, after) = (&w[0], &w[1]);
-        let t = before.tick;
+        let t = before.tick.0;
         let phase = config.schedule.phase_of(t);
         share_sum[phase] +=
             swarmlab_protocol::summary::red_share(before.robots.iter().map(|r| r.color));
         states[phase] += 1;
-        while puck_at + 1 < trace.pucks.len() && trace.pucks[puck_at + 1].tick <= t {
+        while puck_at + 1 < trace.pucks.len() && trace.pucks[puck_at + 1].tick.0 <= t {
             puck_at += 1;
         }
         let pucks = trace
             .pucks
             .get(puck_at)
-            .filter(|m| m.tick <= t)
+            .filter(|m| m.tick.0 <= t)
             .map_or(&empty, |m| &m.pucks);
         let floor = colour_counts(pucks);
         let by_id = |id: u32| -> Option<&RobotJson> {
@@ -282,7 +282,7 @@ pub fn measure(trace: &Trace, config: &Config, series: &Series) -> Encounters {
             tallies[phase][1 + b.color.index()].add(seen, floor);
         }
     }
-    let last = trace.robots.last().map_or(0, |m| m.tick);
+    let last = trace.robots.last().map_or(0, |m| m.tick.0);
     let mut out = Vec::new();
     for (i, p) in phases.iter().enumerate() {
         let end = phases
@@ -354,7 +354,7 @@ pub fn measure(trace: &Trace, config: &Config, series: &Series) -> Encounters {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use swarmlab_protocol::Behaviour;
+    use swarmlab_protocol::{Behaviour, Tick};
     use swarmlab_trace::messages::{PucksIn, RobotsIn};
 
     fn puck(id: u32, color: Color, x: f32, y: f32) -> PuckJson {
@@ -441,7 +441,7 @@ mod tests {
         let up = std::f32::consts::FRAC_PI_2;
         // What a no-queue robot reports after each shot: the colour shares of its pucks.
         let state = |tick, shots: [u32; 2], shares: [[f32; 2]; 2]| RobotsIn {
-            tick,
+            tick: Tick(tick),
             robots: vec![
                 RobotJson {
                     shares: shares[0],
@@ -462,14 +462,14 @@ mod tests {
             ],
             pucks: vec![
                 PucksIn {
-                    tick: 0,
+                    tick: Tick(0),
                     pucks: vec![
                         puck(0, Color::Red, 3.0, 0.0),
                         puck(1, Color::Green, 0.0, 3.0),
                     ],
                 },
                 PucksIn {
-                    tick: 2,
+                    tick: Tick(2),
                     pucks: vec![
                         puck(2, Color::Red, -3.0, 0.0),
                         puck(1, Color::Green, 0.0, 3.0),

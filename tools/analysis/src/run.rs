@@ -10,7 +10,7 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use swarmlab_protocol::summary::{fold, red_share, Agents, PhaseShares, RobotTally};
-use swarmlab_protocol::{Behaviour, Color, RunSummary};
+use swarmlab_protocol::{Behaviour, Color, RunSummary, Tick};
 use swarmlab_trace::messages::{EventJson, PuckJson, RobotJson};
 use swarmlab_trace::read::{Gap, Trace};
 
@@ -18,7 +18,7 @@ use swarmlab_trace::read::{Gap, Trace};
 #[derive(Debug, Clone, Default)]
 pub struct Snapshot {
     /// The tick.
-    pub tick: u64,
+    pub tick: Tick,
     /// Robots: centre x, y (m), heading (rad), colour.
     pub robots: Vec<(f64, f64, f64, Color)>,
     /// Pucks on the floor: x, y (m), colour.
@@ -27,8 +27,8 @@ pub struct Snapshot {
 
 impl Snapshot {
     /// The state at `tick` (the last tick at or before it; the trace's last without one).
-    pub fn of(trace: &Trace, tick: Option<u64>) -> Option<Snapshot> {
-        let at = |t: u64| t <= tick.unwrap_or(u64::MAX);
+    pub fn of(trace: &Trace, tick: Option<Tick>) -> Option<Snapshot> {
+        let at = |t: Tick| t <= tick.unwrap_or(Tick(u64::MAX));
         let robots = trace.robots.iter().rev().find(|m| at(m.tick))?;
         let pucks: &[PuckJson] = trace
             .pucks
@@ -55,7 +55,7 @@ impl Snapshot {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Options {
     /// The tick of the arena snapshot (Fig. 1); the trace's last tick when `None`.
-    pub snapshot_tick: Option<u64>,
+    pub snapshot_tick: Option<Tick>,
 }
 
 /// What the trace says about itself (beyond `swarm run --json`'s keys).
@@ -74,9 +74,9 @@ pub struct TraceInfo {
     /// How the recording ended (`final`, `interrupted`, `world_died`), from `run_end`.
     pub ended: Option<String>,
     /// First tick in the file (0 unless the recording was resumed).
-    pub first_tick: u64,
+    pub first_tick: Tick,
     /// Last tick in the file.
-    pub last_tick: u64,
+    pub last_tick: Tick,
     /// Messages per topic.
     pub messages: BTreeMap<String, u64>,
     /// Sequence gaps (samples lost between the world and the file).
@@ -165,7 +165,7 @@ pub fn analyse_with(trace: &Trace, options: Options) -> Result<RunAnalysis, Anal
     };
     let phases = config.schedule.phases();
     let mut series = Series {
-        first_tick: first.tick,
+        first_tick: first.tick.0,
         ..Series::default()
     };
     let mut shares = PhaseShares::new(&config.schedule);
@@ -183,8 +183,8 @@ pub fn analyse_with(trace: &Trace, options: Options) -> Result<RunAnalysis, Anal
         }
         // As the world counts: the state after step t-1 -> t, in the phase of tick t-1.
         let share = red_share(m.robots.iter().map(|r| r.color));
-        shares.add(&config.schedule, m.tick, share);
-        if m.tick > 0 {
+        shares.add(&config.schedule, m.tick.0, share);
+        if m.tick > Tick(0) {
             wandering_total += wander as u64;
         }
         series.foraged.push(foraged);
@@ -192,7 +192,7 @@ pub fn analyse_with(trace: &Trace, options: Options) -> Result<RunAnalysis, Anal
         series.red_share.push(share);
         series.wandering.push(wander);
     }
-    let mut summary = fold(&config, last.tick, last.robots.iter().map(tally), &shares);
+    let mut summary = fold(&config, last.tick.0, last.robots.iter().map(tally), &shares);
     let mut rejected: BTreeMap<String, u64> = BTreeMap::new();
     let mut grasps = [0u64; 2];
     let mut switches = [0u64; 2];

@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use swarmlab_analysis::{analyse, by_model, plot, report, RunAnalysis, Trace};
-use swarmlab_protocol::{Behaviour, Color, Model, Scenario};
+use swarmlab_protocol::{Behaviour, Color, Model, Scenario, Tick};
 use swarmlab_trace::messages::{PuckJson, PucksIn, RobotJson, RobotsIn};
 
 /// A run of `model` that stops at tick 45 of 60: phases start at 0 (30 % red), 30 (80 %)
@@ -29,7 +29,7 @@ fn trace(model: Model, seed: u64) -> Trace {
     scenario.insert("engine".to_string(), "in-process".to_string());
     let robots = (0..=45u64)
         .map(|tick| RobotsIn {
-            tick,
+            tick: Tick(tick),
             robots: (0..4u32)
                 .map(|id| {
                     let a = id as f32 * 1.5 + tick as f32 * 0.05 * (1.0 + seed as f32 / 10.0);
@@ -82,11 +82,11 @@ fn trace(model: Model, seed: u64) -> Trace {
         robots,
         pucks: vec![
             PucksIn {
-                tick: 0,
+                tick: Tick(0),
                 pucks: pucks(false),
             },
             PucksIn {
-                tick: 20,
+                tick: Tick(20),
                 pucks: pucks(true),
             },
         ],

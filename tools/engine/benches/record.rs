@@ -116,7 +116,7 @@ fn encode(c: &mut Criterion) {
                     writer
                         .write_tick(&TickSample {
                             seq: offset + t.tick,
-                            tick: offset + t.tick,
+                            tick: swarmlab_protocol::Tick(offset + t.tick),
                             robots: &t.robots,
                             pucks: Some(&t.pucks),
                             events: Some(&t.events),

@@ -138,7 +138,7 @@ fn main() {
         for t in &ticks {
             w.write_tick(&TickSample {
                 seq: t.tick,
-                tick: t.tick,
+                tick: swarmlab_protocol::Tick(t.tick),
                 robots: &t.robots,
                 pucks: Some(&t.pucks),
                 events: Some(&t.events),

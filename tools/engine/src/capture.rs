@@ -3,7 +3,7 @@
 //! `swarmlab_world_server::trace`), so both engines record the same trace. Buffers are allocated once.
 
 use std::io::{Seek, Write};
-use swarmlab_protocol::{PuckRecord, RobotRecord, TraceEvent};
+use swarmlab_protocol::{PuckRecord, RobotRecord, Tick, TraceEvent};
 use swarmlab_trace::{RecordError, TickSample, TraceWriter};
 use swarmlab_world_server::{World, WorldEvent};
 
@@ -46,7 +46,7 @@ impl Capture {
         );
         out.write_tick(&TickSample {
             seq: self.seq,
-            tick: world.tick(),
+            tick: Tick(world.tick()),
             robots: &self.robots,
             pucks: Some(&self.pucks),
             events: Some(&self.events),

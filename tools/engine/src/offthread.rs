@@ -11,7 +11,7 @@
 use std::io::{Seek, Write};
 use std::sync::mpsc::{channel, sync_channel, Receiver, Sender, SyncSender};
 use std::thread::JoinHandle;
-use swarmlab_protocol::{PuckRecord, RobotRecord, TraceEvent};
+use swarmlab_protocol::{PuckRecord, RobotRecord, Tick, TraceEvent};
 use swarmlab_trace::{RecordError, RunEnd, TickSample, TraceStats, TraceWriter};
 use swarmlab_world_server::{World, WorldEvent};
 
@@ -56,7 +56,7 @@ impl Batch {
             from = (t.robots, t.pucks, t.events);
             TickSample {
                 seq: t.seq,
-                tick: t.tick,
+                tick: Tick(t.tick),
                 robots: &self.robots[r..t.robots],
                 pucks: Some(&self.pucks[p..t.pucks]),
                 events: Some(&self.events[e..t.events]),

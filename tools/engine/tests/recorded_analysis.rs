@@ -8,7 +8,7 @@ use swarmlab_analysis::{analyse, read_trace, read_trace_bytes, AnalyzeError, Rea
 use swarmlab_engine::capture::Capture;
 use swarmlab_engine::Engine;
 use swarmlab_protocol::{
-    Behaviour, Color, Config, Rejection, RobotRecord, Scenario, TraceEvent, TraceEventKind,
+    Behaviour, Color, Config, Rejection, RobotRecord, Scenario, Tick, TraceEvent, TraceEventKind,
 };
 use swarmlab_trace::{RecorderOptions, RunEnd, TickSample, TraceMeta, TraceWriter};
 
@@ -121,7 +121,7 @@ fn tiny_trace() -> Vec<u8> {
     for (k, (robots, events)) in ticks.iter().enumerate() {
         w.write_tick(&TickSample {
             seq: k as u64,
-            tick: k as u64,
+            tick: Tick(k as u64),
             robots,
             pucks: Some(&[]),
             events: Some(events),
@@ -179,7 +179,7 @@ fn a_sequence_gap_is_reported() {
     for (seq, tick) in [(0, 0), (1, 1), (4, 4)] {
         w.write_tick(&TickSample {
             seq,
-            tick,
+            tick: Tick(tick),
             robots: &robots,
             pucks: None,
             events: Some(&[]),

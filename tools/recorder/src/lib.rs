@@ -290,7 +290,10 @@ pub fn record(opts: &Recording, stop: &AtomicBool) -> Result<Recorded, RecorderE
     Ok(Recorded {
         path,
         ending,
-        ticks: stats.first_tick.zip(stats.last_tick),
+        ticks: stats
+            .first_tick
+            .zip(stats.last_tick)
+            .map(|(a, b)| (a.0, b.0)),
         gaps,
     })
 }

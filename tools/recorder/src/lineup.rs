@@ -8,7 +8,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::sample::Sample;
 use swarmlab_ipc::Ipc;
 use swarmlab_protocol::trace::TRACE_FINAL;
-use swarmlab_protocol::{PuckRecord, RobotRecord, TraceEvent, TraceHeader};
+use swarmlab_protocol::{PuckRecord, RobotRecord, Tick, TraceEvent, TraceHeader};
 use swarmlab_trace::assemble::{Action, Assembler, Head};
 use swarmlab_trace::TickSample;
 
@@ -120,7 +120,7 @@ impl TickLineUp {
             } => {
                 tick(&TickSample {
                     seq: h.seq,
-                    tick: h.tick,
+                    tick: Tick(h.tick),
                     robots: r.payload(),
                     pucks: self
                         .held_pucks

@@ -88,14 +88,15 @@ impl TickEncoder {
         wanted: [bool; 5],
         mut emit: impl FnMut(usize, u64, &[u8]) -> Result<(), E>,
     ) -> Result<(), E> {
-        if self.last_tick.is_some_and(|last| s.tick <= last) {
+        let tick = s.tick.0;
+        if self.last_tick.is_some_and(|last| tick <= last) {
             return Ok(());
         }
-        self.last_tick = Some(s.tick);
+        self.last_tick = Some(tick);
         let first = std::mem::take(&mut self.restart);
-        let t = s.tick.saturating_mul(TICK_NS);
+        let t = tick.saturating_mul(TICK_NS);
         if wanted[slot::ROBOTS] {
-            proto::encode_robots(s.tick, s.robots, &mut self.buf);
+            proto::encode_robots(tick, s.robots, &mut self.buf);
             emit(slot::ROBOTS, t, &self.buf)?;
         }
         // Most steps have no events: a message only when there are some (and at the first
@@ -103,7 +104,7 @@ impl TickEncoder {
         // tick.
         if let Some(events) = s.events.filter(|e| first || !e.is_empty()) {
             if wanted[slot::EVENTS] {
-                self.events.tick = s.tick;
+                self.events.tick = tick;
                 self.events.events.clear();
                 self.events
                     .events
@@ -118,17 +119,17 @@ impl TickEncoder {
             None => false,
         };
         if changed && wanted[slot::PUCKS] {
-            self.pucks.message_into(s.tick, &mut self.buf);
+            self.pucks.message_into(tick, &mut self.buf);
             emit(slot::PUCKS, t, &self.buf)?;
         }
         self.scene_pucks_stale |= changed;
         self.last_robots.clear();
         self.last_robots.extend_from_slice(s.robots);
-        let every = |n: u64| n > 0 && s.tick.is_multiple_of(n);
+        let every = |n: u64| n > 0 && tick.is_multiple_of(n);
         let keyframe = first || every(self.options.keyframe_every);
         if keyframe || every(self.options.scene_every) {
             let (transforms, scene) = (wanted[slot::TRANSFORMS], wanted[slot::SCENE]);
-            self.draw(s.tick, keyframe, transforms, scene, &mut emit)?;
+            self.draw(tick, keyframe, transforms, scene, &mut emit)?;
         }
         Ok(())
     }

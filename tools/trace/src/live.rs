@@ -73,7 +73,9 @@ mod tests {
     use crate::writer::{RunEnd, TraceMeta, TraceWriter, TICK_NS};
     use crate::TOPICS;
     use std::io::Cursor;
-    use swarmlab_protocol::{Color, PuckRecord, RobotRecord, Scenario, TraceEvent, TraceEventKind};
+    use swarmlab_protocol::{
+        Color, PuckRecord, RobotRecord, Scenario, Tick, TraceEvent, TraceEventKind,
+    };
 
     fn config() -> Config {
         Scenario {
@@ -134,7 +136,7 @@ mod tests {
     ) -> TickSample<'a> {
         TickSample {
             seq: t,
-            tick: t,
+            tick: Tick(t),
             robots: &x.0,
             pucks: Some(&x.1),
             events: Some(&x.2),

@@ -7,12 +7,13 @@ pub use crate::proto::RobotsError;
 pub use crate::rows::{
     color_of, rejection_name, EventJson, PuckJson, RobotJson, ANGLE_SCALE, POS_SCALE,
 };
+use swarmlab_protocol::Tick;
 
 /// A `/robots` message as read, turned back into rows (one per robot, in column order).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotsIn {
     /// Steps done.
-    pub tick: u64,
+    pub tick: Tick,
     /// Every robot, in id order.
     pub robots: Vec<RobotJson>,
 }
@@ -23,7 +24,7 @@ impl RobotsIn {
     pub fn decode(data: &[u8]) -> Result<RobotsIn, RobotsError> {
         let m = <crate::proto::Robots as prost::Message>::decode(data)?;
         Ok(RobotsIn {
-            tick: m.tick,
+            tick: Tick(m.tick),
             robots: m.rows()?,
         })
     }
@@ -33,7 +34,7 @@ impl RobotsIn {
 #[derive(Debug, Clone, PartialEq)]
 pub struct PucksIn {
     /// Steps done.
-    pub tick: u64,
+    pub tick: Tick,
     /// Every puck on the floor.
     pub pucks: Vec<PuckJson>,
 }
@@ -43,7 +44,7 @@ impl PucksIn {
     pub fn decode(data: &[u8]) -> Result<PucksIn, prost::DecodeError> {
         let m = <crate::proto::Pucks as prost::Message>::decode(data)?;
         Ok(PucksIn {
-            tick: m.tick,
+            tick: Tick(m.tick),
             pucks: m.pucks.iter().map(crate::proto::Puck::row).collect(),
         })
     }
@@ -53,7 +54,7 @@ impl PucksIn {
 #[derive(Debug, Clone, PartialEq)]
 pub struct EventsIn {
     /// The state's tick.
-    pub tick: u64,
+    pub tick: Tick,
     /// The events of the step that led to it.
     pub events: Vec<EventJson>,
 }
@@ -63,7 +64,7 @@ impl EventsIn {
     pub fn decode(data: &[u8]) -> Result<EventsIn, prost::DecodeError> {
         let m = <crate::proto::Events as prost::Message>::decode(data)?;
         Ok(EventsIn {
-            tick: m.tick,
+            tick: Tick(m.tick),
             events: m.events.iter().map(crate::proto::Event::row).collect(),
         })
     }

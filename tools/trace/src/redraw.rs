@@ -9,7 +9,7 @@ use crate::encode::{slot, TickEncoder};
 use crate::proto;
 use crate::writer::{RecorderOptions, TickSample, TICK_NS};
 use prost::Message;
-use swarmlab_protocol::{PuckRecord, RobotRecord};
+use swarmlab_protocol::{PuckRecord, RobotRecord, Tick};
 
 /// A message the redraw could not read.
 #[derive(Debug, thiserror::Error)]
@@ -133,7 +133,7 @@ impl SceneRedraw {
         }
         let sample = TickSample {
             seq: tick,
-            tick,
+            tick: Tick(tick),
             robots: &self.robots,
             pucks: self.pucks.as_deref(),
             events: None,
@@ -196,7 +196,7 @@ mod tests {
                 .collect();
             w.write_tick(&TickSample {
                 seq: t,
-                tick: t,
+                tick: Tick(t),
                 robots: &robots,
                 pucks: Some(&pucks),
                 events: Some(&[]),

@@ -3,7 +3,7 @@
 //! ([`crate::encode`]) and the file writer ([`crate::writer`]) both take them from here, so
 //! the writer depends on the encoder and not the other way round.
 
-use swarmlab_protocol::{PuckRecord, RobotRecord, TraceEvent};
+use swarmlab_protocol::{PuckRecord, RobotRecord, Tick, TraceEvent};
 
 /// Simulated time of one tick: 10 ms, so 100 ticks are one simulated second and the
 /// paper's 3000-step run plays in 30 s.
@@ -55,7 +55,7 @@ pub struct TickSample<'a> {
     /// Sequence number of the sample (the world's trace `seq`).
     pub seq: u64,
     /// Steps done.
-    pub tick: u64,
+    pub tick: Tick,
     /// Every robot.
     pub robots: &'a [RobotRecord],
     /// Every puck (`None`: the puck sample of this tick was lost).

@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::Path;
 use swarmlab_protocol::{
-    Color, Config, ModelReport, PuckRecord, Rejection, RobotRecord, Scenario, TraceEvent,
+    Color, Config, ModelReport, PuckRecord, Rejection, RobotRecord, Scenario, Tick, TraceEvent,
     TraceEventKind,
 };
 
@@ -204,7 +204,7 @@ fn write_sample_trace(options: RecorderOptions) -> Vec<u8> {
     ] {
         w.write_tick(&TickSample {
             seq: tick,
-            tick,
+            tick: Tick(tick),
             robots: &robots,
             pucks: Some(p),
             events: Some(e),
@@ -279,7 +279,7 @@ fn every_message_type_round_trips() {
     for (k, (seq, time, data)) in robots.iter().enumerate() {
         assert_eq!((*seq, *time), (k as u32, k as u64 * TICK_NS));
         let msg = RobotsIn::decode(data).unwrap();
-        assert_eq!(msg.tick, k as u64);
+        assert_eq!(msg.tick, Tick(k as u64));
         assert_eq!(msg.robots, want);
     }
     // Pucks: at the first tick and when they changed (tick 2), not at tick 1.
@@ -451,7 +451,7 @@ fn scene_ticks(options: RecorderOptions, from: u64, to: u64) -> (Vec<u64>, Vec<u
         let robots = [robot(0, c, 3, 1.0)];
         w.write_tick(&TickSample {
             seq: tick,
-            tick,
+            tick: Tick(tick),
             robots: &robots,
             pucks: None,
             events: Some(&[]),
@@ -497,7 +497,7 @@ fn the_scene_does_not_depend_on_when_chunks_close() {
             let robots = [robot(0, Color::Red, 3, tick as f64 / 100.0)];
             w.write_tick(&TickSample {
                 seq: tick,
-                tick,
+                tick: Tick(tick),
                 robots: &robots,
                 pucks: Some(&pucks(tick as f32 / 50.0)),
                 events: Some(&[]),
@@ -533,7 +533,7 @@ fn ticks_out_of_order_are_refused() {
     let robots = [robot(0, Color::Red, 3, 0.0)];
     let s = |tick| TickSample {
         seq: tick,
-        tick,
+        tick: Tick(tick),
         robots: &robots,
         pucks: None,
         events: None,

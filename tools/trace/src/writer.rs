@@ -11,7 +11,7 @@ use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
-use swarmlab_protocol::Config;
+use swarmlab_protocol::{Config, Tick};
 
 /// The MCAP profile written in the header.
 pub const PROFILE: &str = "swarmlab";
@@ -26,12 +26,12 @@ pub enum RecordError {
     #[error("the trace writer thread {0}")]
     Thread(&'static str),
     /// A sample came out of order.
-    #[error("tick {tick} written after tick {last}: samples must come in tick order")]
+    #[error("tick {} written after tick {}: samples must come in tick order", .tick.0, .last.0)]
     OutOfOrder {
         /// The sample's tick.
-        tick: u64,
+        tick: Tick,
         /// The last tick written.
-        last: u64,
+        last: Tick,
     },
 }
 
@@ -70,9 +70,9 @@ pub struct RunEnd {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct TraceStats {
     /// First tick written.
-    pub first_tick: Option<u64>,
+    pub first_tick: Option<Tick>,
     /// Last tick written.
-    pub last_tick: Option<u64>,
+    pub last_tick: Option<Tick>,
     /// Ticks written.
     pub ticks: u64,
     /// Messages written on `/robots`, `/pucks`, `/events`, `/scene`, `/transforms`.
@@ -249,7 +249,7 @@ impl<W: Write + Seek> TraceWriter<W> {
         let first = self.stats.first_tick.is_none();
         if first {
             self.stats.first_tick = Some(s.tick);
-            self.last_flush = s.tick;
+            self.last_flush = s.tick.0;
         }
         let scene = self.ticks.options().scene;
         let wanted = [true, true, true, scene, scene];
@@ -260,7 +260,7 @@ impl<W: Write + Seek> TraceWriter<W> {
         self.last_seq = s.seq;
         self.stats.last_tick = Some(s.tick);
         self.stats.ticks += 1;
-        if !first && s.tick.saturating_sub(self.last_flush) >= self.ticks.options().flush_ticks {
+        if !first && s.tick.0.saturating_sub(self.last_flush) >= self.ticks.options().flush_ticks {
             self.flush()?;
         }
         Ok(())
@@ -270,7 +270,7 @@ impl<W: Write + Seek> TraceWriter<W> {
     pub fn flush(&mut self) -> Result<(), RecordError> {
         self.mcap.flush()?;
         if let Some(t) = self.stats.last_tick {
-            self.last_flush = t;
+            self.last_flush = t.0;
         }
         Ok(())
     }
@@ -301,10 +301,10 @@ impl<W: Write + Seek> TraceWriter<W> {
         m.insert("input_gaps".to_string(), end.input_gaps.to_string());
         m.insert("ticks_written".to_string(), self.stats.ticks.to_string());
         if let Some(t) = self.stats.first_tick {
-            m.insert("first_tick".to_string(), t.to_string());
+            m.insert("first_tick".to_string(), t.0.to_string());
         }
         if let Some(t) = self.stats.last_tick {
-            m.insert("last_tick".to_string(), t.to_string());
+            m.insert("last_tick".to_string(), t.0.to_string());
         }
         self.mcap.write_metadata(&Metadata {
             name: "run_end".into(),

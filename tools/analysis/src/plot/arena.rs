@@ -21,7 +21,7 @@ pub(crate) fn draw_snapshot<DB: DrawingBackend>(
     let red_robots = snap.robots.iter().filter(|r| r.3 == Colour::Red).count();
     let title = format!(
         "Fig. 1: {}, seed {}, tick {} of {}",
-        c.model, c.seed, snap.tick, c.steps
+        c.model, c.seed, snap.tick.0, c.steps
     );
     let (w, _) = root.dim_in_pixel();
     let (plot, legend) = root.split_horizontally(w.saturating_sub(LEGEND_WIDTH));
@@ -130,7 +130,8 @@ pub(crate) fn draw_snapshot<DB: DrawingBackend>(
         ),
         format!(
             "puck share now: {:.0} % red",
-            100.0 * c.schedule.phases()[c.schedule.phase_of(snap.tick.saturating_sub(1))].red_share
+            100.0
+                * c.schedule.phases()[c.schedule.phase_of(snap.tick.0.saturating_sub(1))].red_share
         ),
     ];
     draw_legend(&legend, 60, &entries, &notes)?;

@@ -106,7 +106,7 @@ pub(crate) const SHARE: (f64, f64) = (0.0, 1.0);
 /// The last tick the longest of `runs` reached.
 pub(crate) fn last_tick(runs: &[RunAnalysis]) -> u64 {
     runs.iter()
-        .map(|r| r.recording.last_tick)
+        .map(|r| r.recording.last_tick.0)
         .max()
         .unwrap_or(0)
 }

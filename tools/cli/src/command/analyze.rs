@@ -5,6 +5,7 @@
 use anyhow::{bail, Context};
 use std::path::PathBuf;
 use swarmlab_analysis::{self as analysis, plot, report, RunAnalysis};
+use swarmlab_protocol::Tick;
 
 /// Flags of `swarm analyze`.
 #[derive(Debug, Clone, clap::Args)]
@@ -62,7 +63,7 @@ pub fn analyse_files_with(
 /// Runs `swarm analyze`.
 pub fn run(args: &AnalyzeArgs) -> anyhow::Result<Analyzed> {
     let options = analysis::Options {
-        snapshot_tick: args.snapshot_tick,
+        snapshot_tick: args.snapshot_tick.map(Tick),
     };
     let (runs, failed) = analyse_files_with(&args.files, options);
     for f in &failed {
@@ -88,8 +89,8 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<Analyzed> {
             t.file.display(),
             r.config.model,
             r.engine,
-            t.first_tick,
-            t.last_tick,
+            t.first_tick.0,
+            t.last_tick.0,
             r.foraged.red,
             r.foraged.green,
             r.task_changes.to_red,

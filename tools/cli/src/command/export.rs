@@ -98,7 +98,7 @@ pub fn robots(trace: &Trace, w: &mut dyn Write) -> std::io::Result<u64> {
             writeln!(
                 w,
                 "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                m.tick,
+                m.tick.0,
                 r.id,
                 r.x,
                 r.y,
@@ -134,7 +134,15 @@ pub fn pucks(trace: &Trace, w: &mut dyn Write) -> std::io::Result<u64> {
     let mut n = 0;
     for m in &trace.pucks {
         for p in &m.pucks {
-            writeln!(w, "{},{},{},{},{}", m.tick, p.id, p.color.name(), p.x, p.y)?;
+            writeln!(
+                w,
+                "{},{},{},{},{}",
+                m.tick.0,
+                p.id,
+                p.color.name(),
+                p.x,
+                p.y
+            )?;
             n += 1;
         }
     }
@@ -167,7 +175,7 @@ pub fn events(trace: &Trace, w: &mut dyn Write) -> std::io::Result<u64> {
         for e in &m.events {
             // The row form's own field names, through its serde form (tagged by `kind`).
             let v = serde_json::to_value(e).map_err(std::io::Error::other)?;
-            let mut row = vec![m.tick.to_string(), cell(v.get("kind"))];
+            let mut row = vec![m.tick.0.to_string(), cell(v.get("kind"))];
             row.extend(EVENT_FIELDS.iter().map(|f| cell(v.get(*f))));
             writeln!(w, "{}", row.join(","))?;
             n += 1;

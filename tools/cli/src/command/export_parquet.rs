@@ -283,7 +283,7 @@ fn robots(trace: &Trace, path: &Path) -> anyhow::Result<u64> {
     for m in &trace.robots {
         for r in &m.robots {
             let c = &mut t.columns;
-            c[0].i64(m.tick as i64);
+            c[0].i64(m.tick.0 as i64);
             c[1].u32(r.id);
             c[2].f32(r.x);
             c[3].f32(r.y);
@@ -325,7 +325,7 @@ fn pucks(trace: &Trace, path: &Path) -> anyhow::Result<u64> {
     for m in &trace.pucks {
         for p in &m.pucks {
             let c = &mut t.columns;
-            c[0].i64(m.tick as i64);
+            c[0].i64(m.tick.0 as i64);
             c[1].u32(p.id);
             c[2].str(p.color.name());
             c[3].f32(p.x);
@@ -378,12 +378,12 @@ fn events(trace: &Trace, path: &Path) -> anyhow::Result<u64> {
             // The row form's own field names, through its serde form (tagged by `kind`).
             let v = serde_json::to_value(e)?;
             let kind = v.get("kind").and_then(|k| k.as_str()).unwrap_or("unknown");
-            t.columns[0].i64(m.tick as i64);
+            t.columns[0].i64(m.tick.0 as i64);
             t.columns[1].str(kind);
             for (i, f) in EVENT_FIELDS.iter().enumerate() {
                 t.columns[2 + i]
                     .json(v.get(*f))
-                    .with_context(|| format!("event {kind} at tick {}, field {f}", m.tick))?;
+                    .with_context(|| format!("event {kind} at tick {}, field {f}", m.tick.0))?;
             }
             t.row_done()?;
             n += 1;

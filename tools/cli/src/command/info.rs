@@ -75,8 +75,8 @@ pub struct Info {
 impl Info {
     /// The info of a trace as read.
     pub fn of(trace: &Trace) -> Info {
-        let first_tick = trace.robots.first().map(|m| m.tick);
-        let last_tick = trace.robots.last().map(|m| m.tick);
+        let first_tick = trace.robots.first().map(|m| m.tick.0);
+        let last_tick = trace.robots.last().map(|m| m.tick.0);
         let ticks = trace.robots.len() as u64;
         let robots: u64 = trace
             .scenario
