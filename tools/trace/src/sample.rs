@@ -10,6 +10,7 @@ use swarmlab_protocol::{PuckRecord, RobotRecord, Tick, TraceEvent};
 pub const TICK_NS: u64 = 10_000_000;
 /// Ticks per simulated second.
 pub const TICKS_PER_SECOND: u64 = 1_000_000_000 / TICK_NS;
+
 /// How the recorder encodes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecorderOptions {
