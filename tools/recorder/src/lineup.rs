@@ -10,7 +10,7 @@ use iceoryx2::sample::Sample;
 use swarmlab_ipc::{Ipc, IpcError, StreamKind, TickService, TickServices};
 use swarmlab_protocol::names::RunPrefix;
 use swarmlab_protocol::trace::{StreamRecord, TRACE_FINAL};
-use swarmlab_protocol::TraceHeader;
+use swarmlab_protocol::{Tick, TraceHeader};
 use swarmlab_trace::assemble::{Action, Assembler, Head};
 use swarmlab_trace::TickSample;
 
@@ -143,7 +143,7 @@ macro_rules! line_up {
                         let [$($f),*] = with;
                         tick(&TickSample {
                             seq: h.seq,
-                            tick: h.tick,
+                            tick: Tick(h.tick),
                             $lf: lead.payload(),
                             $($f: held.$f.as_ref().filter(|_| $f).map(|s| s.payload()),)*
                         })?;
