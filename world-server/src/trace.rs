@@ -178,27 +178,67 @@ pub fn write_events(
     }
 }
 
-/// Appends the records of `world`'s current state (every robot, every puck) and of `events`
-/// to owned buffers: the in-process engine's side of what the world publishes.
-pub fn append_tick(
-    world: &World,
-    events: &[WorldEvent],
-    robots: &mut Vec<RobotRecord>,
-    pucks: &mut Vec<PuckRecord>,
-    records: &mut Vec<TraceEvent>,
-) {
-    let from = robots.len();
-    robots.resize(from + world.robots().len(), RobotRecord::default());
-    for (i, (slot, r)) in robots[from..].iter_mut().zip(world.robots()).enumerate() {
-        write_robot(i as u32, r, slot);
-    }
-    pucks.extend(world.pucks().iter().map(|p| {
-        let mut rec = PuckRecord::default();
-        write_puck(p, &mut rec);
-        rec
-    }));
-    records.extend(events.iter().map(event_record));
+/// Appends this tick's records of stream `R` to `out`, as the world writes them into a loaned
+/// sample (no allocation once `out` has grown to a tick's size).
+pub fn append<R: TickRecords>(out: &mut Vec<R>, input: &TickInput<'_>) {
+    let n = R::count(input);
+    out.reserve(n);
+    let len = out.len();
+    R::write(&mut out.spare_capacity_mut()[..n], input);
+    // SAFETY: `R::write` initialises all `n` slots it is given (the `TickRecords` contract),
+    // and `reserve` made room for them.
+    unsafe { out.set_len(len + n) };
 }
+
+macro_rules! tick_buffers {
+    (lead: $lf:ident: $lr:ty; companions: $($f:ident: $r:ty),*) => {
+        /// Owned records of every per-tick stream, one vector per stream of
+        /// `for_each_tick_stream!`: the in-process engine's side of what the world publishes.
+        #[derive(Debug, Default)]
+        pub struct TickBuffers {
+            /// The lead stream's records.
+            pub $lf: Vec<$lr>,
+            $(
+                #[doc = concat!("The `", stringify!($f), "` stream's records.")]
+                pub $f: Vec<$r>,
+            )*
+        }
+
+        /// Where the buffers end: one length per stream.
+        #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+        pub struct TickEnds {
+            /// The lead stream's.
+            pub $lf: usize,
+            $(
+                #[doc = concat!("The `", stringify!($f), "` stream's.")]
+                pub $f: usize,
+            )*
+        }
+
+        impl TickBuffers {
+            /// Appends this tick's records of every stream.
+            pub fn append(&mut self, input: &TickInput<'_>) {
+                append(&mut self.$lf, input);
+                $(append(&mut self.$f, input);)*
+            }
+
+            /// Empties every buffer, keeping its room.
+            pub fn clear(&mut self) {
+                self.$lf.clear();
+                $(self.$f.clear();)*
+            }
+
+            /// Where every buffer ends now.
+            pub fn ends(&self) -> TickEnds {
+                TickEnds {
+                    $lf: self.$lf.len(),
+                    $($f: self.$f.len(),)*
+                }
+            }
+        }
+    };
+}
+swarmlab_protocol::for_each_tick_stream!(tick_buffers);
 
 /// The header of the empty sample that ends a run: the final flag and the state digest.
 pub fn final_header(seq: u64, world: &World) -> TraceHeader {

@@ -11,10 +11,11 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::io::{Seek, SeekFrom, Write};
+use swarmlab_engine::capture::{input, sample_of};
 use swarmlab_engine::Engine;
-use swarmlab_protocol::{PuckRecord, RobotRecord, Scenario, TraceEvent};
-use swarmlab_trace::{RecorderOptions, TickSample, TraceMeta, TraceWriter};
-use swarmlab_world_server::trace::append_tick;
+use swarmlab_protocol::Scenario;
+use swarmlab_trace::{RecorderOptions, TraceMeta, TraceWriter};
+use swarmlab_world_server::trace::{TickBuffers, TickEnds};
 
 /// A sink that keeps nothing: the bench measures encoding and compression, not a disk.
 #[derive(Default)]
@@ -48,9 +49,8 @@ impl Seek for Discard {
 /// One tick's records.
 struct Tick {
     tick: u64,
-    robots: Vec<RobotRecord>,
-    pucks: Vec<PuckRecord>,
-    events: Vec<TraceEvent>,
+    /// The tick's records, stream by stream.
+    records: TickBuffers,
 }
 
 fn ticks(from: u64, n: u64) -> Vec<Tick> {
@@ -64,13 +64,11 @@ fn ticks(from: u64, n: u64) -> Vec<Tick> {
         |_| {},
         |w, events| {
             if w.tick() >= from && w.tick() < from + n {
-                let (mut robots, mut pucks, mut records) = (Vec::new(), Vec::new(), Vec::new());
-                append_tick(w, events, &mut robots, &mut pucks, &mut records);
+                let mut records = TickBuffers::default();
+                records.append(&input(w, events));
                 out.push(Tick {
                     tick: w.tick(),
-                    robots,
-                    pucks,
-                    events: records,
+                    records,
                 });
             }
             Ok::<(), ()>(())
@@ -114,13 +112,13 @@ fn encode(c: &mut Criterion) {
                 // Ticks must rise: each iteration writes the same records a run later.
                 for t in &ticks {
                     writer
-                        .write_tick(&TickSample {
-                            seq: offset + t.tick,
-                            tick: swarmlab_protocol::Tick(offset + t.tick),
-                            robots: &t.robots,
-                            pucks: Some(&t.pucks),
-                            events: Some(&t.events),
-                        })
+                        .write_tick(&sample_of(
+                            &t.records,
+                            TickEnds::default(),
+                            t.records.ends(),
+                            offset + t.tick,
+                            swarmlab_protocol::Tick(offset + t.tick),
+                        ))
                         .expect("write");
                 }
                 writer.flush().expect("flush");

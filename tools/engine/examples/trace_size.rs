@@ -16,17 +16,17 @@
 //! [--flush-ticks N] [--scene-every N] [--level L]`
 
 use std::io::Cursor;
+use swarmlab_engine::capture::{input, sample_of};
 use swarmlab_engine::Engine;
-use swarmlab_protocol::{PuckRecord, RobotRecord, Scenario, TraceEvent};
-use swarmlab_trace::{RecorderOptions, RunEnd, TickSample, TraceMeta, TraceWriter};
-use swarmlab_world_server::trace::append_tick;
+use swarmlab_protocol::Scenario;
+use swarmlab_trace::{RecorderOptions, RunEnd, TraceMeta, TraceWriter};
+use swarmlab_world_server::trace::{TickBuffers, TickEnds};
 
 /// One tick's records.
 struct Tick {
     tick: u64,
-    robots: Vec<RobotRecord>,
-    pucks: Vec<PuckRecord>,
-    events: Vec<TraceEvent>,
+    /// The tick's records, stream by stream.
+    records: TickBuffers,
 }
 
 /// This thread's CPU time, seconds.
@@ -71,19 +71,17 @@ fn main() {
         None,
         |_| {},
         |w, events| {
-            let (mut robots, mut pucks, mut records) = (Vec::new(), Vec::new(), Vec::new());
-            append_tick(w, events, &mut robots, &mut pucks, &mut records);
+            let mut records = TickBuffers::default();
+            records.append(&input(w, events));
             ticks.push(Tick {
                 tick: w.tick(),
-                robots,
-                pucks,
-                events: records,
+                records,
             });
             Ok::<(), ()>(())
         },
     );
     for t in &mut ticks {
-        for r in &mut t.robots {
+        for r in &mut t.records.robots {
             match blank.as_deref() {
                 Some("positions") => (r.x, r.y, r.heading) = (0.0, 0.0, 0.0),
                 Some("odometry") => r.odometry = 0.0,
@@ -93,13 +91,16 @@ fn main() {
             }
         }
         if blank.as_deref() == Some("events") {
-            t.events.clear();
+            t.records.events.clear();
         }
     }
     if blank.as_deref() == Some("pucks") {
-        let first = ticks.first().map(|t| t.pucks.clone()).unwrap_or_default();
+        let first = ticks
+            .first()
+            .map(|t| t.records.pucks.clone())
+            .unwrap_or_default();
         for t in &mut ticks {
-            t.pucks.clone_from(&first);
+            t.records.pucks.clone_from(&first);
         }
     }
 
@@ -136,13 +137,13 @@ fn main() {
         let mut w = TraceWriter::new(Cursor::new(Vec::new()), &meta, options.clone())
             .expect("a writer in memory");
         for t in &ticks {
-            w.write_tick(&TickSample {
-                seq: t.tick,
-                tick: swarmlab_protocol::Tick(t.tick),
-                robots: &t.robots,
-                pucks: Some(&t.pucks),
-                events: Some(&t.events),
-            })
+            w.write_tick(&sample_of(
+                &t.records,
+                TickEnds::default(),
+                t.records.ends(),
+                t.tick,
+                swarmlab_protocol::Tick(t.tick),
+            ))
             .expect("writing to memory");
         }
         let (_, file) = w.finish(&RunEnd::default()).expect("finishing in memory");

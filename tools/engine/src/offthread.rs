@@ -8,11 +8,13 @@
 //! [`crate::capture::Capture`] would write: nothing is dropped; when the writer falls
 //! [`DEPTH`] batches behind, the loop waits for it.
 
+use crate::capture::{input, sample_of};
 use std::io::{Seek, Write};
 use std::sync::mpsc::{channel, sync_channel, Receiver, Sender, SyncSender};
 use std::thread::JoinHandle;
-use swarmlab_protocol::{PuckRecord, RobotRecord, Tick, TraceEvent};
+use swarmlab_protocol::{RobotRecord, Tick};
 use swarmlab_trace::{RecordError, RunEnd, TickSample, TraceStats, TraceWriter};
+use swarmlab_world_server::trace::{TickBuffers, TickEnds};
 use swarmlab_world_server::{World, WorldEvent};
 
 /// Batches the writer thread may be behind before the loop waits for it.
@@ -22,45 +24,33 @@ pub const BATCH_TICKS: usize = 16;
 /// A batch holds fewer ticks when their robot records pass this many bytes (big swarms).
 const BATCH_BYTES: usize = 256 * 1024;
 
-/// Where one tick's records are in its batch: their ends in the batch's vectors.
+/// Where one tick's records are in its batch: their ends in the batch's buffers.
 struct TickSpan {
     seq: u64,
     tick: u64,
-    robots: usize,
-    pucks: usize,
-    events: usize,
+    ends: TickEnds,
 }
 
 /// Consecutive ticks' records, owned.
 #[derive(Default)]
 struct Batch {
     ticks: Vec<TickSpan>,
-    robots: Vec<RobotRecord>,
-    pucks: Vec<PuckRecord>,
-    events: Vec<TraceEvent>,
+    buffers: TickBuffers,
 }
 
 impl Batch {
     fn clear(&mut self) {
         self.ticks.clear();
-        self.robots.clear();
-        self.pucks.clear();
-        self.events.clear();
+        self.buffers.clear();
     }
 
     /// The batch's ticks, in order.
     fn samples(&self) -> impl Iterator<Item = TickSample<'_>> {
-        let mut from = (0, 0, 0);
+        let mut from = TickEnds::default();
         self.ticks.iter().map(move |t| {
-            let (r, p, e) = from;
-            from = (t.robots, t.pucks, t.events);
-            TickSample {
-                seq: t.seq,
-                tick: Tick(t.tick),
-                robots: &self.robots[r..t.robots],
-                pucks: Some(&self.pucks[p..t.pucks]),
-                events: Some(&self.events[e..t.events]),
-            }
+            let sample = sample_of(&self.buffers, from, t.ends, t.seq, Tick(t.tick));
+            from = t.ends;
+            sample
         })
     }
 }
@@ -105,19 +95,11 @@ impl<W: Write + Seek + Send + 'static> OffThread<W> {
     /// thread has failed.
     pub fn sample(&mut self, world: &World, events: &[WorldEvent]) -> Result<(), RecordError> {
         let b = &mut self.filling;
-        swarmlab_world_server::trace::append_tick(
-            world,
-            events,
-            &mut b.robots,
-            &mut b.pucks,
-            &mut b.events,
-        );
+        b.buffers.append(&input(world, events));
         b.ticks.push(TickSpan {
             seq: self.seq,
             tick: world.tick(),
-            robots: b.robots.len(),
-            pucks: b.pucks.len(),
-            events: b.events.len(),
+            ends: b.buffers.ends(),
         });
         self.seq += 1;
         if b.ticks.len() >= batch_ticks(world.robots().len()) {

@@ -3,7 +3,7 @@
 //! ([`crate::encode`]) and the file writer ([`crate::writer`]) both take them from here, so
 //! the writer depends on the encoder and not the other way round.
 
-use swarmlab_protocol::{PuckRecord, RobotRecord, Tick, TraceEvent};
+use swarmlab_protocol::Tick;
 
 /// Simulated time of one tick: 10 ms, so 100 ticks are one simulated second and the
 /// paper's 3000-step run plays in 30 s.
@@ -50,17 +50,24 @@ impl Default for RecorderOptions {
     }
 }
 
-/// One trace sample: the state after `tick` steps and the events of the step that led to it.
-#[derive(Debug, Clone, Copy)]
-pub struct TickSample<'a> {
-    /// Sequence number of the sample (the world's trace `seq`).
-    pub seq: u64,
-    /// Steps done.
-    pub tick: Tick,
-    /// Every robot.
-    pub robots: &'a [RobotRecord],
-    /// Every puck (`None`: the puck sample of this tick was lost).
-    pub pucks: Option<&'a [PuckRecord]>,
-    /// The step's events (`None`: the event sample of this tick was lost).
-    pub events: Option<&'a [TraceEvent]>,
+macro_rules! tick_sample {
+    (lead: $lf:ident: $lr:ty; companions: $($f:ident: $r:ty),*) => {
+        /// One trace sample: the state after `tick` steps and the events of the step that led
+        /// to it, one field per per-tick stream of `for_each_tick_stream!` (`robots`, `pucks`,
+        /// `events`).
+        #[derive(Debug, Clone, Copy)]
+        pub struct TickSample<'a> {
+            /// Sequence number of the sample (the world's trace `seq`).
+            pub seq: u64,
+            /// Steps done.
+            pub tick: Tick,
+            /// The lead stream's records: every robot.
+            pub $lf: &'a [$lr],
+            $(
+                #[doc = concat!("The `", stringify!($f), "` stream's records (`None`: its sample of this tick was lost).")]
+                pub $f: Option<&'a [$r]>,
+            )*
+        }
+    };
 }
+swarmlab_protocol::for_each_tick_stream!(tick_sample);
