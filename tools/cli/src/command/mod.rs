@@ -13,6 +13,7 @@ pub mod record;
 pub mod replay;
 pub mod run;
 pub mod run_agents;
+pub mod run_args;
 pub mod run_events;
 pub mod run_live;
 pub mod run_plan;

@@ -2,8 +2,8 @@
 //! [`BadInput`] that refuses them, before anything of the run starts (no live server, no
 //! trace file, no process).
 
-use crate::command::run::RunArgs;
 use crate::command::run_agents::ExternalAgentError;
+use crate::command::run_args::RunArgs;
 use crate::command::run_live::WatchError;
 use crate::command::run_remote::{RemoteFlagError, RemotePlan};
 use crate::launch::{AgentCmd, AgentCmdError, RunInUse};
