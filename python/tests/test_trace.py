@@ -80,3 +80,22 @@ def test_swarm_export_tables_load_in_pandas_as_the_trace_reader_reads_them(swarm
     assert set(robots.color.unique()) <= {"red", "green"}
     grasps = tables["parquet"]["events"].query("kind == 'grasp'")
     assert grasps.reason.isna().all() and grasps.robot.notna().all()
+
+
+def test_tracediff_finds_the_same_run_in_two_recordings_and_a_different_seed(swarm, procs, prefix, tmp_path):
+    from swarmlab import tracediff
+
+    paths = []
+    for k, (seed, flags) in enumerate([("3", []), ("3", []), ("4", [])]):
+        path = tmp_path / f"r{k}.mcap"
+        p = procs.start([swarm, "run", "--run-prefix", f"{prefix}{k}", "--robots", "6", "--agents", "2",
+                         "--steps", "200", "--seed", seed, "-q", "--record", str(path)] + flags)
+        code, _, err = finish(p)
+        assert code == 0, err
+        paths.append(str(path))
+    # Two runs of one seed and layout: the same trace but for the recording's own stamps.
+    assert tracediff.differences(paths[0], paths[1]) == []
+    assert tracediff.main([paths[0], paths[1]]) == 0
+    assert tracediff.differences(paths[0], paths[2]), "another seed is another run"
+    assert tracediff.main([paths[0], paths[2]]) == 1
+    assert tracediff.main([paths[0], str(tmp_path / "missing.mcap")]) == 2
