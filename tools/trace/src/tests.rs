@@ -721,3 +721,31 @@ fn a_trace_from_before_the_readings_reads_as_it_was_recorded() {
     now.scenario.insert("scenario_toml".into(), cfg.to_toml());
     assert_eq!(now.config().unwrap().readings, cfg.readings);
 }
+
+#[test]
+fn every_chunk_holds_messages_and_has_a_message_index() {
+    // Foxglove Studio 1.x and Lichtblick refuse a chunk without a message index; a chunk of
+    // only schemas and channels (closed by a metadata record) has none.
+    for options in [RecorderOptions::default(), with_scene()] {
+        let bytes = write_sample_trace(options);
+        let summary = mcap::Summary::read(&bytes)
+            .expect("a summary")
+            .expect("the file has a summary section");
+        assert!(!summary.chunk_indexes.is_empty());
+        for chunk in &summary.chunk_indexes {
+            assert!(
+                !chunk.message_index_offsets.is_empty(),
+                "a chunk without messages at {}",
+                chunk.chunk_start_offset
+            );
+        }
+        // The metadata records stand before the first chunk, where a linear reader meets
+        // them before any message.
+        let first_chunk = summary.chunk_indexes[0].chunk_start_offset;
+        let metadata: Vec<u64> = summary.metadata_indexes.iter().map(|m| m.offset).collect();
+        assert!(
+            metadata.iter().take(2).all(|&m| m < first_chunk),
+            "{metadata:?}"
+        );
+    }
+}

@@ -189,6 +189,18 @@ impl<W: Write + Seek> TraceWriter<W> {
             // Chunks are closed by tick count (see `flush_ticks`), or at 8 MiB.
             .chunk_size(Some(8 * 1024 * 1024))
             .create(w)?;
+        // The metadata first: writing a metadata record closes the open chunk, and after the
+        // schemas and channels that chunk would hold no message (no message index, which
+        // Foxglove Studio 1.x and Lichtblick refuse). So the first chunk holds the schemas, the
+        // channels and the first tick's messages.
+        mcap.write_metadata(&Metadata {
+            name: "scenario".into(),
+            metadata: scenario_metadata(meta),
+        })?;
+        mcap.write_metadata(&Metadata {
+            name: "recording".into(),
+            metadata: recording_metadata(meta),
+        })?;
         let none = BTreeMap::new();
         let ours = schema::swarmlab_descriptor_set();
         let mut channel = |name: &str, data: &[u8], topic: &str| {
@@ -210,14 +222,6 @@ impl<W: Write + Seek> TraceWriter<W> {
             (u16::MAX, u16::MAX)
         };
         let channels = [robots, pucks, events, scene, transforms];
-        mcap.write_metadata(&Metadata {
-            name: "scenario".into(),
-            metadata: scenario_metadata(meta),
-        })?;
-        mcap.write_metadata(&Metadata {
-            name: "recording".into(),
-            metadata: recording_metadata(meta),
-        })?;
         let c = &meta.config;
         Ok(TraceWriter {
             mcap,
