@@ -25,11 +25,23 @@ pub(crate) fn rel(a: &MeanCi, b: &MeanCi) -> String {
     )
 }
 
-/// The comparison with the paper, as Markdown.
+/// The comparison with the paper, as Markdown: the note, then one section each for the task
+/// changes, the pucks foraged, the red-robot share per phase, the first phase's foraged red
+/// share and the encounter rates.
 pub fn comparison_markdown(models: &[ModelSummary], runs: &[RunAnalysis], note: &str) -> String {
     let mut md = String::new();
-    let ratio = models.iter().find(|m| m.model == Model::Ratio);
     let _ = writeln!(md, "{note}\n");
+    task_changes_section(&mut md, models);
+    foraged_section(&mut md, models);
+    red_share_section(&mut md, models, runs);
+    first_phase_section(&mut md, models, runs);
+    encounters_section(&mut md, models);
+    md
+}
+
+/// The task changes of each model relative to the ratio model's, beside the paper's.
+fn task_changes_section(md: &mut String, models: &[ModelSummary]) {
+    let ratio = models.iter().find(|m| m.model == Model::Ratio);
     let _ = writeln!(
         md,
         "### Task changes relative to the ratio model\n\n| model | runs | changes to red | changes to green | ours, red | ours, green | paper, red | paper, green |\n|---|---:|---:|---:|---:|---:|---:|---:|"
@@ -42,21 +54,30 @@ pub fn comparison_markdown(models: &[ModelSummary], runs: &[RunAnalysis], note: 
             ),
             None => ("–".into(), "–".into()),
         };
-        let (pr, pg) = PAPER_RELATIVE
-            .iter()
-            .find(|p| p.0 == m.model)
-            .map(|p| (p.1, p.2))
-            .unwrap_or(if m.model == Model::Ratio {
-                ("100 %", "100 %")
-            } else {
-                ("– (not in the paper)", "–")
-            });
+        let (pr, pg) = paper_relative(m.model);
         let _ = writeln!(
             md,
             "| {} | {} | {:.1} | {:.1} | {} | {} | {} | {} |",
             m.model, m.runs, m.changes_to_red, m.changes_to_green, ours_r, ours_g, pr, pg
         );
     }
+}
+
+/// The paper's task changes of `model` relative to the ratio model's (red, green).
+fn paper_relative(model: Model) -> (&'static str, &'static str) {
+    PAPER_RELATIVE
+        .iter()
+        .find(|p| p.0 == model)
+        .map(|p| (p.1, p.2))
+        .unwrap_or(if model == Model::Ratio {
+            ("100 %", "100 %")
+        } else {
+            ("– (not in the paper)", "–")
+        })
+}
+
+/// The pucks each model foraged, by colour and in all.
+fn foraged_section(md: &mut String, models: &[ModelSummary]) {
     let _ = writeln!(
         md,
         "\n### Pucks foraged (paper: \"foraged steadily with the similar rate in all methods\")\n\n| model | red | green | total |\n|---|---:|---:|---:|"
@@ -72,6 +93,11 @@ pub fn comparison_markdown(models: &[ModelSummary], runs: &[RunAnalysis], note: 
             m.model, m.foraged_red, m.foraged_green, total.mean
         );
     }
+}
+
+/// Each model's red-robot share per schedule phase and its error, with a pair of columns
+/// for every phase of the first run.
+fn red_share_section(md: &mut String, models: &[ModelSummary], runs: &[RunAnalysis]) {
     let targets: Vec<f64> = runs
         .first()
         .map(|r| r.red_robot_share.per_phase_target.clone())
@@ -99,32 +125,40 @@ pub fn comparison_markdown(models: &[ModelSummary], runs: &[RunAnalysis], note: 
         }
         let _ = writeln!(md);
     }
-    if let Some(p) = runs
+}
+
+/// The share of red among the pucks foraged in the first phase, beside the theory's
+/// p²/(p²+q²) for the first run's schedule; nothing without a run.
+fn first_phase_section(md: &mut String, models: &[ModelSummary], runs: &[RunAnalysis]) {
+    let Some(p) = runs
         .first()
         .map(|r| r.config.schedule.phases()[0].red_share)
-    {
-        let theory = p * p / (p * p + (1.0 - p) * (1.0 - p));
+    else {
+        return;
+    };
+    let theory = p * p / (p * p + (1.0 - p) * (1.0 - p));
+    let _ = writeln!(
+        md,
+        "\n### Red among the pucks foraged in the first phase ({:.0} % red; theory p²/(p²+q²) = {:.1} %)\n\n| model | ours |\n|---|---:|",
+        p * 100.0,
+        theory * 100.0
+    );
+    for m in models {
         let _ = writeln!(
             md,
-            "\n### Red among the pucks foraged in the first phase ({:.0} % red; theory p²/(p²+q²) = {:.1} %)\n\n| model | ours |\n|---|---:|",
-            p * 100.0,
-            theory * 100.0
+            "| {} | {} |",
+            m.model,
+            pct(&m.first_phase_red_foraged_share)
         );
-        for m in models {
-            let _ = writeln!(
-                md,
-                "| {} | {} |",
-                m.model,
-                pct(&m.first_phase_red_foraged_share)
-            );
-        }
     }
-    // The encounter rates measured from the traces, and what they predict (a subsection
-    // here).
+}
+
+/// The encounter rates measured from the traces, and what they predict (the report's
+/// section, as a subsection here).
+fn encounters_section(md: &mut String, models: &[ModelSummary]) {
     let mut enc = String::new();
     report::encounters_by_model_markdown(models, &mut enc);
     if let Some(rest) = enc.strip_prefix("## ") {
         let _ = write!(md, "\n### {rest}");
     }
-    md
 }
