@@ -2,6 +2,7 @@
 //! seeds, and a field named for every bad value.
 
 use super::*;
+use crate::readings::{QueueFill, RatioOwn, RatioRule, ShotPush, Thresholds};
 
 #[test]
 fn default_is_the_paper_scenario() {
