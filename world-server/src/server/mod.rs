@@ -32,7 +32,7 @@ use swarmlab_protocol::command::COMMAND_HELLO;
 use swarmlab_protocol::frame::FRAME_SPIN;
 use swarmlab_protocol::names::RunPrefix;
 use swarmlab_protocol::RunSummary;
-use swarmlab_protocol::{Config, RobotCommand, RunState, TraceEventKind};
+use swarmlab_protocol::{Config, RobotCommand, RunInfo, RunState, TraceEventKind};
 use trace_out::TracePorts;
 
 pub use live_out::{parse_realtime, Watch, SIM_TICKS_PER_SECOND};
@@ -112,75 +112,27 @@ pub enum ServerError {
     ScenarioTooLong,
 }
 
-/// Serves one run to completion (or until `stop`), returning its summary.
+/// Serves one run to completion (or until `stop`), returning its summary: the set-up
+/// ([`set_up`]), the lockstep, tick by tick, and the tear-down (the agents' final frames,
+/// [`finish_outputs`], [`sum_up`]).
 pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
-    let cfg = &opts.config;
     let run = &opts.run;
-    let mut world = World::new(cfg)?;
-    // One world per run prefix: a live one is left alone (checked before this world has a
-    // node, and again, against a race, by the first service's creation).
-    let in_use = |pid| ServerError::RunInUse {
-        run: run.to_string(),
-        pid,
-    };
-    if let Some(pid) = ipc::live_node_pid(&run.node("world")) {
-        return Err(in_use(Some(pid)));
-    }
-    let node = ipc::node(&run.node("world"))?;
-    let agents = cfg.agents as usize;
-    let run_ports = match RunPorts::open(&node, run, cfg) {
-        Err(ServerError::Ipc(e)) if e.detail.contains("AlreadyExists") => return Err(in_use(None)),
-        other => other?,
-    };
-    let mut tracer = TracePorts::open(&node, run, cfg)?;
-    let mut live = match opts.watch.live {
-        true => Some(live_out::LivePorts::open(&node, run, cfg)?),
-        false => None,
-    };
-    let mut pacer = opts.watch.realtime.map(live_out::Pacer::new);
-    let mut ports = agents::open_ports(&node, run, cfg, &opts.stop)?;
-    // Drawn from the system's randomness, not the seed: two runs of one seed differ in it.
-    let nonce = rand::random::<u64>();
-    let info = run_ports.announce(run, cfg, nonce)?;
-    // Remote agents: a Zenoh session beside the local services, and a link for every block
-    // (a block is driven over whichever link its agent's hello comes on).
-    let hub = match &opts.remote {
-        Some(r) => Some(RemoteHub::open(
-            r,
-            run,
-            info,
-            std::time::Instant::now() + opts.connect_timeout,
-            &opts.stop,
-        )?),
-        None => None,
-    };
-    if let Some(hub) = &hub {
-        for (k, p) in ports.iter_mut().enumerate() {
-            p.remote = Some(hub.link(k as u32, p.block.clone())?);
-        }
-    }
-    run_ports.publish_status(&world, RunState::Waiting, 0);
-
-    // The commands the next step applies; each keeps the controller state of its robot's
-    // last well-formed command (see `merge::take_commands`), which a restarted agent
-    // resumes from.
-    let mut commands = vec![RobotCommand::default(); cfg.robots as usize];
-    let mut faults = AgentFaults::default();
-    start(&node, &run_ports, &mut ports, &mut tracer, &commands, opts)?;
-    // Sample 0, with the agents joining, for the viewer too.
-    if let Some(l) = live.as_mut() {
-        l.publish(&world, &[], &tracer.pending);
-    }
-    tracer.publish(&node, &run_ports.listener, &world, &[])?;
-    let mut events: Vec<WorldEvent> = Vec::with_capacity(64);
-
+    let Setup {
+        mut world,
+        node,
+        run_ports,
+        mut tracer,
+        mut live,
+        mut pacer,
+        mut ports,
+        hub,
+        mut commands,
+        mut faults,
+        mut events,
+        deadline,
+        mut spin,
+    } = set_up(opts)?;
     let listener = &run_ports.listener;
-    let deadline = Duration::from_millis(cfg.deadline_ms as u64);
-    // The world and every agent wait on each other in turn; a recorder needs a core too.
-    // (Not the live viewer's feed: it is not in the lockstep, and idles while nobody
-    // watches; the spin policy's load check sees it when it works.)
-    let recorder = tracer.recorder_next.is_some() as usize;
-    let mut spin = Spin::new(agents + 1 + recorder, SpinMode::from_env());
     let started = Instant::now();
     while !world.finished() && !opts.stop.load(Ordering::Relaxed) {
         let tick = world.tick();
@@ -239,13 +191,149 @@ pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     }
     let elapsed = started.elapsed().as_secs_f64();
     agents::send_final_frames(&mut world, &mut ports, run);
+    finish_outputs(&node, listener, &world, live.as_mut(), &mut tracer);
+    Ok(sum_up(&run_ports, &world, &ports, faults, elapsed, opts))
+}
+
+/// What the lockstep runs on, from [`set_up`] (in the order it is set up; the loop's
+/// variables, dropped in the reverse order).
+struct Setup {
+    world: World,
+    node: Node<Ipc>,
+    run_ports: RunPorts,
+    tracer: TracePorts,
+    live: Option<live_out::LivePorts>,
+    pacer: Option<live_out::Pacer>,
+    ports: Vec<AgentPorts>,
+    /// The Zenoh side, when remote agents may join.
+    hub: Option<RemoteHub>,
+    /// The commands the next step applies (see [`set_up`]).
+    commands: Vec<RobotCommand>,
+    faults: AgentFaults,
+    /// A tick's world events (cleared every tick, never reallocated in a normal tick).
+    events: Vec<WorldEvent>,
+    /// The per-tick deadline for an agent's commands.
+    deadline: Duration,
+    spin: Spin,
+}
+
+/// Everything before the loop: the world, the run's services (one world per run prefix),
+/// the trace, live and agents' ports, the run information, the remote agents' links, every
+/// agent's hello (and the recorder's, if expected) and sample 0 published; then the spin
+/// policy for the processes in the lockstep.
+fn set_up(opts: &ServerOptions) -> Result<Setup, ServerError> {
+    let cfg = &opts.config;
+    let run = &opts.run;
+    let world = World::new(cfg)?;
+    let (node, run_ports) = claim_prefix(run, cfg)?;
+    let agents = cfg.agents as usize;
+    let mut tracer = TracePorts::open(&node, run, cfg)?;
+    let mut live = match opts.watch.live {
+        true => Some(live_out::LivePorts::open(&node, run, cfg)?),
+        false => None,
+    };
+    let pacer = opts.watch.realtime.map(live_out::Pacer::new);
+    let mut ports = agents::open_ports(&node, run, cfg, &opts.stop)?;
+    // Drawn from the system's randomness, not the seed: two runs of one seed differ in it.
+    let nonce = rand::random::<u64>();
+    let info = run_ports.announce(run, cfg, nonce)?;
+    let hub = open_remote(opts, info, &mut ports)?;
+    run_ports.publish_status(&world, RunState::Waiting, 0);
+
+    // The commands the next step applies; each keeps the controller state of its robot's
+    // last well-formed command (see `merge::take_commands`), which a restarted agent
+    // resumes from.
+    let commands = vec![RobotCommand::default(); cfg.robots as usize];
+    let faults = AgentFaults::default();
+    start(&node, &run_ports, &mut ports, &mut tracer, &commands, opts)?;
+    // Sample 0, with the agents joining, for the viewer too.
     if let Some(l) = live.as_mut() {
-        l.finish(&world);
+        l.publish(&world, &[], &tracer.pending);
     }
-    tracer.finish(&node, listener, &world);
-    Ok(sum_up(
-        &run_ports, &world, &ports, faults, elapsed, cfg.agents,
-    ))
+    tracer.publish(&node, &run_ports.listener, &world, &[])?;
+    let events: Vec<WorldEvent> = Vec::with_capacity(64);
+
+    let deadline = Duration::from_millis(cfg.deadline_ms as u64);
+    // The world and every agent wait on each other in turn; a recorder needs a core too.
+    // (Not the live viewer's feed: it is not in the lockstep, and idles while nobody
+    // watches; the spin policy's load check sees it when it works.)
+    let recorder = tracer.recorder_next.is_some() as usize;
+    let spin = Spin::new(agents + 1 + recorder, SpinMode::from_env());
+    Ok(Setup {
+        world,
+        node,
+        run_ports,
+        tracer,
+        live,
+        pacer,
+        ports,
+        hub,
+        commands,
+        faults,
+        events,
+        deadline,
+        spin,
+    })
+}
+
+/// The run prefix taken for this world: its node and its run ports. One world per run
+/// prefix: a live one is left alone (checked before this world has a node, and again,
+/// against a race, by the first service's creation).
+fn claim_prefix(run: &RunPrefix, cfg: &Config) -> Result<(Node<Ipc>, RunPorts), ServerError> {
+    let in_use = |pid| ServerError::RunInUse {
+        run: run.to_string(),
+        pid,
+    };
+    if let Some(pid) = ipc::live_node_pid(&run.node("world")) {
+        return Err(in_use(Some(pid)));
+    }
+    let node = ipc::node(&run.node("world"))?;
+    let run_ports = match RunPorts::open(&node, run, cfg) {
+        Err(ServerError::Ipc(e)) if e.detail.contains("AlreadyExists") => return Err(in_use(None)),
+        other => other?,
+    };
+    Ok((node, run_ports))
+}
+
+/// Remote agents, when the options allow them: a Zenoh session beside the local services,
+/// and a link for every block (a block is driven over whichever link its agent's hello
+/// comes on).
+fn open_remote(
+    opts: &ServerOptions,
+    info: RunInfo,
+    ports: &mut [AgentPorts],
+) -> Result<Option<RemoteHub>, ServerError> {
+    let hub = match &opts.remote {
+        Some(r) => Some(RemoteHub::open(
+            r,
+            &opts.run,
+            info,
+            std::time::Instant::now() + opts.connect_timeout,
+            &opts.stop,
+        )?),
+        None => None,
+    };
+    if let Some(hub) = &hub {
+        for (k, p) in ports.iter_mut().enumerate() {
+            p.remote = Some(hub.link(k as u32, p.block.clone())?);
+        }
+    }
+    Ok(hub)
+}
+
+/// The outputs' ends, after the agents' final frames: the live viewer's last sample, then
+/// the trace's final sample (waiting, bounded, for the recorder's file).
+fn finish_outputs(
+    node: &Node<Ipc>,
+    listener: &Listener<Ipc>,
+    world: &World,
+    live: Option<&mut live_out::LivePorts>,
+    tracer: &mut TracePorts,
+) {
+    if let Some(l) = live {
+        l.finish(world);
+    }
+    tracer.finish(node, listener, world);
 }
 
 /// Set-up before tick 0: waits for every agent's hello (and the recorder, if expected),
@@ -274,7 +362,7 @@ fn sum_up(
     ports: &[AgentPorts],
     faults: AgentFaults,
     elapsed: f64,
-    agents: u32,
+    opts: &ServerOptions,
 ) -> RunSummary {
     let tps = if elapsed > 0.0 {
         world.tick() as f64 / elapsed
@@ -288,7 +376,7 @@ fn sum_up(
         RunState::Aborted
     };
     run_ports.publish_status(world, state, online);
-    let mut summary = summarise(world, "multi-process", agents, tps);
+    let mut summary = summarise(world, "multi-process", opts.config.agents, tps);
     summary.faults.agents_lost = faults.lost;
     summary.faults.restarts = faults.rejoined;
     summary
