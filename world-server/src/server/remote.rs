@@ -87,119 +87,17 @@ impl RemoteHub {
         until: std::time::Instant,
         stop: &AtomicBool,
     ) -> Result<RemoteHub, RemoteError> {
-        let session = match &opts.topology {
-            Topology::Listen(e) => {
-                let dictionary =
-                    ipc::private_root().join(format!("zenoh-users-{}", std::process::id()));
-                let cfg =
-                    remote::session_config(&Role::Listen(e), opts.security.as_ref(), &dictionary)?;
-                let session = remote::open(cfg);
-                // Zenoh has read the dictionary: it need not stay on disk.
-                let _ = std::fs::remove_file(&dictionary);
-                session?
-            }
-            Topology::Router(e) => {
-                let cfg = remote::session_config(
-                    &Role::ViaRouter(e),
-                    opts.security.as_ref(),
-                    &ipc::private_root(),
-                )?;
-                match remote::open_connected(&cfg, until, stop) {
-                    Ok(Some(s)) => s,
-                    Ok(None) => return Err(RemoteError::zenoh("router", "stopped by a signal")),
-                    Err(err) => {
-                        return Err(RemoteError::zenoh(
-                            "router",
-                            format!(
-                                "no Zenoh router took the connection at {e} ({err}); start one \
-                                 (`swarm zenoh-router --listen {e}`) or check --zenoh-connect \
-                                 and --zenoh-security"
-                            ),
-                        ))
-                    }
-                }
-            }
-        };
+        let session = open_session(opts, until, stop)?;
         let wake = Arc::new(Waker::open(run, info.agents as usize)?);
-
-        // Run information for every agent that asks. Peer to peer, the world is all there is
-        // at its endpoint: an agent asking for another run is refused, and the refusal
-        // logged. A router may carry several runs: the world answers for its own only.
-        let mut answer = Vec::new();
-        wire::encode::<RunInfo, u8>(
-            &mut answer,
-            &wire::envelope(Kind::Info, info.nonce, 0, 0),
-            &info,
-            &[],
-        );
-        let ours = run.info();
-        let shown = run.to_string();
-        let asked_for = match opts.topology {
-            Topology::Listen(_) => "swarmlab/*/info".to_string(),
-            Topology::Router(_) => run.info(),
-        };
-        let info_q = session
-            .declare_queryable(asked_for)
-            .callback(move |query| {
-                let asked = query.key_expr().as_str().to_string();
-                if asked == ours {
-                    let _ = query.reply(asked, answer.clone()).wait();
-                } else {
-                    let other = asked
-                        .strip_prefix("swarmlab/")
-                        .and_then(|r| r.strip_suffix("/info"))
-                        .unwrap_or(&asked);
-                    eprintln!(
-                        "world-server: refused a remote agent of run '{other}': this world serves run '{shown}'"
-                    );
-                    let _ = query
-                        .reply_err(format!("this world serves run '{shown}', not '{other}'"))
-                        .wait();
-                }
-            })
-            .wait()
-            .map_err(|e| RemoteError::zenoh("queryable", e))?;
+        let info_q = answer_info(&session, opts, run, info)?;
         let world_token = session
             .liveliness()
             .declare_token(run.world_alive())
             .wait()
             .map_err(|e| RemoteError::zenoh("liveliness token", e))?;
-
         let live = Arc::new(Mutex::new(vec![Vec::new(); info.agents as usize]));
         let changed = Arc::new(AtomicBool::new(false));
-        let prefix = format!("swarmlab/{run}/agent/");
-        let alive = {
-            let live = live.clone();
-            let changed = changed.clone();
-            let wake = wake.clone();
-            session
-                .liveliness()
-                .declare_subscriber(run.agent_alive_all())
-                .history(true)
-                .callback(move |sample| {
-                    let Some((k, peer)) = parse_token(sample.key_expr().as_str(), &prefix) else {
-                        return;
-                    };
-                    let mut live = live.lock().unwrap_or_else(|e| e.into_inner());
-                    let Some(peers) = live.get_mut(k as usize) else {
-                        return;
-                    };
-                    match sample.kind() {
-                        SampleKind::Put => {
-                            if !peers.contains(&peer) {
-                                peers.push(peer);
-                            }
-                        }
-                        SampleKind::Delete => {
-                            peers.retain(|&p| p != peer);
-                            changed.store(true, Ordering::Release);
-                            wake.wake();
-                        }
-                    }
-                })
-                .wait()
-                .map_err(|e| RemoteError::zenoh("liveliness subscriber", e))?
-        };
+        let alive = watch_agents(&session, run, &live, &changed, &wake)?;
         Ok(RemoteHub {
             _info: info_q,
             _world_token: world_token,
@@ -279,6 +177,136 @@ fn parse_token(key: &str, prefix: &str) -> Option<(u32, u64)> {
     let (k, rest) = rest.split_once('/')?;
     let peer = rest.strip_prefix("alive/")?;
     Some((k.parse().ok()?, u64::from_str_radix(peer, 16).ok()?))
+}
+
+/// The world's Zenoh session: listening on its endpoint (the users' dictionary, if any, is
+/// removed once Zenoh has read it), or connected to the router (tried again until `until`,
+/// or `stop`).
+fn open_session(
+    opts: &RemoteOptions,
+    until: std::time::Instant,
+    stop: &AtomicBool,
+) -> Result<zenoh::Session, RemoteError> {
+    Ok(match &opts.topology {
+        Topology::Listen(e) => {
+            let dictionary =
+                ipc::private_root().join(format!("zenoh-users-{}", std::process::id()));
+            let cfg =
+                remote::session_config(&Role::Listen(e), opts.security.as_ref(), &dictionary)?;
+            let session = remote::open(cfg);
+            // Zenoh has read the dictionary: it need not stay on disk.
+            let _ = std::fs::remove_file(&dictionary);
+            session?
+        }
+        Topology::Router(e) => {
+            let cfg = remote::session_config(
+                &Role::ViaRouter(e),
+                opts.security.as_ref(),
+                &ipc::private_root(),
+            )?;
+            match remote::open_connected(&cfg, until, stop) {
+                Ok(Some(s)) => s,
+                Ok(None) => return Err(RemoteError::zenoh("router", "stopped by a signal")),
+                Err(err) => {
+                    return Err(RemoteError::zenoh(
+                        "router",
+                        format!(
+                            "no Zenoh router took the connection at {e} ({err}); start one \
+                             (`swarm zenoh-router --listen {e}`) or check --zenoh-connect \
+                             and --zenoh-security"
+                        ),
+                    ))
+                }
+            }
+        }
+    })
+}
+
+/// Run information for every agent that asks. Peer to peer, the world is all there is at
+/// its endpoint: an agent asking for another run is refused, and the refusal logged. A
+/// router may carry several runs: the world answers for its own only.
+fn answer_info(
+    session: &zenoh::Session,
+    opts: &RemoteOptions,
+    run: &RunPrefix,
+    info: RunInfo,
+) -> Result<zenoh::query::Queryable<()>, RemoteError> {
+    let mut answer = Vec::new();
+    wire::encode::<RunInfo, u8>(
+        &mut answer,
+        &wire::envelope(Kind::Info, info.nonce, 0, 0),
+        &info,
+        &[],
+    );
+    let ours = run.info();
+    let shown = run.to_string();
+    let asked_for = match opts.topology {
+        Topology::Listen(_) => "swarmlab/*/info".to_string(),
+        Topology::Router(_) => run.info(),
+    };
+    session
+        .declare_queryable(asked_for)
+        .callback(move |query| {
+            let asked = query.key_expr().as_str().to_string();
+            if asked == ours {
+                let _ = query.reply(asked, answer.clone()).wait();
+            } else {
+                let other = asked
+                    .strip_prefix("swarmlab/")
+                    .and_then(|r| r.strip_suffix("/info"))
+                    .unwrap_or(&asked);
+                eprintln!(
+                    "world-server: refused a remote agent of run '{other}': this world serves run '{shown}'"
+                );
+                let _ = query
+                    .reply_err(format!("this world serves run '{shown}', not '{other}'"))
+                    .wait();
+            }
+        })
+        .wait()
+        .map_err(|e| RemoteError::zenoh("queryable", e))
+}
+
+/// Watches the agents' liveliness tokens (with their history): a token keeps its peer in
+/// its block's entry of `live`; one that goes away sets `changed` and wakes the world.
+fn watch_agents(
+    session: &zenoh::Session,
+    run: &RunPrefix,
+    live: &Arc<Mutex<Vec<Vec<u64>>>>,
+    changed: &Arc<AtomicBool>,
+    wake: &Arc<Waker>,
+) -> Result<zenoh::pubsub::Subscriber<()>, RemoteError> {
+    let prefix = format!("swarmlab/{run}/agent/");
+    let live = live.clone();
+    let changed = changed.clone();
+    let wake = wake.clone();
+    session
+        .liveliness()
+        .declare_subscriber(run.agent_alive_all())
+        .history(true)
+        .callback(move |sample| {
+            let Some((k, peer)) = parse_token(sample.key_expr().as_str(), &prefix) else {
+                return;
+            };
+            let mut live = live.lock().unwrap_or_else(|e| e.into_inner());
+            let Some(peers) = live.get_mut(k as usize) else {
+                return;
+            };
+            match sample.kind() {
+                SampleKind::Put => {
+                    if !peers.contains(&peer) {
+                        peers.push(peer);
+                    }
+                }
+                SampleKind::Delete => {
+                    peers.retain(|&p| p != peer);
+                    changed.store(true, Ordering::Release);
+                    wake.wake();
+                }
+            }
+        })
+        .wait()
+        .map_err(|e| RemoteError::zenoh("liveliness subscriber", e))
 }
 
 /// Wakes the world's listener from Zenoh's threads: a node and a notifier of `world/wake`
