@@ -113,8 +113,8 @@ pub enum ServerError {
 }
 
 /// Serves one run to completion (or until `stop`), returning its summary: the set-up
-/// ([`set_up`]), the lockstep, tick by tick, and the tear-down (the agents' final frames,
-/// [`finish_outputs`], [`sum_up`]).
+/// (`set_up`), the lockstep, tick by tick, and the tear-down (the agents' final frames,
+/// `finish_outputs`, `sum_up`).
 pub fn serve(opts: &ServerOptions) -> Result<RunSummary, ServerError> {
     let run = &opts.run;
     let Setup {
