@@ -198,6 +198,7 @@ pub struct Panel {
 
 mod arena;
 mod draw;
+mod fig7;
 mod paper;
 mod sweep;
 #[cfg(test)]
@@ -205,5 +206,6 @@ mod tests;
 
 pub use arena::*;
 pub use draw::*;
+pub use fig7::*;
 pub use paper::*;
 pub use sweep::*;

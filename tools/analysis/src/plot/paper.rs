@@ -1,11 +1,11 @@
-//! The paper's figures (2, 3, 4, 5, 7 and the theory of 7) from analysed runs: runs grouped
-//! by model into mean curves with clipped bands, titles from the scenario.
+//! The paper's figures (2, 3, 4 and 5; 7 and the theory of 7 are in `fig7`) from analysed
+//! runs: runs grouped by model into mean curves with clipped bands, titles from the
+//! scenario; [`paper_figures`] writes them all.
 
 use super::*;
 use super::{GREEN, RED};
-use crate::encounter::paper_theory;
 use crate::run::RunAnalysis;
-use crate::{AnalyzeError, Band, BandKind};
+use crate::{AnalyzeError, Band};
 use std::path::{Path, PathBuf};
 use swarmlab_protocol::{Config, Model};
 
@@ -190,18 +190,61 @@ pub fn paper_figures(runs: &[RunAnalysis], dir: &Path) -> Result<Vec<PathBuf>, A
     if runs.is_empty() {
         return Ok(Vec::new());
     }
-    let all = usize::MAX;
     let c = &runs[0].config;
     let last = last_tick(runs);
     let steps = steps_text(runs);
-    let notes = band_note(runs);
-    let sched = schedule_text(c, last);
-    let with_schedule: Vec<String> = notes
-        .iter()
-        .cloned()
-        .chain(schedule_notes(c, last))
-        .collect();
-    let panel = |title: String, y: &str, curves: Vec<Curve>, integer: bool| Panel {
+    let notes = TickNotes::of(runs, c, last);
+    let mut written = Vec::new();
+    written.extend(arena_figure(&runs[0], dir)?);
+    let figures = [
+        fig2(runs, &steps, &notes),
+        fig3(runs, &steps, &notes),
+        fig5(runs, c, last, &notes),
+        fig7(runs, &notes.band),
+        fig7_theory(runs),
+        fig4(runs),
+    ];
+    for f in &figures {
+        written.extend(render(dir, f)?);
+    }
+    Ok(written)
+}
+
+/// The legend notes of the figures over the ticks: the bands' alone (shares), and the
+/// bands' followed by the schedule's phases (counts).
+pub(crate) struct TickNotes {
+    /// What the bands are.
+    pub(crate) band: Vec<String>,
+    /// What the bands are, then the schedule's phases the runs reached.
+    pub(crate) with_schedule: Vec<String>,
+}
+
+impl TickNotes {
+    /// The notes of `runs`, whose schedule is `c`'s, reached up to tick `last`.
+    pub(crate) fn of(runs: &[RunAnalysis], c: &Config, last: u64) -> Self {
+        let band = band_note(runs);
+        let with_schedule = band
+            .iter()
+            .cloned()
+            .chain(schedule_notes(c, last))
+            .collect();
+        TickNotes {
+            band,
+            with_schedule,
+        }
+    }
+}
+
+/// A panel of one quantity over the ticks: a count (integer axis, the schedule's phases in
+/// its notes) or a share.
+pub(crate) fn tick_panel(
+    title: String,
+    y: &str,
+    curves: Vec<Curve>,
+    integer: bool,
+    notes: &TickNotes,
+) -> Panel {
+    Panel {
         title,
         x_label: "tick".into(),
         y_label: y.into(),
@@ -210,60 +253,75 @@ pub fn paper_figures(runs: &[RunAnalysis], dir: &Path) -> Result<Vec<PathBuf>, A
         y_integer: integer,
         y_limits: Some(if integer { COUNT } else { SHARE }),
         notes: if integer {
-            with_schedule.clone()
+            notes.with_schedule.clone()
         } else {
-            notes.clone()
+            notes.band.clone()
         },
         ..Panel::default()
-    };
-    let mut written = Vec::new();
-    written.extend(arena_figure(&runs[0], dir)?);
-    let mut figures = vec![
-        Figure {
-            name: "fig2-foraged".into(),
-            panels: vec![
-                panel(
-                    format!("Fig. 2: red pucks foraged over {steps}"),
-                    "pucks (cumulative)",
-                    per_tick(runs, all, COUNT, |r, k| r.series.foraged[k][0] as f64),
-                    true,
-                ),
-                panel(
-                    format!("Fig. 2: green pucks foraged over {steps}"),
-                    "pucks (cumulative)",
-                    per_tick(runs, all, COUNT, |r, k| r.series.foraged[k][1] as f64),
-                    true,
-                ),
-            ],
-            cols: 1,
-            panel_size: (1000, 340),
-        },
-        Figure {
-            name: "fig3-task-changes".into(),
-            panels: vec![
-                panel(
-                    format!("Fig. 3: colour changes to red over {steps}"),
-                    "changes (cumulative)",
-                    per_tick(runs, all, COUNT, |r, k| r.series.changes[k][0] as f64),
-                    true,
-                ),
-                panel(
-                    format!("Fig. 3: colour changes to green over {steps}"),
-                    "changes (cumulative)",
-                    per_tick(runs, all, COUNT, |r, k| r.series.changes[k][1] as f64),
-                    true,
-                ),
-            ],
-            cols: 1,
-            panel_size: (1000, 340),
-        },
-    ];
-    // Fig. 5: red-robot share against the puck schedule.
-    let mut fig5 = panel(
+    }
+}
+
+/// Fig. 2: red and green pucks foraged (cumulative) over the ticks.
+pub(crate) fn fig2(runs: &[RunAnalysis], steps: &str, notes: &TickNotes) -> Figure {
+    let all = usize::MAX;
+    Figure {
+        name: "fig2-foraged".into(),
+        panels: vec![
+            tick_panel(
+                format!("Fig. 2: red pucks foraged over {steps}"),
+                "pucks (cumulative)",
+                per_tick(runs, all, COUNT, |r, k| r.series.foraged[k][0] as f64),
+                true,
+                notes,
+            ),
+            tick_panel(
+                format!("Fig. 2: green pucks foraged over {steps}"),
+                "pucks (cumulative)",
+                per_tick(runs, all, COUNT, |r, k| r.series.foraged[k][1] as f64),
+                true,
+                notes,
+            ),
+        ],
+        cols: 1,
+        panel_size: (1000, 340),
+    }
+}
+
+/// Fig. 3: colour changes to red and to green (cumulative) over the ticks.
+pub(crate) fn fig3(runs: &[RunAnalysis], steps: &str, notes: &TickNotes) -> Figure {
+    let all = usize::MAX;
+    Figure {
+        name: "fig3-task-changes".into(),
+        panels: vec![
+            tick_panel(
+                format!("Fig. 3: colour changes to red over {steps}"),
+                "changes (cumulative)",
+                per_tick(runs, all, COUNT, |r, k| r.series.changes[k][0] as f64),
+                true,
+                notes,
+            ),
+            tick_panel(
+                format!("Fig. 3: colour changes to green over {steps}"),
+                "changes (cumulative)",
+                per_tick(runs, all, COUNT, |r, k| r.series.changes[k][1] as f64),
+                true,
+                notes,
+            ),
+        ],
+        cols: 1,
+        panel_size: (1000, 340),
+    }
+}
+
+/// Fig. 5: the share of red robots over the ticks, against the puck schedule.
+pub(crate) fn fig5(runs: &[RunAnalysis], c: &Config, last: u64, notes: &TickNotes) -> Figure {
+    let sched = schedule_text(c, last);
+    let mut fig5 = tick_panel(
         format!("Fig. 5: share of red robots ({sched})"),
         "share of robots",
-        per_tick(runs, all, SHARE, |r, k| r.series.red_share[k]),
+        per_tick(runs, usize::MAX, SHARE, |r, k| r.series.red_share[k]),
         false,
+        notes,
     );
     fig5.references.push(Reference {
         label: "red share of pucks".into(),
@@ -271,278 +329,75 @@ pub fn paper_figures(runs: &[RunAnalysis], dir: &Path) -> Result<Vec<PathBuf>, A
         style: LineStyle::Solid,
         points: schedule_line(c, last),
     });
-    figures.push(Figure {
+    Figure {
         name: "fig5-red-robot-share".into(),
         panels: vec![fig5],
         cols: 1,
         panel_size: (1000, 380),
-    });
-    figures.push(fig7(runs, &notes));
-    figures.push(fig7_theory(runs));
-    // Fig. 4: per robot, for the first run of each model.
-    let mut fig4 = Vec::new();
+    }
+}
+
+/// One bar series of Fig. 4: `count` of every robot of `run`, at the robot's id.
+fn robot_bars(
+    run: &RunAnalysis,
+    label: &str,
+    color: RGBColor,
+    count: impl Fn(&swarmlab_protocol::summary::RobotSummary) -> u32,
+) -> Bars {
+    (
+        label.to_string(),
+        color,
+        run.robots
+            .iter()
+            .map(|x| (x.id as f64, count(x) as f64))
+            .collect::<Vec<_>>(),
+    )
+}
+
+/// A panel of Fig. 4: bars of a count per robot.
+fn robot_panel(title: String, y: &str, bars: Vec<Bars>) -> Panel {
+    Panel {
+        title,
+        x_label: "robot".into(),
+        y_label: y.into(),
+        bars,
+        x_integer: true,
+        y_integer: true,
+        y_limits: Some(COUNT),
+        ..Panel::default()
+    }
+}
+
+/// Fig. 4: per robot, for the first run of each model, the pucks foraged and the colour
+/// changes.
+pub(crate) fn fig4(runs: &[RunAnalysis]) -> Figure {
+    let mut panels = Vec::new();
     for (m, rs) in groups(runs) {
         let r = rs[0];
-        let bars =
-            |label: &str,
-             color: RGBColor,
-             f: &dyn Fn(&swarmlab_protocol::summary::RobotSummary) -> u32| {
-                (
-                    label.to_string(),
-                    color,
-                    r.robots
-                        .iter()
-                        .map(|x| (x.id as f64, f(x) as f64))
-                        .collect::<Vec<_>>(),
-                )
-            };
-        let bar_panel = |title: String, y: &str, bars: Vec<Bars>| Panel {
-            title,
-            x_label: "robot".into(),
-            y_label: y.into(),
-            bars,
-            x_integer: true,
-            y_integer: true,
-            y_limits: Some(COUNT),
-            ..Panel::default()
-        };
-        fig4.push(bar_panel(
+        panels.push(robot_panel(
             format!("Fig. 4: {m}, seed {}: foraged per robot", r.config.seed),
             "pucks",
             vec![
-                bars("red", RED, &|x| x.foraged_red),
-                bars("green", GREEN, &|x| x.foraged_green),
+                robot_bars(r, "red", RED, |x| x.foraged_red),
+                robot_bars(r, "green", GREEN, |x| x.foraged_green),
             ],
         ));
-        fig4.push(bar_panel(
+        panels.push(robot_panel(
             format!(
                 "Fig. 4: {m}, seed {}: colour changes per robot",
                 r.config.seed
             ),
             "changes",
             vec![
-                bars("to red", RED, &|x| x.changes_to_red),
-                bars("to green", GREEN, &|x| x.changes_to_green),
+                robot_bars(r, "to red", RED, |x| x.changes_to_red),
+                robot_bars(r, "to green", GREEN, |x| x.changes_to_green),
             ],
         ));
     }
-    figures.push(Figure {
+    Figure {
         name: "fig4-per-robot".into(),
-        panels: fig4,
+        panels,
         cols: 2,
         panel_size: (760, 300),
-    });
-    for f in &figures {
-        written.extend(render(dir, f)?);
-    }
-    Ok(written)
-}
-
-/// Pucks every run must have foraged before Fig. 7 draws the share (before that, one or two
-/// pucks make it 0 or 1).
-pub const SHARE_FROM_PUCKS: u32 = 10;
-
-/// Fig. 7: the paper's three panels over the first schedule phase.
-pub(crate) fn fig7(runs: &[RunAnalysis], notes: &[String]) -> Figure {
-    let c = &runs[0].config;
-    let end = phase1_end(c).min(last_tick(runs));
-    let p = c.schedule.phases()[0].red_share;
-    let theory = paper_theory(p);
-    let upto = end as usize + 1;
-    let phase = format!("first phase, ticks 0–{end}, {:.0} % red pucks", p * 100.0);
-    let counts = |title: String, colour: usize| Panel {
-        title,
-        x_label: "tick".into(),
-        y_label: "pucks (cumulative)".into(),
-        curves: per_tick(runs, upto, COUNT, move |r, k| {
-            r.series.foraged[k][colour] as f64
-        }),
-        x_integer: true,
-        y_integer: true,
-        y_limits: Some(COUNT),
-        notes: notes.to_vec(),
-        ..Panel::default()
-    };
-    let mut share = Panel {
-        title: format!("Fig. 7: share of red among pucks foraged so far ({phase})"),
-        x_label: "tick".into(),
-        y_label: "red share of foraged".into(),
-        curves: per_tick(runs, upto, SHARE, |r, k| {
-            let f = r.series.foraged[k];
-            let t = f[0] + f[1];
-            if t < SHARE_FROM_PUCKS {
-                f64::NAN
-            } else {
-                f[0] as f64 / t as f64
-            }
-        }),
-        x_integer: true,
-        y_limits: Some(SHARE),
-        notes: notes
-            .iter()
-            .cloned()
-            .chain([format!("drawn once every run foraged {SHARE_FROM_PUCKS}")])
-            .collect(),
-        ..Panel::default()
-    };
-    share.references.push(Reference {
-        label: format!("p²/(p²+q²) = {:.1} %", theory * 100.0),
-        color: BLACK,
-        style: LineStyle::Solid,
-        points: vec![(0.0, theory), (end as f64, theory)],
-    });
-    let predicted: Vec<f64> = runs
-        .iter()
-        .filter_map(|r| r.encounters.first_phase())
-        .map(|e| e.encounter)
-        .filter(|x| x.is_finite())
-        .collect();
-    if !predicted.is_empty() {
-        let m = predicted.iter().sum::<f64>() / predicted.len() as f64;
-        share.references.push(Reference {
-            label: format!("encounter model = {:.1} %", m * 100.0),
-            color: GREY,
-            style: LineStyle::Dashed,
-            points: vec![(0.0, m), (end as f64, m)],
-        });
-    }
-    Figure {
-        name: "fig7-red-foraged-share".into(),
-        panels: vec![
-            counts(format!("Fig. 7: red pucks foraged ({phase})"), 0),
-            counts(format!("Fig. 7: green pucks foraged ({phase})"), 1),
-            share,
-        ],
-        cols: 1,
-        panel_size: (1000, 320),
-    }
-}
-
-/// `fig7-theory`: per model, the measured red share of pucks foraged in the first phase
-/// beside what the encounter rates predict (and ρp / (ρp + (1 − ρ)q)), against the paper's
-/// p²/(p²+q²); and, for every run and reached phase, measured against predicted.
-pub(crate) fn fig7_theory(runs: &[RunAnalysis]) -> Figure {
-    let c = &runs[0].config;
-    let p = c.schedule.phases()[0].red_share;
-    let theory = paper_theory(p);
-    let gs = groups(runs);
-    let names: Vec<String> = gs.iter().map(|(m, _)| m.to_string()).collect();
-    let mut measured = Vec::new();
-    let mut encounter = Vec::new();
-    let mut linear = Vec::new();
-    let mut kinds = Vec::new();
-    for (i, (_, rs)) in gs.iter().enumerate() {
-        let ps: Vec<_> = rs
-            .iter()
-            .filter_map(|r| r.encounters.first_phase())
-            .collect();
-        let b = |f: &dyn Fn(&crate::encounter::PhaseEncounters) -> f64| {
-            let xs: Vec<f64> = ps.iter().map(|p| f(p)).collect();
-            Band::of(&xs, SHARE)
-        };
-        let m = b(&|p| p.foraged_red_share.unwrap_or(f64::NAN));
-        let x = i as f64;
-        kinds.push(m.kind);
-        measured.push((x - 0.18, m.mean, m.low, m.high));
-        let e = b(&|p| p.encounter);
-        encounter.push((x, e.mean, e.low, e.high));
-        let l = b(&|p| p.linear);
-        linear.push((x + 0.18, l.mean, l.low, l.high));
-    }
-    let mut notes = vec!["bars: spread over runs".to_string()];
-    if kinds.contains(&BandKind::Ci95) {
-        notes.push("95 % CI (t), n ≥ 3 runs".into());
-    }
-    if kinds.contains(&BandKind::MinMax) {
-        notes.push("min–max, 2 runs".into());
-    }
-    notes.push("R: measured share of red robots".into());
-    notes.push("e_c: share of camera shots that".into());
-    notes.push("  see ≥ 1 puck of colour c".into());
-    notes.push("p, q: shares of red, green pucks".into());
-    let first = Panel {
-        title: format!(
-            "Red share of pucks foraged in the first phase ({:.0} % red pucks)",
-            p * 100.0
-        ),
-        x_label: "model".into(),
-        y_label: "red share of foraged".into(),
-        x_names: names,
-        y_limits: Some(SHARE),
-        markers: vec![
-            Markers {
-                label: "measured".into(),
-                color: BLACK,
-                marker: Marker::Circle,
-                points: measured,
-            },
-            Markers {
-                label: "encounter: R·e_r/(R·e_r+(1−R)·e_g)".into(),
-                color: ORANGE,
-                marker: Marker::Diamond,
-                points: encounter,
-            },
-            Markers {
-                label: "density: R·p/(R·p+(1−R)·q)".into(),
-                color: SKY,
-                marker: Marker::Square,
-                points: linear,
-            },
-        ],
-        references: vec![Reference {
-            label: format!("p²/(p²+q²) = {:.1} %", theory * 100.0),
-            color: BLACK,
-            style: LineStyle::Dashed,
-            points: vec![(-0.5, theory), (gs.len() as f64 - 0.5, theory)],
-        }],
-        notes,
-        ..Panel::default()
-    };
-    // Every run and phase: measured against the encounter model and the paper's theory.
-    let mut markers = Vec::new();
-    let mut paper = Vec::new();
-    for (m, rs) in &gs {
-        let pts: Vec<(f64, f64, f64, f64)> = rs
-            .iter()
-            .flat_map(|r| r.encounters.phases.iter())
-            .filter_map(|p| {
-                let s = p.foraged_red_share?;
-                paper.push((p.paper, s, s, s));
-                Some((p.encounter, s, s, s))
-            })
-            .collect();
-        markers.push(Markers {
-            label: format!("{m}: encounter model"),
-            color: model_color(*m),
-            marker: model_marker(*m),
-            points: pts,
-        });
-    }
-    markers.push(Markers {
-        label: "all: p²/(p²+q²)".into(),
-        color: GREY,
-        marker: Marker::Cross,
-        points: paper,
-    });
-    let second = Panel {
-        title: "Every run and schedule phase: measured against predicted".into(),
-        x_label: "predicted red share of foraged".into(),
-        y_label: "measured red share of foraged".into(),
-        y_limits: Some(SHARE),
-        markers,
-        references: vec![Reference {
-            label: "measured = predicted".into(),
-            color: BLACK,
-            style: LineStyle::Dotted,
-            points: vec![(0.0, 0.0), (1.0, 1.0)],
-        }],
-        notes: vec!["one point per run and phase".into()],
-        ..Panel::default()
-    };
-    Figure {
-        name: "fig7-theory".into(),
-        panels: vec![first, second],
-        cols: 2,
-        panel_size: (760, 480),
     }
 }
