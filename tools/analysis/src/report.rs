@@ -112,6 +112,19 @@ impl Table {
 /// the run's health (rejections, missed deadlines, speed, digest). `swarm run` prints it as
 /// text; `summary.md` holds it as Markdown (with the trace's health after it).
 pub fn render_summary(s: &RunSummary, format: Format, out: &mut String) {
+    render_heading(s, format, out);
+    counts_table(s).render(format, out);
+    let _ = writeln!(out);
+    phase_table(s).render(format, out);
+    render_share_and_energy(s, out);
+    let _ = writeln!(out);
+    robot_table(s).render(format, out);
+    render_health(s, out);
+}
+
+/// The summary's first line: the scenario, how far the run went and how it ran (followed
+/// by a blank line).
+fn render_heading(s: &RunSummary, format: Format, out: &mut String) {
     let c = &s.config;
     let md = format == Format::Markdown;
     let processes = if s.engine == "in-process" {
@@ -136,6 +149,10 @@ pub fn render_summary(s: &RunSummary, format: Format, out: &mut String) {
     if !md {
         let _ = writeln!(out);
     }
+}
+
+/// Pucks foraged and colour changes, per colour and in total.
+fn counts_table(s: &RunSummary) -> Table {
     Table {
         header: vec!["", "red", "green", "total"],
         left: vec![0],
@@ -154,12 +171,16 @@ pub fn render_summary(s: &RunSummary, format: Format, out: &mut String) {
             ],
         ],
     }
-    .render(format, out);
-    let _ = writeln!(out);
+}
+
+/// Per schedule phase: its first tick, its red share of pucks and the mean share of red
+/// robots in it ("–" for a phase the run never reached).
+fn phase_table(s: &RunSummary) -> Table {
     Table {
         header: vec!["phase", "from tick", "red pucks", "mean red robots"],
         left: vec![],
-        rows: c
+        rows: s
+            .config
             .schedule
             .phases()
             .iter()
@@ -180,13 +201,17 @@ pub fn render_summary(s: &RunSummary, format: Format, out: &mut String) {
             })
             .collect(),
     }
-    .render(format, out);
+}
+
+/// The share of red robots at the end, and the energy spent, per term, with the
+/// coefficients and the pucks foraged per unit of energy.
+fn render_share_and_energy(s: &RunSummary, out: &mut String) {
     let _ = writeln!(
         out,
         "\nRed robots at the end: {}.",
         pct(s.red_robot_share.final_share)
     );
-    let (e, k) = (&s.energy, &c.energy);
+    let (e, k) = (&s.energy, &s.config.energy);
     let _ = writeln!(
         out,
         "\nEnergy: {:.1} (moving {:.1}, shots {:.1}, grasps {:.1}, colour changes {:.1}; \
@@ -202,7 +227,11 @@ pub fn render_summary(s: &RunSummary, format: Format, out: &mut String) {
         k.e_switch,
         e.pucks_per_energy.map_or("–".into(), |p| format!("{p:.4}")),
     );
-    let _ = writeln!(out);
+}
+
+/// The robots one by one: red threshold, final colour, pucks foraged, colour changes and
+/// energy.
+fn robot_table(s: &RunSummary) -> Table {
     Table {
         header: vec![
             "robot",
@@ -228,7 +257,11 @@ pub fn render_summary(s: &RunSummary, format: Format, out: &mut String) {
             })
             .collect(),
     }
-    .render(format, out);
+}
+
+/// The run's health: commands rejected, missed deadlines, speed and state digest, and the
+/// faults when there were any.
+fn render_health(s: &RunSummary, out: &mut String) {
     let rejected: u64 = s.commands_rejected.values().sum();
     let _ = writeln!(
         out,
