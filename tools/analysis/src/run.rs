@@ -9,9 +9,9 @@ use crate::AnalyzeError;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use swarmlab_protocol::summary::{fold, red_share, Agents, PhaseShares, RobotTally};
-use swarmlab_protocol::{Behaviour, Color, RunSummary, Tick};
-use swarmlab_trace::messages::{EventJson, PuckJson, RobotJson};
+use swarmlab_protocol::summary::{fold, red_share, Agents, Faults, PhaseShares, RobotTally};
+use swarmlab_protocol::{Behaviour, Color, Config, RunSummary, Tick};
+use swarmlab_trace::messages::{EventJson, PuckJson, RobotJson, RobotsIn};
 use swarmlab_trace::read::{Gap, Trace};
 
 /// The arena at one tick (the paper's Fig. 1): every robot and every puck.
@@ -151,19 +151,45 @@ pub fn analyse(trace: &Trace) -> Result<RunAnalysis, AnalyzeError> {
 /// Analyses a trace with `options`.
 pub fn analyse_with(trace: &Trace, options: Options) -> Result<RunAnalysis, AnalyzeError> {
     let config = trace.config()?;
-    let (first, last) = match (trace.robots.first(), trace.robots.last()) {
-        (Some(f), Some(l)) => (f, l),
-        _ => {
-            return Err(match &trace.decode_error {
-                Some(first) => AnalyzeError::Undecodable {
-                    path: trace.path.clone(),
-                    first: first.clone(),
-                },
-                None => AnalyzeError::NoTicks(trace.path.clone()),
-            })
-        }
-    };
-    let phases = config.schedule.phases();
+    let (first, last) = end_messages(trace)?;
+    let (series, shares, wandering_total) = tick_series(trace, &config, first);
+    let mut summary = fold(&config, last.tick.0, last.robots.iter().map(tally), &shares);
+    let events = EventCounts::of(trace, first.tick, &mut summary.faults);
+    let events_match = events.match_counters(&series, &summary);
+    let first_phase_share = first_phase_share(&config, &series);
+    note_engine(&mut summary, trace, &config, events.rejected);
+    let encounters = encounter::measure(trace, &config, &series);
+    let mut recording = trace_info(trace, &config, first, last);
+    recording.events_match_counters = events_match;
+    recording.wandering_robot_ticks = wandering_total;
+    recording.first_phase_red_foraged_share = first_phase_share;
+    Ok(RunAnalysis {
+        summary,
+        recording,
+        encounters,
+        series,
+        snapshot: Snapshot::of(trace, options.snapshot_tick),
+    })
+}
+
+/// The first and the last `/robots` message of `trace`, or why it has none.
+fn end_messages(trace: &Trace) -> Result<(&RobotsIn, &RobotsIn), AnalyzeError> {
+    match (trace.robots.first(), trace.robots.last()) {
+        (Some(f), Some(l)) => Ok((f, l)),
+        _ => Err(match &trace.decode_error {
+            Some(first) => AnalyzeError::Undecodable {
+                path: trace.path.clone(),
+                first: first.clone(),
+            },
+            None => AnalyzeError::NoTicks(trace.path.clone()),
+        }),
+    }
+}
+
+/// The series tick by tick from the first `/robots` message on (the swarm's foraged and
+/// change counters, its red share, the robots wandering), the red shares per schedule
+/// phase, and the robot-ticks spent wandering after tick 0.
+fn tick_series(trace: &Trace, config: &Config, first: &RobotsIn) -> (Series, PhaseShares, u64) {
     let mut series = Series {
         first_tick: first.tick.0,
         ..Series::default()
@@ -192,35 +218,69 @@ pub fn analyse_with(trace: &Trace, options: Options) -> Result<RunAnalysis, Anal
         series.red_share.push(share);
         series.wandering.push(wander);
     }
-    let mut summary = fold(&config, last.tick.0, last.robots.iter().map(tally), &shares);
-    let mut rejected: BTreeMap<String, u64> = BTreeMap::new();
-    let mut grasps = [0u64; 2];
-    let mut switches = [0u64; 2];
-    let faults = &mut summary.faults;
-    for m in &trace.events {
-        for e in &m.events {
-            match e {
-                EventJson::Rejected { reason, .. } => {
-                    *rejected.entry(reason.to_string()).or_default() += 1
+    (series, shares, wandering_total)
+}
+
+/// What the `/events` messages count: rejections by reason, and the grasps and colour
+/// changes per colour after the first tick (its step is already in its counters).
+struct EventCounts {
+    /// Commands rejected, by reason.
+    rejected: BTreeMap<String, u64>,
+    /// Grasps of red, green pucks.
+    grasps: [u64; 2],
+    /// Colour changes to red, green.
+    switches: [u64; 2],
+}
+
+impl EventCounts {
+    /// Counts the events of `trace` whose first tick is `first`; the agents restarted and
+    /// lost go to `faults`.
+    fn of(trace: &Trace, first: Tick, faults: &mut Faults) -> Self {
+        let mut rejected: BTreeMap<String, u64> = BTreeMap::new();
+        let mut grasps = [0u64; 2];
+        let mut switches = [0u64; 2];
+        for m in &trace.events {
+            for e in &m.events {
+                match e {
+                    EventJson::Rejected { reason, .. } => {
+                        *rejected.entry(reason.to_string()).or_default() += 1
+                    }
+                    // The first message's step is already in its counters (the base).
+                    EventJson::Grasp { color, .. } if m.tick > first => grasps[color.index()] += 1,
+                    EventJson::ColorChange { to, .. } if m.tick > first => {
+                        switches[to.index()] += 1
+                    }
+                    EventJson::AgentJoined { .. } if m.tick > first => faults.restarts += 1,
+                    EventJson::AgentLeft { .. } => faults.agents_lost += 1,
+                    _ => {}
                 }
-                // The first message's step is already in its counters (the base).
-                EventJson::Grasp { color, .. } if m.tick > first.tick => grasps[color.index()] += 1,
-                EventJson::ColorChange { to, .. } if m.tick > first.tick => {
-                    switches[to.index()] += 1
-                }
-                EventJson::AgentJoined { .. } if m.tick > first.tick => faults.restarts += 1,
-                EventJson::AgentLeft { .. } => faults.agents_lost += 1,
-                _ => {}
             }
         }
+        EventCounts {
+            rejected,
+            grasps,
+            switches,
+        }
     }
-    let base = (&series.foraged[0], &series.changes[0]);
-    let (foraged, changes) = (summary.foraged, summary.task_changes);
-    let events_match = grasps[0] + base.0[0] as u64 == foraged.red
-        && grasps[1] + base.0[1] as u64 == foraged.green
-        && switches[0] + base.1[0] as u64 == changes.to_red
-        && switches[1] + base.1[1] as u64 == changes.to_green;
-    let first_phase_share = phases
+
+    /// Whether the events added to the first tick's counters give the summary's counts.
+    fn match_counters(&self, series: &Series, summary: &RunSummary) -> bool {
+        let (grasps, switches) = (self.grasps, self.switches);
+        let base = (&series.foraged[0], &series.changes[0]);
+        let (foraged, changes) = (summary.foraged, summary.task_changes);
+        grasps[0] + base.0[0] as u64 == foraged.red
+            && grasps[1] + base.0[1] as u64 == foraged.green
+            && switches[0] + base.1[0] as u64 == changes.to_red
+            && switches[1] + base.1[1] as u64 == changes.to_green
+    }
+}
+
+/// The red share of the pucks foraged by the end of the first schedule phase (or of the
+/// run), when the series starts at tick 0 and some were foraged.
+fn first_phase_share(config: &Config, series: &Series) -> Option<f64> {
+    config
+        .schedule
+        .phases()
         .get(1)
         .map(|p| p.start)
         .or(Some(config.steps))
@@ -229,8 +289,17 @@ pub fn analyse_with(trace: &Trace, options: Options) -> Result<RunAnalysis, Anal
             let f = series.foraged.get(k.min(series.foraged.len() - 1))?;
             let total = f[0] + f[1];
             (total > 0 && series.first_tick == 0).then(|| f[0] as f64 / total as f64)
-        });
-    let ticks_written = trace.robots.len() as f64 * config.robots as f64;
+        })
+}
+
+/// Fills in what the trace's metadata says of the run's engine and its end (agent
+/// processes, state digest, speed), and the commands `rejected`.
+fn note_engine(
+    summary: &mut RunSummary,
+    trace: &Trace,
+    config: &Config,
+    rejected: BTreeMap<String, u64>,
+) {
     let end = trace.run_end.as_ref();
     let engine = trace
         .scenario
@@ -247,34 +316,34 @@ pub fn analyse_with(trace: &Trace, options: Options) -> Result<RunAnalysis, Anal
     summary.agents = Agents { processes };
     summary.ticks_per_second = end.and_then(|e| e.get("ticks_per_second")?.parse().ok());
     summary.commands_rejected = rejected;
-    let encounters = encounter::measure(trace, &config, &series);
-    Ok(RunAnalysis {
-        summary,
-        recording: TraceInfo {
-            file: trace.path.clone(),
-            bytes: trace.bytes,
-            bytes_per_robot_tick: if ticks_written > 0.0 {
-                trace.bytes as f64 / ticks_written
-            } else {
-                0.0
-            },
-            truncated: trace.truncated,
-            damage: trace.damage.clone(),
-            ended: end.and_then(|e| e.get("reason").cloned()),
-            first_tick: first.tick,
-            last_tick: last.tick,
-            messages: trace.messages.clone(),
-            gaps: trace.gaps.clone(),
-            input_gaps: end.and_then(|e| e.get("input_gaps")?.parse().ok()),
-            undecodable: trace.undecodable,
-            decode_error: trace.decode_error.clone(),
-            events_match_counters: events_match,
-            wandering_robot_ticks: wandering_total,
-            first_phase_red_foraged_share: first_phase_share,
-            scenario_source: trace.scenario.get("scenario_source").cloned(),
+}
+
+/// What `trace` says of itself, from its first to its last `/robots` message (the checks
+/// against the counters, the wandering and the first phase's share left at their defaults).
+fn trace_info(trace: &Trace, config: &Config, first: &RobotsIn, last: &RobotsIn) -> TraceInfo {
+    let ticks_written = trace.robots.len() as f64 * config.robots as f64;
+    let end = trace.run_end.as_ref();
+    TraceInfo {
+        file: trace.path.clone(),
+        bytes: trace.bytes,
+        bytes_per_robot_tick: if ticks_written > 0.0 {
+            trace.bytes as f64 / ticks_written
+        } else {
+            0.0
         },
-        encounters,
-        series,
-        snapshot: Snapshot::of(trace, options.snapshot_tick),
-    })
+        truncated: trace.truncated,
+        damage: trace.damage.clone(),
+        ended: end.and_then(|e| e.get("reason").cloned()),
+        first_tick: first.tick,
+        last_tick: last.tick,
+        messages: trace.messages.clone(),
+        gaps: trace.gaps.clone(),
+        input_gaps: end.and_then(|e| e.get("input_gaps")?.parse().ok()),
+        undecodable: trace.undecodable,
+        decode_error: trace.decode_error.clone(),
+        events_match_counters: false,
+        wandering_robot_ticks: 0,
+        first_phase_red_foraged_share: None,
+        scenario_source: trace.scenario.get("scenario_source").cloned(),
+    }
 }
