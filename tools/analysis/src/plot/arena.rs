@@ -17,8 +17,6 @@ pub(crate) fn draw_snapshot<DB: DrawingBackend>(
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
     let c = &run.config;
-    let red_pucks = snap.pucks.iter().filter(|p| p.2 == Colour::Red).count();
-    let red_robots = snap.robots.iter().filter(|r| r.3 == Colour::Red).count();
     let title = format!(
         "Fig. 1: {}, seed {}, tick {} of {}",
         c.model, c.seed, snap.tick.0, c.steps
@@ -26,11 +24,25 @@ pub(crate) fn draw_snapshot<DB: DrawingBackend>(
     let (w, _) = root.dim_in_pixel();
     let (plot, legend) = root.split_horizontally(w.saturating_sub(LEGEND_WIDTH));
     let inner = plot.titled(&title, ("sans-serif", 17)).map_err(e)?;
+    let (chart, px_per_m) = arena_chart(&inner, c.arena_radius)?;
+    draw_walls(&chart, c.arena_radius)?;
+    draw_bodies(&chart, snap, px_per_m)?;
+    let (entries, notes) = snapshot_legend(run, snap);
+    draw_legend(&legend, 60, &entries, &notes)?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// The chart of an arena of radius `r` on `inner`, with its axes drawn, one metre as many
+/// pixels across as up; and how many pixels a metre is.
+fn arena_chart<'a, DB: DrawingBackend>(
+    inner: &'a DrawingArea<DB, Shift>,
+    r: f64,
+) -> Result<(Chart<'a, DB>, f64), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     let (margin, xl, yl) = (10u32, 36u32, 48u32);
     let (iw, ih) = inner.dim_in_pixel();
     let pw = iw.saturating_sub(2 * margin + yl).max(1) as f64;
     let ph = ih.saturating_sub(2 * margin + xl).max(1) as f64;
-    let r = c.arena_radius;
     let half = r + 0.4;
     // Equal aspect: one metre is as many pixels across as up.
     let (hx, hy) = if pw >= ph {
@@ -40,7 +52,7 @@ pub(crate) fn draw_snapshot<DB: DrawingBackend>(
     };
     let xt = nice_ticks(-hx, hx, true);
     let yt = nice_ticks(-hy, hy, true);
-    let mut chart = ChartBuilder::on(&inner)
+    let mut chart = ChartBuilder::on(inner)
         .margin(margin)
         .x_label_area_size(xl)
         .y_label_area_size(yl)
@@ -57,6 +69,11 @@ pub(crate) fn draw_snapshot<DB: DrawingBackend>(
         .bold_line_style(BLACK.mix(0.05))
         .draw()
         .map_err(e)?;
+    Ok((chart, pw / (2.0 * hx)))
+}
+
+/// The wall of an arena of radius `r`, and the dotted circle the pucks lie inside.
+fn draw_walls<DB: DrawingBackend>(chart: &Chart<'_, DB>, r: f64) -> Result<(), String> {
     let circle = |rad: f64| -> Vec<(f64, f64)> {
         (0..=360)
             .map(|k| {
@@ -65,10 +82,19 @@ pub(crate) fn draw_snapshot<DB: DrawingBackend>(
             })
             .collect()
     };
-    stroke(&chart, &circle(r), BLACK, 2, LineStyle::Solid)?;
+    stroke(chart, &circle(r), BLACK, 2, LineStyle::Solid)?;
     let margin_r = (r - swarmlab_protocol::consts::PUCK_WALL_MARGIN).max(0.0);
-    stroke(&chart, &circle(margin_r), GREY, 1, LineStyle::Dotted)?;
-    let px_per_m = pw / (2.0 * hx);
+    stroke(chart, &circle(margin_r), GREY, 1, LineStyle::Dotted)
+}
+
+/// The pucks of `snap` as dots, then its robots to scale (`px_per_m`, at least 4 pixels
+/// across) with a tick along their heading.
+fn draw_bodies<DB: DrawingBackend>(
+    chart: &Chart<'_, DB>,
+    snap: &Snapshot,
+    px_per_m: f64,
+) -> Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     let rr = (swarmlab_protocol::consts::ROBOT_RADIUS * px_per_m)
         .round()
         .max(4.0) as i32;
@@ -99,6 +125,16 @@ pub(crate) fn draw_snapshot<DB: DrawingBackend>(
             .draw(&PathElement::new(vec![p, tip], BLACK.stroke_width(2)))
             .map_err(e)?;
     }
+    Ok(())
+}
+
+/// The legend of Fig. 1: its entries (robots and pucks of each colour with their numbers,
+/// the wall, the pucks' circle) and its notes (heading, scale, the puck share then).
+fn snapshot_legend(run: &RunAnalysis, snap: &Snapshot) -> (Vec<(String, Sample)>, Vec<String>) {
+    let c = &run.config;
+    let r = c.arena_radius;
+    let red_pucks = snap.pucks.iter().filter(|p| p.2 == Colour::Red).count();
+    let red_robots = snap.robots.iter().filter(|r| r.3 == Colour::Red).count();
     let entries = vec![
         (
             format!("robot foraging red ({red_robots})"),
@@ -134,8 +170,7 @@ pub(crate) fn draw_snapshot<DB: DrawingBackend>(
                 * c.schedule.phases()[c.schedule.phase_of(snap.tick.0.saturating_sub(1))].red_share
         ),
     ];
-    draw_legend(&legend, 60, &entries, &notes)?;
-    root.present().map_err(|e| e.to_string())
+    (entries, notes)
 }
 
 /// Fig. 1: the arena snapshot of `run` as `fig1-arena.png` and `.svg` (nothing without one).

@@ -152,7 +152,8 @@ impl Ranged for Axis {
     }
 }
 
-type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<Axis, Axis>>;
+/// A chart of the figures: data coordinates on two [`Axis`].
+pub(crate) type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<Axis, Axis>>;
 
 /// Strokes `pts` (data coordinates, NaN breaks the line) in `style` on the chart.
 pub(crate) fn stroke<DB: DrawingBackend>(
