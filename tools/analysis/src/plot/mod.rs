@@ -199,6 +199,7 @@ pub struct Panel {
 mod arena;
 mod draw;
 mod fig7;
+mod panel;
 mod paper;
 mod sweep;
 #[cfg(test)]
@@ -207,5 +208,6 @@ mod tests;
 pub use arena::*;
 pub use draw::*;
 pub use fig7::*;
+pub(crate) use panel::*;
 pub use paper::*;
 pub use sweep::*;
