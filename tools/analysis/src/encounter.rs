@@ -233,55 +233,8 @@ pub fn measure(trace: &Trace, config: &Config, series: &Series) -> Encounters {
     let phases = config.schedule.phases();
     let inner = (config.arena_radius - PUCK_WALL_MARGIN).max(0.0);
     let puck_area = std::f64::consts::PI * inner * inner;
-    let n = phases.len();
-    let mut tallies = vec![[ShotTally::default(); 3]; n]; // all, red robots, green robots
-    let mut share_sum = vec![0.0f64; n];
-    let mut states = vec![0u64; n];
-    let mut puck_at = 0usize;
-    let empty: Vec<PuckJson> = Vec::new();
     let mut check = (config.model == Model::NoQueue).then(ReplayCheck::default);
-    for w in trace.robots.windows(2) {
-        let (before, after) = (&w[0], &w[1]);
-        let t = before.tick.0;
-        let phase = config.schedule.phase_of(t);
-        share_sum[phase] +=
-            swarmlab_protocol::summary::red_share(before.robots.iter().map(|r| r.color));
-        states[phase] += 1;
-        while puck_at + 1 < trace.pucks.len() && trace.pucks[puck_at + 1].tick.0 <= t {
-            puck_at += 1;
-        }
-        let pucks = trace
-            .pucks
-            .get(puck_at)
-            .filter(|m| m.tick.0 <= t)
-            .map_or(&empty, |m| &m.pucks);
-        let floor = colour_counts(pucks);
-        let by_id = |id: u32| -> Option<&RobotJson> {
-            match before.robots.get(id as usize) {
-                Some(r) if r.id == id => Some(r),
-                _ => before.robots.iter().find(|r| r.id == id),
-            }
-        };
-        for a in &after.robots {
-            let Some(b) = by_id(a.id) else { continue };
-            if a.shots <= b.shots {
-                continue;
-            }
-            let seen = in_view(b.x as f64, b.y as f64, b.heading as f64, pucks);
-            if let Some(check) = check.as_mut().filter(|_| a.shots == b.shots + 1) {
-                let total = (seen[0] + seen[1]).max(1) as f64;
-                let expect = seen.map(|n| n as f64 / total);
-                check.shots += 1;
-                check.matching += expect
-                    .iter()
-                    .zip(a.shares)
-                    .all(|(e, r)| (e - r as f64).abs() < 1e-3)
-                    as u64;
-            }
-            tallies[phase][0].add(seen, floor);
-            tallies[phase][1 + b.color.index()].add(seen, floor);
-        }
-    }
+    let shots = PhaseShots::replay(trace, config, check.as_mut());
     let last = trace.robots.last().map_or(0, |m| m.tick.0);
     let mut out = Vec::new();
     for (i, p) in phases.iter().enumerate() {
@@ -289,65 +242,183 @@ pub fn measure(trace: &Trace, config: &Config, series: &Series) -> Encounters {
             .get(i + 1)
             .map_or(config.steps, |n| n.start)
             .min(last);
-        if end <= p.start || states[i] == 0 {
+        if end <= p.start || shots.states[i] == 0 {
             continue;
         }
-        let [all, red, green] = tallies[i];
-        let rho = share_sum[i] / states[i] as f64;
-        let foraged_at = |tick: u64| -> Option<[u32; 2]> {
-            let k = tick.checked_sub(series.first_tick)? as usize;
-            series.foraged.get(k).copied()
-        };
-        let foraged = match (foraged_at(p.start), foraged_at(end)) {
-            (Some(a), Some(b)) => [b[0].saturating_sub(a[0]), b[1].saturating_sub(a[1])],
-            _ => [0, 0],
-        };
-        let total = foraged[0] + foraged[1];
-        let measured = (total > 0).then(|| foraged[0] as f64 / total as f64);
-        let all_rates = all.rates();
-        let per_shot = |x: u64| {
-            if all.shots == 0 {
-                0.0
-            } else {
-                x as f64 / all.shots as f64
-            }
-        };
-        let on_floor = [per_shot(all.on_floor[0]), per_shot(all.on_floor[1])];
-        let lambda = on_floor.map(|n| n * CAMERA_AREA / puck_area);
-        let (red_rates, green_rates) = (red.rates(), green.rates());
-        let sees_own = [red_rates.sees[0], green_rates.sees[1]];
-        out.push(PhaseEncounters {
-            phase: i + 1,
+        let rho = shots.share_sum[i] / shots.states[i] as f64;
+        let phase = PhaseSpan {
+            index: i,
             start: p.start,
             end,
-            puck_red_share: p.red_share,
-            pucks_on_floor: on_floor,
-            red_robot_share: rho,
-            red_shot_share: if all.shots == 0 {
-                f64::NAN
-            } else {
-                red.shots as f64 / all.shots as f64
-            },
-            all: all_rates,
-            red_robots: red_rates,
-            green_robots: green_rates,
-            sees_own,
-            poisson_lambda: lambda,
-            foraged,
-            foraged_red_share: measured,
-            paper: paper_theory(p.red_share),
-            linear: red_share_of_foraged(rho, [p.red_share, 1.0 - p.red_share]),
-            encounter: red_share_of_foraged(rho, all_rates.sees),
-            poisson: red_share_of_foraged(rho, lambda.map(|l| 1.0 - (-l).exp())),
-            own: red_share_of_foraged(rho, sees_own),
-            fitted_exponent: measured.and_then(|s| fitted_exponent(p.red_share, s)),
-        });
+            red_share: p.red_share,
+        };
+        out.push(phase_encounters(
+            &phase,
+            shots.tallies[i],
+            rho,
+            series,
+            puck_area,
+        ));
     }
     Encounters {
         replay_check: check,
         camera_area: CAMERA_AREA,
         puck_area,
         phases: out,
+    }
+}
+
+/// The camera shots of a trace per schedule phase, and the states each phase spans.
+struct PhaseShots {
+    /// Per phase: the shots of all robots, of red robots and of green robots.
+    tallies: Vec<[ShotTally; 3]>,
+    /// Per phase: the sum of the red-robot share over its states.
+    share_sum: Vec<f64>,
+    /// Per phase: the states (ticks before a step) in it.
+    states: Vec<u64>,
+}
+
+impl PhaseShots {
+    /// Replays every camera shot of `trace`: a robot whose `shots` counter went up from a
+    /// tick to the next took one on the state of the first, with that tick's pucks; a
+    /// shot of the no-queue model also goes to `check`.
+    fn replay(trace: &Trace, config: &Config, mut check: Option<&mut ReplayCheck>) -> Self {
+        let n = config.schedule.phases().len();
+        let mut shots = PhaseShots {
+            tallies: vec![[ShotTally::default(); 3]; n], // all, red robots, green robots
+            share_sum: vec![0.0f64; n],
+            states: vec![0u64; n],
+        };
+        let mut puck_at = 0usize;
+        let empty: Vec<PuckJson> = Vec::new();
+        for w in trace.robots.windows(2) {
+            let (before, after) = (&w[0], &w[1]);
+            let t = before.tick.0;
+            let phase = config.schedule.phase_of(t);
+            shots.share_sum[phase] +=
+                swarmlab_protocol::summary::red_share(before.robots.iter().map(|r| r.color));
+            shots.states[phase] += 1;
+            while puck_at + 1 < trace.pucks.len() && trace.pucks[puck_at + 1].tick.0 <= t {
+                puck_at += 1;
+            }
+            let pucks = trace
+                .pucks
+                .get(puck_at)
+                .filter(|m| m.tick.0 <= t)
+                .map_or(&empty, |m| &m.pucks);
+            let floor = colour_counts(pucks);
+            let by_id = |id: u32| -> Option<&RobotJson> {
+                match before.robots.get(id as usize) {
+                    Some(r) if r.id == id => Some(r),
+                    _ => before.robots.iter().find(|r| r.id == id),
+                }
+            };
+            for a in &after.robots {
+                let Some(b) = by_id(a.id) else { continue };
+                if a.shots <= b.shots {
+                    continue;
+                }
+                let seen = in_view(b.x as f64, b.y as f64, b.heading as f64, pucks);
+                if let Some(check) = check.as_deref_mut().filter(|_| a.shots == b.shots + 1) {
+                    check.note(seen, a.shares);
+                }
+                shots.tallies[phase][0].add(seen, floor);
+                shots.tallies[phase][1 + b.color.index()].add(seen, floor);
+            }
+        }
+        shots
+    }
+}
+
+impl ReplayCheck {
+    /// One shot of the no-queue model that saw `seen` pucks of each colour, after which
+    /// the robot's shares were `shares`.
+    fn note(&mut self, seen: [u32; 2], shares: [f32; 2]) {
+        let total = (seen[0] + seen[1]).max(1) as f64;
+        let expect = seen.map(|n| n as f64 / total);
+        self.shots += 1;
+        self.matching += expect
+            .iter()
+            .zip(shares)
+            .all(|(e, r)| (e - r as f64).abs() < 1e-3) as u64;
+    }
+}
+
+/// A schedule phase as far as the trace reached: its index, first and last tick, and its
+/// red share of pucks.
+struct PhaseSpan {
+    /// Index from 0.
+    index: usize,
+    /// First tick.
+    start: u64,
+    /// Last tick (the next phase's start, or the run's end).
+    end: u64,
+    /// Red share of the pucks.
+    red_share: f64,
+}
+
+/// The pucks of each colour the swarm foraged from tick `start` to tick `end` (none when
+/// the series lacks either).
+fn foraged_between(series: &Series, start: u64, end: u64) -> [u32; 2] {
+    let foraged_at = |tick: u64| -> Option<[u32; 2]> {
+        let k = tick.checked_sub(series.first_tick)? as usize;
+        series.foraged.get(k).copied()
+    };
+    match (foraged_at(start), foraged_at(end)) {
+        (Some(a), Some(b)) => [b[0].saturating_sub(a[0]), b[1].saturating_sub(a[1])],
+        _ => [0, 0],
+    }
+}
+
+/// One phase's encounter rates from its shots (`[all, red, green]`) and mean red-robot
+/// share `rho`, the red share of foraged pucks measured, and what each model predicts.
+fn phase_encounters(
+    p: &PhaseSpan,
+    [all, red, green]: [ShotTally; 3],
+    rho: f64,
+    series: &Series,
+    puck_area: f64,
+) -> PhaseEncounters {
+    let foraged = foraged_between(series, p.start, p.end);
+    let total = foraged[0] + foraged[1];
+    let measured = (total > 0).then(|| foraged[0] as f64 / total as f64);
+    let all_rates = all.rates();
+    let per_shot = |x: u64| {
+        if all.shots == 0 {
+            0.0
+        } else {
+            x as f64 / all.shots as f64
+        }
+    };
+    let on_floor = [per_shot(all.on_floor[0]), per_shot(all.on_floor[1])];
+    let lambda = on_floor.map(|n| n * CAMERA_AREA / puck_area);
+    let (red_rates, green_rates) = (red.rates(), green.rates());
+    let sees_own = [red_rates.sees[0], green_rates.sees[1]];
+    PhaseEncounters {
+        phase: p.index + 1,
+        start: p.start,
+        end: p.end,
+        puck_red_share: p.red_share,
+        pucks_on_floor: on_floor,
+        red_robot_share: rho,
+        red_shot_share: if all.shots == 0 {
+            f64::NAN
+        } else {
+            red.shots as f64 / all.shots as f64
+        },
+        all: all_rates,
+        red_robots: red_rates,
+        green_robots: green_rates,
+        sees_own,
+        poisson_lambda: lambda,
+        foraged,
+        foraged_red_share: measured,
+        paper: paper_theory(p.red_share),
+        linear: red_share_of_foraged(rho, [p.red_share, 1.0 - p.red_share]),
+        encounter: red_share_of_foraged(rho, all_rates.sees),
+        poisson: red_share_of_foraged(rho, lambda.map(|l| 1.0 - (-l).exp())),
+        own: red_share_of_foraged(rho, sees_own),
+        fitted_exponent: measured.and_then(|s| fitted_exponent(p.red_share, s)),
     }
 }
 
