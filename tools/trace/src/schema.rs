@@ -73,9 +73,35 @@ fn enumeration(name: &str, values: &[&str]) -> EnumDescriptorProto {
 
 /// `swarmlab.proto`: every message and enum of swarmlab's own topics.
 pub fn swarmlab_file() -> FileDescriptorProto {
+    FileDescriptorProto {
+        name: Some("swarmlab.proto".into()),
+        package: Some("swarmlab".into()),
+        message_type: vec![
+            robots_message(),
+            puck_message(),
+            pucks_message(),
+            event_message(),
+            events_message(),
+        ],
+        enum_type: vec![
+            enumeration("Color", &["RED", "GREEN"]),
+            enumeration(
+                "Behaviour",
+                &["AVOID", "GRASP", "APPROACH", "WANDER", "IDLE"],
+            ),
+        ],
+        syntax: Some("proto3".into()),
+        ..FileDescriptorProto::default()
+    }
+}
+
+/// The full name of the colour enum, the type of every colour field.
+const COLOR: &str = ".swarmlab.Color";
+
+/// `swarmlab.Robots`: one tick's robots, column by column.
+fn robots_message() -> DescriptorProto {
     use Type::*;
-    const COLOR: &str = ".swarmlab.Color";
-    let robots = message(
+    message(
         "Robots",
         &[
             F("tick", 1, Uint64, false, ""),
@@ -102,8 +128,13 @@ pub fn swarmlab_file() -> FileDescriptorProto {
             F("thresholds_green", 22, Float, true, ""),
             F("shots", 23, Uint32, true, ""),
         ],
-    );
-    let puck = message(
+    )
+}
+
+/// `swarmlab.Puck`: one puck on the floor.
+fn puck_message() -> DescriptorProto {
+    use Type::*;
+    message(
         "Puck",
         &[
             F("id", 1, Uint32, false, ""),
@@ -111,14 +142,25 @@ pub fn swarmlab_file() -> FileDescriptorProto {
             F("x_mm", 3, Sint32, false, ""),
             F("y_mm", 4, Sint32, false, ""),
         ],
-    );
-    let pucks = message(
+    )
+}
+
+/// `swarmlab.Pucks`: the pucks on the floor at a tick.
+fn pucks_message() -> DescriptorProto {
+    use Type::*;
+    message(
         "Pucks",
         &[
             F("tick", 1, Uint64, false, ""),
             F("pucks", 2, Message, true, ".swarmlab.Puck"),
         ],
-    );
+    )
+}
+
+/// `swarmlab.Event`: one event, its kind and the fields of every kind, with the enum of
+/// its kinds.
+fn event_message() -> DescriptorProto {
+    use Type::*;
     let mut event = message(
         "Event",
         &[
@@ -156,27 +198,19 @@ pub fn swarmlab_file() -> FileDescriptorProto {
             "DEADLINE_MISSED",
         ],
     ));
-    let events = message(
+    event
+}
+
+/// `swarmlab.Events`: one tick's events.
+fn events_message() -> DescriptorProto {
+    use Type::*;
+    message(
         "Events",
         &[
             F("tick", 1, Uint64, false, ""),
             F("events", 2, Message, true, ".swarmlab.Event"),
         ],
-    );
-    FileDescriptorProto {
-        name: Some("swarmlab.proto".into()),
-        package: Some("swarmlab".into()),
-        message_type: vec![robots, puck, pucks, event, events],
-        enum_type: vec![
-            enumeration("Color", &["RED", "GREEN"]),
-            enumeration(
-                "Behaviour",
-                &["AVOID", "GRASP", "APPROACH", "WANDER", "IDLE"],
-            ),
-        ],
-        syntax: Some("proto3".into()),
-        ..FileDescriptorProto::default()
-    }
+    )
 }
 
 /// The binary FileDescriptorSet embedded as the schema of `/robots`, `/pucks` and
