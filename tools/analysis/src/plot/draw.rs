@@ -1,5 +1,5 @@
-//! Drawing: tick choice, axes, dashed strokes, markers, legends beside the plot, panels
-//! and figures, to PNG and SVG.
+//! Drawing: tick choice, axes, dashed strokes, markers, legends beside the plot, and
+//! figures of panels (one panel is drawn in `panel`), to PNG and SVG.
 
 use super::*;
 use crate::AnalyzeError;
@@ -152,7 +152,8 @@ impl Ranged for Axis {
     }
 }
 
-type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<Axis, Axis>>;
+/// A chart of the figures: data coordinates on two [`Axis`].
+pub(crate) type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<Axis, Axis>>;
 
 /// Strokes `pts` (data coordinates, NaN breaks the line) in `style` on the chart.
 pub(crate) fn stroke<DB: DrawingBackend>(
@@ -368,132 +369,6 @@ pub(crate) fn legend_width(p: &Panel) -> u32 {
         .max()
         .unwrap_or(0) as u32;
     (labels * 7 + 16).clamp(90, LEGEND_WIDTH)
-}
-
-pub(crate) fn draw_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    p: &Panel,
-) -> Result<(), String> {
-    let ((x0, x1), (y0, y1)) = bounds(p);
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    let (plot, legend) =
-        area.split_horizontally(area.dim_in_pixel().0.saturating_sub(legend_width(p)));
-    let xt = if p.x_names.is_empty() {
-        nice_ticks(x0, x1, p.x_integer)
-    } else {
-        (0..p.x_names.len()).map(|i| i as f64).collect()
-    };
-    let yt = nice_ticks(y0, y1, p.y_integer);
-    let (xd, yd) = (decimals(&xt), decimals(&yt));
-    let mut chart = ChartBuilder::on(&plot)
-        .caption(&p.title, ("sans-serif", 16))
-        .margin(8)
-        .margin_right(16)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(Axis::new(x0, x1, xt), Axis::new(y0, y1, yt))
-        .map_err(e)?;
-    let names = p.x_names.clone();
-    let x_fmt = move |v: &f64| {
-        if names.is_empty() {
-            format!("{v:.xd$}")
-        } else {
-            names
-                .get(v.round().max(0.0) as usize)
-                .cloned()
-                .unwrap_or_default()
-        }
-    };
-    chart
-        .configure_mesh()
-        .x_desc(p.x_label.as_str())
-        .y_desc(p.y_label.as_str())
-        .label_style(("sans-serif", 12))
-        .x_label_formatter(&x_fmt)
-        .y_label_formatter(&|v| format!("{v:.yd$}"))
-        .light_line_style(WHITE.mix(0.0))
-        .bold_line_style(BLACK.mix(0.08))
-        .draw()
-        .map_err(e)?;
-    let mut entries: Vec<(String, Sample)> = Vec::new();
-    let nbars = p.bars.len().max(1) as f64;
-    for (k, (label, color, pts)) in p.bars.iter().enumerate() {
-        let w = 0.8 / nbars;
-        let color = *color;
-        chart
-            .draw_series(pts.iter().map(|&(x, v)| {
-                let left = x - 0.4 + k as f64 * w;
-                Rectangle::new([(left, 0.0), (left + w, v)], color.filled())
-            }))
-            .map_err(e)?;
-        entries.push((label.clone(), Sample::Box(color)));
-    }
-    for c in &p.curves {
-        let color = c.color;
-        let banded = c.points.iter().any(|&(_, _, lo, hi)| hi > lo);
-        if banded {
-            // One polygon per stretch of finite points.
-            let mut stretch: Vec<(f64, f64, f64)> = Vec::new();
-            let mut flush = |s: &mut Vec<(f64, f64, f64)>| -> Result<(), String> {
-                if s.len() > 1 {
-                    let mut band: Vec<(f64, f64)> = s.iter().map(|&(x, _, hi)| (x, hi)).collect();
-                    band.extend(s.iter().rev().map(|&(x, lo, _)| (x, lo)));
-                    chart
-                        .draw_series(std::iter::once(Polygon::new(band, color.mix(0.2))))
-                        .map_err(e)?;
-                }
-                s.clear();
-                Ok(())
-            };
-            for &(x, _, lo, hi) in &c.points {
-                if x.is_finite() && lo.is_finite() && hi.is_finite() {
-                    stretch.push((x, lo, hi));
-                } else {
-                    flush(&mut stretch)?;
-                }
-            }
-            flush(&mut stretch)?;
-        }
-        entries.push((c.label.clone(), Sample::Line(color, c.style, banded)));
-    }
-    for c in &p.curves {
-        let pts: Vec<(f64, f64)> = c.points.iter().map(|&(x, m, _, _)| (x, m)).collect();
-        stroke(&chart, &pts, c.color, 2, c.style)?;
-    }
-    for r in &p.references {
-        stroke(&chart, &r.points, r.color, 1, r.style)?;
-        entries.push((r.label.clone(), Sample::Line(r.color, r.style, false)));
-    }
-    let pixels = chart.plotting_area().strip_coord_spec();
-    let base = chart.plotting_area().get_base_pixel();
-    for m in &p.markers {
-        let mut bar = false;
-        for &(x, y, lo, hi) in &m.points {
-            if !(x.is_finite() && y.is_finite()) {
-                continue;
-            }
-            if lo.is_finite() && hi.is_finite() && hi > lo {
-                bar = true;
-                let a = chart.plotting_area().map_coordinate(&(x, lo));
-                let b = chart.plotting_area().map_coordinate(&(x, hi));
-                let (a, b) = ((a.0 - base.0, a.1 - base.1), (b.0 - base.0, b.1 - base.1));
-                let st = m.color.stroke_width(2);
-                pixels.draw(&PathElement::new(vec![a, b], st)).map_err(e)?;
-                for end in [a, b] {
-                    pixels
-                        .draw(&PathElement::new(
-                            vec![(end.0 - 4, end.1), (end.0 + 4, end.1)],
-                            st,
-                        ))
-                        .map_err(e)?;
-                }
-            }
-            let c = chart.plotting_area().map_coordinate(&(x, y));
-            draw_marker(&pixels, (c.0 - base.0, c.1 - base.1), m.marker, m.color)?;
-        }
-        entries.push((m.label.clone(), Sample::Mark(m.color, m.marker, bar)));
-    }
-    draw_legend(&legend, 40, &entries, &p.notes)
 }
 
 /// A figure: panels in a grid of `cols` columns.

@@ -198,6 +198,8 @@ pub struct Panel {
 
 mod arena;
 mod draw;
+mod fig7;
+mod panel;
 mod paper;
 mod sweep;
 #[cfg(test)]
@@ -205,5 +207,7 @@ mod tests;
 
 pub use arena::*;
 pub use draw::*;
+pub use fig7::*;
+pub(crate) use panel::*;
 pub use paper::*;
 pub use sweep::*;
