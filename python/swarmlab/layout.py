@@ -1,5 +1,5 @@
 """The protocol's messages, mirrored field by field from the Rust `#[repr(C)]` types in
-`services/src/` (frame.rs, command.rs, state.rs, info.rs), as ctypes structures (for
+`services/protocol/src/` (frame.rs, command.rs, state.rs, info.rs), as ctypes structures (for
 iceoryx2, which compares type name, size and alignment when a service is opened) and as
 numpy structured dtypes (the views user code gets). `tests/test_layout.py` holds every
 size and field offset to `rust_layouts.json`, which a Rust test writes from the Rust types.
@@ -9,7 +9,7 @@ import ctypes
 
 import numpy as np
 
-#: Version of the protocol this package speaks (`PROTOCOL_VERSION` in services/src/info.rs).
+#: Version of the protocol this package speaks (`PROTOCOL_VERSION` in services/protocol/src/info.rs).
 PROTOCOL_VERSION = 4
 
 IR_SENSORS = 8
