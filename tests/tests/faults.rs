@@ -342,7 +342,9 @@ fn swarm_kill_finds_and_kills_one_agent_of_a_running_run() {
 fn a_chaos_runs_text_summary_counts_its_kills_and_restarts() {
     let mut t = setup("chaos-text");
     let mut cmd = t.swarm_run();
+    // Paced (200 ticks a second), so a killed block's restart joins before the run ends.
     cmd.args(["--steps", "400", "--agents", "2", "--no-record"])
+        .args(["--realtime", "2"])
         .args(["--chaos-kill-every", "100", "--chaos-restart-after", "20"]);
     let out = t.output(cmd, Duration::from_secs(120));
     let text = String::from_utf8_lossy(&out.stdout);
@@ -354,7 +356,14 @@ fn a_chaos_runs_text_summary_counts_its_kills_and_restarts() {
         line.starts_with("Faults: 3 agent processes killed, "),
         "kills at ticks 100, 200 and 300: {line}"
     );
-    assert!(line.contains(" restart"), "{line}");
+    // "…, N restart(s) (the log …)": the first kill's block comes back 20 ticks later.
+    let restarts: u64 = line
+        .split(" restart")
+        .next()
+        .and_then(|head| head.rsplit(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no restart count: {line}"));
+    assert!(restarts >= 1, "{line}");
 
     // A run without faults keeps its summary as it was: no such line.
     let mut clean = t.swarm_run();

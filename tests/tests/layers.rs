@@ -217,7 +217,7 @@ fn no_crate_reaches_what_its_layer_forbids() {
 #[test]
 fn the_forbidden_edge_check_sees_an_edge_through_another_crate() {
     // The check must see what a crate brings in through another: the cli reaches iceoryx2
-    // both directly and through the world-server, zenoh only through crates of its own.
+    // both directly and through the world-server, mcap through the trace codec and the recorder.
     let g = metadata();
     let cli = reach(&g, "swarmlab-cli");
     assert!(cli.contains("iceoryx2") && cli.contains("zenoh") && cli.contains("mcap"));

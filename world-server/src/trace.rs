@@ -22,14 +22,21 @@ pub struct TickInput<'a> {
 
 /// How the world fills one per-tick stream's sample (one impl per stream of
 /// `for_each_tick_stream!`).
-pub trait TickRecords: StreamRecord {
+///
+/// # Safety
+///
+/// [`TickRecords::write`] must initialise every one of the [`TickRecords::count`] slots it
+/// is given: the world sends the loaned sample, and [`append`] grows its vector, on that
+/// promise.
+pub unsafe trait TickRecords: StreamRecord {
     /// Records this tick's sample holds.
     fn count(input: &TickInput<'_>) -> usize;
     /// Writes them into a loaned slice of [`TickRecords::count`] slots.
     fn write(slots: &mut [MaybeUninit<Self>], input: &TickInput<'_>);
 }
 
-impl TickRecords for RobotRecord {
+// SAFETY: `write_robots` writes one record per robot, and there are `count` robots.
+unsafe impl TickRecords for RobotRecord {
     fn count(input: &TickInput<'_>) -> usize {
         input.world.robots().len()
     }
@@ -38,7 +45,8 @@ impl TickRecords for RobotRecord {
     }
 }
 
-impl TickRecords for PuckRecord {
+// SAFETY: `write_pucks` writes one record per puck, and there are `count` pucks.
+unsafe impl TickRecords for PuckRecord {
     fn count(input: &TickInput<'_>) -> usize {
         input.world.pucks().len()
     }
@@ -47,7 +55,8 @@ impl TickRecords for PuckRecord {
     }
 }
 
-impl TickRecords for TraceEvent {
+// SAFETY: `write_events` writes the step's events then the pending ones, `count` in all.
+unsafe impl TickRecords for TraceEvent {
     fn count(input: &TickInput<'_>) -> usize {
         input.events.len() + input.pending.len()
     }
@@ -185,8 +194,8 @@ pub fn append<R: TickRecords>(out: &mut Vec<R>, input: &TickInput<'_>) {
     out.reserve(n);
     let len = out.len();
     R::write(&mut out.spare_capacity_mut()[..n], input);
-    // SAFETY: `R::write` initialises all `n` slots it is given (the `TickRecords` contract),
-    // and `reserve` made room for them.
+    // SAFETY: `R::write` initialises all `n` slots it is given (the contract of the unsafe
+    // trait `TickRecords`), and `reserve` made room for them.
     unsafe { out.set_len(len + n) };
 }
 

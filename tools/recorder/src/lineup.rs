@@ -198,7 +198,7 @@ impl TickLineUp {
         self.assembly.written_to()
     }
 
-    /// Sequence gaps seen on the three streams.
+    /// Sequence gaps seen on every stream together.
     pub fn gaps(&self) -> u64 {
         self.assembly.gaps()
     }

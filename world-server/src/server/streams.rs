@@ -54,7 +54,8 @@ fn send<R: TickRecords>(
         ..header
     };
     R::write(sample.payload_mut(), input);
-    // SAFETY: `n` records for `n` slots, all written by `R::write`.
+    // SAFETY: `n` records for `n` slots, all written by `R::write` (the unsafe trait
+    // `TickRecords` promises it).
     let _ = unsafe { sample.assume_init() }.send();
     Ok(())
 }
